@@ -1,0 +1,1 @@
+"""Learners, networks and practice methods of practice-bench."""

@@ -1,0 +1,74 @@
+"""The game registry: each game's versioned name, mapped to the module that builds it.
+
+A game module (``practice_bench.games.pong_v0``) follows PettingZoo's shape: ``env(**kwargs)``,
+``raw_env(**kwargs)``, ``parallel_env(**kwargs)``, plus ``default_policies(raw_env)`` returning the
+scripted policies that drive every agent but the learner. The version in the name changes whenever
+dynamics, rewards or spaces change, and every result records it.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import ModuleType
+from typing import Any
+
+
+@dataclass(frozen=True)
+class GameSpec:
+    """One registered game."""
+
+    name: str  # short name used on the command line and in results, e.g. "pong"
+    version: int  # bumped whenever dynamics, rewards or spaces change
+    learner_agent: str  # the agent a single-agent learner controls by default
+    summary: str  # one line for `practice-bench list`
+    # The argument combinations the generated compliance tests cover (variant, opponent, obs_type).
+    configurations: tuple[Mapping[str, Any], ...] = field(default=({},))
+
+    @property
+    def env_id(self) -> str:
+        """The versioned module name, e.g. "pong_v0"."""
+        return f"{self.name}_v{self.version}"
+
+    @property
+    def module_name(self) -> str:
+        return f"practice_bench.games.{self.env_id}"
+
+    @property
+    def pettingzoo_id(self) -> str:
+        """The id in PettingZoo's registry, e.g. "practice_bench/pong-v0"."""
+        return f"practice_bench/{self.name}-v{self.version}"
+
+    def load(self) -> ModuleType:
+        return importlib.import_module(self.module_name)
+
+
+# Each game adds its GameSpec here; tests/games/test_registry.py checks every game folder is listed.
+_SPECS: list[GameSpec] = []
+
+GAMES: dict[str, GameSpec] = {spec.name: spec for spec in _SPECS}
+
+
+def known_games() -> str:
+    return ", ".join(f"{name} ({spec.env_id})" for name, spec in GAMES.items())
+
+
+def get_game(game: str | ModuleType | GameSpec) -> GameSpec:
+    """Look a game up by short name ("pong"), versioned id ("pong_v0") or module.
+
+    Raises ``ValueError`` naming the known games when the name is not registered.
+    """
+    if isinstance(game, GameSpec):
+        return game
+    if isinstance(game, ModuleType):
+        for spec in GAMES.values():
+            if spec.module_name == game.__name__:
+                return spec
+        raise ValueError(
+            f"module {game.__name__!r} is not a registered game; known: {known_games()}"
+        )
+    for spec in GAMES.values():
+        if game in (spec.name, spec.env_id, spec.pettingzoo_id):
+            return spec
+    raise ValueError(f"unknown game {game!r}; known games: {known_games()}")

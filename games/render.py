@@ -1,0 +1,68 @@
+"""Drawing helpers shared by the games. pygame is imported here, late, and only for drawing."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+def import_pygame() -> Any:
+    """Import pygame, or say clearly how to get it; games call this only when drawing."""
+    try:
+        import pygame
+    except ImportError as error:  # pragma: no cover - pygame is a declared dependency
+        raise ImportError(
+            "rendering needs pygame: pip install pygame (observations do not need it)"
+        ) from error
+    return pygame
+
+
+def surface_to_rgb(surface: Any) -> np.ndarray:
+    """A pygame Surface as an H x W x 3 uint8 array (pygame stores columns first)."""
+    pygame = import_pygame()
+    return np.ascontiguousarray(np.transpose(pygame.surfarray.pixels3d(surface), (1, 0, 2)))
+
+
+class HumanWindow:
+    """A pygame window that shows rgb frames at a fixed rate (render_mode="human")."""
+
+    def __init__(self, title: str, fps: int, scale: int = 1) -> None:
+        self._pygame = import_pygame()
+        self._title = title
+        self._fps = fps
+        self._scale = scale
+        self._screen: Any = None
+        self._clock: Any = None
+
+    def show(self, frame: np.ndarray) -> None:
+        pygame = self._pygame
+        height, width = frame.shape[:2]
+        size = (width * self._scale, height * self._scale)
+        if self._screen is None:
+            pygame.display.init()
+            pygame.display.set_caption(self._title)
+            self._screen = pygame.display.set_mode(size)
+            self._clock = pygame.time.Clock()
+        surface = pygame.surfarray.make_surface(np.transpose(frame, (1, 0, 2)))
+        if self._scale != 1:
+            surface = pygame.transform.scale(surface, size)
+        self._screen.blit(surface, (0, 0))
+        pygame.event.pump()
+        pygame.display.flip()
+        self._clock.tick(self._fps)
+
+    def close(self) -> None:
+        if self._screen is not None:
+            self._pygame.display.quit()
+            self._screen = None
+
+
+def save_png(frame: np.ndarray, path: Any) -> None:
+    """Write an H x W x 3 (or H x W grayscale) uint8 frame to a PNG file."""
+    from matplotlib import image
+
+    if frame.ndim == 2:
+        image.imsave(path, frame, cmap="gray", vmin=0, vmax=255)
+    else:
+        image.imsave(path, frame)

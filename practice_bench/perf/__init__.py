@@ -1,0 +1,72 @@
+"""`practice-bench perf`: speed figures, each against an anchor measured in the same run.
+
+Each area (a game, the learners) contributes a module of benchmarks; a benchmark is a function of
+the measuring time per item that returns :class:`Figure` values. Figures are flat, so that
+``--json`` prints one object and later runs can be compared key by key.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+# One module per area; each registers its benchmarks with @benchmark when imported.
+BENCHMARK_MODULES: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One measured figure."""
+
+    key: str  # the flat JSON key, e.g. "pong_pixels_steps_per_s"
+    value: float | None  # None when it could not be measured (the note says why)
+    unit: str  # "steps/s", "ratio", "MB", ...
+    target: str = ""  # the target in words, e.g. ">= 3x ale_pong_steps_per_s"
+    met: bool | None = None  # whether the target is met; None without a target or a value
+    note: str = ""
+
+
+BenchmarkFn = Callable[[float], list[Figure]]
+_BENCHMARKS: dict[str, BenchmarkFn] = {}
+
+
+def benchmark(name: str) -> Callable[[BenchmarkFn], BenchmarkFn]:
+    """Register ``fn(seconds) -> list[Figure]`` under ``name`` (used by --only)."""
+
+    def register(fn: BenchmarkFn) -> BenchmarkFn:
+        _BENCHMARKS[name] = fn
+        return fn
+
+    return register
+
+
+def available() -> dict[str, BenchmarkFn]:
+    for module in BENCHMARK_MODULES:
+        importlib.import_module(module)
+    return dict(_BENCHMARKS)
+
+
+def run_benchmarks(names: Iterable[str] | None, seconds: float) -> list[Figure]:
+    """Run the named benchmarks (all when ``names`` is None), in registration order."""
+    benchmarks = available()
+    chosen = list(benchmarks) if names is None else list(names)
+    unknown = [name for name in chosen if name not in benchmarks]
+    if unknown:
+        raise ValueError(f"unknown benchmarks {unknown}; known: {', '.join(benchmarks) or 'none'}")
+    figures: list[Figure] = []
+    for name in chosen:
+        figures.extend(benchmarks[name](seconds))
+    return figures
+
+
+def at_least(key: str, value: float | None, target: float, unit: str, what: str = "") -> Figure:
+    """A figure with a ">= target" goal."""
+    met = None if value is None else value >= target
+    return Figure(key, value, unit, f">= {target:g}{(' ' + what) if what else ''}", met)
+
+
+def at_most(key: str, value: float | None, target: float, unit: str, what: str = "") -> Figure:
+    """A figure with a "<= target" goal."""
+    met = None if value is None else value <= target
+    return Figure(key, value, unit, f"<= {target:g}{(' ' + what) if what else ''}", met)

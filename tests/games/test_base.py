@@ -1,0 +1,154 @@
+"""The shared AEC adapter and learner view, on a toy game with hand-checkable rules."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, seed_test
+
+from practice_bench.games import learner_env, learner_vector_env
+
+from . import toy_game
+from .toy_game import SPEC, CoinPolicy
+
+
+def test_toy_game_passes_pettingzoo_tests() -> None:
+    api_test(toy_game.env(), num_cycles=200)
+    parallel_api_test(toy_game.parallel_env(), num_cycles=200)
+    seed_test(toy_game.env, num_cycles=100)
+    max_cycles_test(toy_game)
+
+
+def test_rewards_arrive_after_the_cycle_and_accumulate_per_agent() -> None:
+    env = toy_game.raw_env(target=100)
+    env.reset(seed=1)
+    env.step(1)  # left acts: nothing is assigned until the cycle completes
+    assert env.rewards == {"left": 0.0, "right": 0.0}
+    assert env.agent_selection == "right"
+    env.step(0)  # right acts: the cycle completes, left gains 1
+    assert env.rewards == {"left": 1.0, "right": -1.0}
+    assert env._cumulative_rewards == {"left": 1.0, "right": -1.0}
+    assert env.last()[1] == 1.0  # it is left's turn, and it reads its reward
+    env.step(1)
+    assert env._cumulative_rewards["left"] == 0.0  # reset once left acted
+    assert env._cumulative_rewards["right"] == -1.0  # right has not acted since
+
+
+def test_termination_then_dead_steps_remove_every_agent() -> None:
+    env = toy_game.raw_env(target=1)
+    env.reset(seed=0)
+    start = env.game.state.score
+    env.step(1)
+    env.step(0)
+    assert env.game.state.score == start + 1
+    assert all(env.terminations.values()) and not any(env.truncations.values())
+    with pytest.raises(ValueError, match="only valid action is None"):
+        env.step(1)
+    env.step(None)
+    env.step(None)
+    assert env.agents == []
+
+
+def test_max_cycles_truncates_exactly() -> None:
+    env = toy_game.raw_env(target=10**6, max_cycles=7)
+    env.reset(seed=0)
+    for _ in range(6):
+        env.step(0)
+        env.step(0)
+    assert not any(env.truncations.values())
+    env.step(0)
+    env.step(0)
+    assert all(env.truncations.values()) and not any(env.terminations.values())
+
+
+@pytest.mark.parametrize("action", [2, -1, 0.5, "1", None])
+def test_bad_actions_name_the_value_and_the_allowed_ones(action: object) -> None:
+    for env in (toy_game.raw_env(), toy_game.env()):
+        env.reset(seed=0)
+        with pytest.raises(
+            ValueError, match=r"out of range; allowed actions: 0 \(zero\), 1 \(one\)"
+        ):
+            env.step(action)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [({"max_cycles": 0}, "max_cycles=0"), ({"render_mode": "ansi"}, "render_mode='ansi'")],
+)
+def test_bad_constructor_arguments(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        toy_game.raw_env(**kwargs)
+
+
+def test_learner_env_passes_check_env_and_reads_cycle_rewards() -> None:
+    env = learner_env(SPEC, target=5)
+    check_env(env)
+    env = learner_env(SPEC, policies={"right": CoinPolicy(p=0.0)}, target=3)
+    env.reset(seed=0)
+    _, reward, *_ = env.step(1)
+    assert reward == 1.0  # the opponent always plays 0, so every 1 scores
+
+
+def test_learner_env_replays_under_a_seed_and_policies_draw_from_it() -> None:
+    def trace(seed: int) -> list[float]:
+        env = learner_env(SPEC, target=10**6)
+        env.reset(seed=seed)
+        return [env.step(1)[1] for _ in range(40)]
+
+    assert trace(3) == trace(3)
+    assert trace(3) != trace(4)
+
+
+def test_learner_env_rejects_unknown_agents_and_policies() -> None:
+    with pytest.raises(ValueError, match="agent 'nobody' is not in this env"):
+        learner_env(SPEC, agent="nobody")
+    with pytest.raises(ValueError, match="not another agent"):
+        learner_env(SPEC, policies={"left": CoinPolicy()})
+
+
+def test_learner_env_can_play_the_other_side() -> None:
+    env = learner_env(SPEC, agent="right", policies={"left": CoinPolicy(p=1.0)}, target=10**6)
+    env.reset(seed=0)
+    assert env.step(0)[1] == -1.0  # left always plays 1; right playing 0 loses a point
+
+
+def test_vector_env_autoresets_in_the_same_step() -> None:
+    vec = learner_vector_env(SPEC, num_envs=3, policies={"right": CoinPolicy(p=0.0)}, target=2)
+    obs, _ = vec.reset(seed=10)
+    assert obs.shape == (3, 2)
+    finished = np.zeros(3, dtype=bool)
+    for _ in range(3):
+        obs, rewards, terminations, truncations, infos = vec.step(np.ones(3, dtype=np.int64))
+        assert (rewards == 1.0).all()
+        if infos:
+            done = infos["_episode"]
+            finished |= done
+            assert (infos["final_obs"][done][:, 0] >= 2).all()  # the last obs shows the target
+            assert (obs[done][:, 1] == 0).all()  # the returned obs starts a new episode
+            assert (infos["episode_return"][done] == infos["episode_length"][done]).all()
+            assert (terminations == done).all() and not truncations.any()
+    assert finished.all()
+
+
+def test_vector_env_seeds_each_env_differently_and_reproducibly() -> None:
+    def run(seed: int) -> np.ndarray:
+        vec = learner_vector_env(SPEC, num_envs=4, target=10**6)
+        vec.reset(seed=seed)
+        return np.stack([vec.step(np.ones(4, dtype=np.int64))[1] for _ in range(30)])
+
+    first = run(5)
+    np.testing.assert_array_equal(first, run(5))
+    assert not all(np.array_equal(first[:, 0], first[:, i]) for i in range(1, 4))
+
+
+def test_vector_env_rejects_bad_sizes() -> None:
+    with pytest.raises(ValueError, match="num_envs=0"):
+        learner_vector_env(SPEC, num_envs=0)
+
+
+def test_rgb_array_render_returns_the_game_frame() -> None:
+    env = toy_game.raw_env(render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (4, 4, 3) and frame.dtype == np.uint8

@@ -1,0 +1,57 @@
+"""PettingZoo's own test utilities on every registered game and configuration.
+
+Registering a game (and listing its configurations in its GameSpec) is enough to have it tested.
+"""
+
+from __future__ import annotations
+
+import functools
+import types
+from typing import Any
+
+import pytest
+from gymnasium.utils.env_checker import check_env
+from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, render_test, seed_test
+
+from practice_bench.games import GAMES, learner_env
+
+CASES = [
+    pytest.param(spec, dict(config), id=f"{spec.env_id}-" + "-".join(map(str, config.values())))
+    for spec in GAMES.values()
+    for config in spec.configurations
+]
+
+
+@pytest.mark.parametrize(("spec", "config"), CASES)
+def test_api(spec: Any, config: dict) -> None:
+    api_test(spec.load().env(**config), num_cycles=300)
+
+
+@pytest.mark.parametrize(("spec", "config"), CASES)
+def test_parallel_api(spec: Any, config: dict) -> None:
+    parallel_api_test(spec.load().parallel_env(**config), num_cycles=300)
+
+
+@pytest.mark.parametrize(("spec", "config"), CASES)
+def test_seed(spec: Any, config: dict) -> None:
+    seed_test(functools.partial(spec.load().env, **config), num_cycles=300)
+
+
+@pytest.mark.parametrize(("spec", "config"), CASES)
+def test_max_cycles(spec: Any, config: dict) -> None:
+    module = spec.load()
+    configured = types.SimpleNamespace(
+        env=functools.partial(module.env, **config),
+        parallel_env=functools.partial(module.parallel_env, **config),
+    )
+    max_cycles_test(configured)
+
+
+@pytest.mark.parametrize(("spec", "config"), CASES)
+def test_render(spec: Any, config: dict) -> None:
+    render_test(functools.partial(spec.load().env, **config))
+
+
+@pytest.mark.parametrize(("spec", "config"), CASES)
+def test_learner_env_passes_gymnasium_check_env(spec: Any, config: dict) -> None:
+    check_env(learner_env(spec, **config), skip_render_check=True)

@@ -1,0 +1,80 @@
+"""Packaging: games/ and agents/ install as practice_bench.games and practice_bench.agents."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MAPPING = {
+    "practice_bench": "practice_bench",
+    "games": "practice_bench.games",
+    "agents": "practice_bench.agents",
+}
+
+
+def declared_packages() -> set[str]:
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    return set(config["tool"]["setuptools"]["packages"])
+
+
+def source_packages() -> set[str]:
+    found = set()
+    for folder, package in MAPPING.items():
+        for init in (ROOT / folder).rglob("__init__.py"):
+            relative = init.parent.relative_to(ROOT / folder)
+            found.add(".".join([package, *relative.parts]))
+    return found
+
+
+def test_every_package_folder_is_declared() -> None:
+    missing = source_packages() - declared_packages()
+    assert not missing, (
+        f"add these to [tool.setuptools] packages in pyproject.toml: {sorted(missing)}"
+    )
+
+
+def test_editable_install_imports_the_mapped_packages() -> None:
+    import practice_bench.agents
+    import practice_bench.games
+
+    assert Path(practice_bench.games.__file__).parent == ROOT / "games"
+    assert Path(practice_bench.agents.__file__).parent == ROOT / "agents"
+
+
+def test_regular_install_imports_the_mapped_packages(tmp_path: Path) -> None:
+    target = tmp_path / "site"
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--no-build-isolation",
+            "--target",
+            str(target),
+            str(ROOT),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    code = (
+        "import practice_bench.games as g, practice_bench.agents as a, pathlib;"
+        "print(pathlib.Path(g.__file__).parent.parent, pathlib.Path(a.__file__).parent.name)"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code],
+        check=True,
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": str(target), "SDL_VIDEODRIVER": "dummy"},
+        cwd=tmp_path,
+    )
+    installed_root, agents_folder = result.stdout.split()
+    assert Path(installed_root) == target / "practice_bench"
+    assert agents_folder == "agents"
+    assert not (target / "games").exists(), "games/ must not install as a top-level package"
