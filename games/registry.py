@@ -45,7 +45,41 @@ class GameSpec:
 
 
 # Each game adds its GameSpec here; tests/games/test_registry.py checks every game folder is listed.
-_SPECS: list[GameSpec] = []
+_SPECS: list[GameSpec] = [
+    GameSpec(
+        name="pong",
+        version=0,
+        learner_agent="player",
+        summary="Atari-like Pong on pymunk: a match against a scripted CPU, or practice off a wall",
+        configurations=tuple(
+            {**sides, "obs_type": obs_type}
+            for sides in (
+                {"variant": "match", "opponent": "cpu"},
+                {"variant": "match", "opponent": "agent"},
+                {"variant": "practice"},
+            )
+            for obs_type in ("pixels", "features")
+        ),
+    ),
+    GameSpec(
+        name="corridor",
+        version=0,
+        learner_agent="cleaner",
+        summary="the paper's 8-cell trash corridor: carry trash from X=0 to the bin at X=7",
+        configurations=({"variant": "match"}, {"variant": "practice"}),
+    ),
+    GameSpec(
+        name="pacman",
+        version=0,
+        learner_agent="pacman",
+        summary="Berkeley-rules PacMan: pacman vs ghost agents; practice maze without ghosts",
+        configurations=tuple(
+            {"variant": variant, "obs_type": obs_type}
+            for variant in ("match", "practice")
+            for obs_type in ("pixels", "features")
+        ),
+    ),
+]
 
 GAMES: dict[str, GameSpec] = {spec.name: spec for spec in _SPECS}
 

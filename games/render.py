@@ -18,6 +18,21 @@ def import_pygame() -> Any:
     return pygame
 
 
+_fonts: dict[int, Any] = {}
+
+
+def font(size: int) -> Any:
+    """pygame's default font at ``size``, cached; rebuilt after anyone called ``pygame.quit()``
+    (other envs do, in their ``close``), which invalidates every Font object made before."""
+    pygame = import_pygame()
+    if not pygame.font.get_init():
+        pygame.font.init()
+        _fonts.clear()
+    if size not in _fonts:
+        _fonts[size] = pygame.font.Font(None, size)
+    return _fonts[size]
+
+
 def surface_to_rgb(surface: Any) -> np.ndarray:
     """A pygame Surface as an H x W x 3 uint8 array (pygame stores columns first)."""
     pygame = import_pygame()

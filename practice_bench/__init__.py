@@ -9,4 +9,13 @@ try:
 except metadata.PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0+unknown"
 
-__all__ = ["__version__"]
+__all__ = ["__version__", "load_results"]
+
+
+def __getattr__(name: str) -> object:
+    # load_results is imported on first use: pandas should not load with every env import.
+    if name == "load_results":
+        from practice_bench.results import load_results
+
+        return load_results
+    raise AttributeError(f"module 'practice_bench' has no attribute {name!r}")

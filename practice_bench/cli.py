@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -16,7 +17,8 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-console = Console()
+# Piped output (make bench, CI logs) gets a wide table instead of rich's default 80 columns.
+console = Console(width=None if sys.stdout.isatty() else 160)
 
 
 def fail(message: str) -> typer.Exit:
@@ -27,7 +29,7 @@ def fail(message: str) -> typer.Exit:
 
 @app.command("list")
 def list_command() -> None:
-    """Show the registered games (and, once they exist, methods and suites)."""
+    """Show the registered games and practice methods (and, once they exist, suites)."""
     from practice_bench.games import GAMES
 
     table = Table(title="games")
@@ -36,6 +38,73 @@ def list_command() -> None:
     for spec in GAMES.values():
         table.add_row(spec.name, spec.env_id, spec.pettingzoo_id, spec.learner_agent, spec.summary)
     console.print(table)
+    from practice_bench.agents.methods import METHODS
+
+    methods = Table(title="practice methods")
+    for column in ("name", "practises", "summary"):
+        methods.add_column(column)
+    for name, method in METHODS.items():
+        summary = (method.__doc__ or "").strip().splitlines()[0]
+        methods.add_row(name, "yes" if method.practises else "no", summary)
+    console.print(methods)
+
+
+@app.command("run")
+def run_command(
+    games: Annotated[str, typer.Option(help="Comma-separated games, e.g. corridor.")],
+    methods: Annotated[
+        str, typer.Option(help="Comma-separated practice methods, e.g. meta_gradient,match_only.")
+    ],
+    out: Annotated[Path, typer.Option(help="Results directory (one folder per run).")],
+    seeds: Annotated[str, typer.Option(help='Seeds: "0-4", "0,3,5" or "7".')] = "0",
+    matches: Annotated[
+        int | None, typer.Option(min=1, help="Matches per run (default: the game's schedule).")
+    ] = None,
+    method_option: Annotated[
+        list[str] | None,
+        typer.Option(help="METHOD.NAME=VALUE, e.g. meta_gradient.match_samples=previous."),
+    ] = None,
+    learner_option: Annotated[
+        list[str] | None,
+        typer.Option(help="NAME=VALUE of the learner's settings, e.g. entropy_coefficient=0.01."),
+    ] = None,
+) -> None:
+    """Run games x methods x seeds on each game's schedule; write each run's config and metrics."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    from practice_bench.runner import (
+        execute,
+        expand_runs,
+        is_done,
+        parse_learner_options,
+        parse_method_options,
+        parse_names,
+        parse_seeds,
+    )
+
+    try:
+        method_names = parse_names(methods, "methods")
+        configs = expand_runs(
+            parse_names(games, "games"),
+            method_names,
+            parse_seeds(seeds),
+            matches,
+            parse_method_options(method_option or [], method_names),
+            parse_learner_options(learner_option or []),
+        )
+        todo = [config for config in configs if not is_done(config, out)]
+    except ValueError as error:
+        raise fail(str(error)) from None
+    total = sum(config.schedule.matches for config in todo)
+    columns = (*Progress.get_default_columns()[:1], BarColumn(), MofNCompleteColumn())
+    with Progress(*columns, TimeRemainingColumn(), console=console) as progress:
+        task = progress.add_task("matches", total=total)
+        for config in todo:
+            game = config.schedule.match_env.game
+            progress.update(task, description=f"{game} {config.method} seed {config.seed}")
+            execute(config, out, lambda _: progress.advance(task))
+    skipped = len(configs) - len(todo)
+    console.print(f"{len(todo)} runs written, {skipped} already complete, under {out}")
 
 
 @app.command()

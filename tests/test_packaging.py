@@ -78,3 +78,8 @@ def test_regular_install_imports_the_mapped_packages(tmp_path: Path) -> None:
     assert Path(installed_root) == target / "practice_bench"
     assert agents_folder == "agents"
     assert not (target / "games").exists(), "games/ must not install as a top-level package"
+    shipped = sorted(path.name for path in (ROOT / "games/pacman/layouts").glob("*.txt"))
+    installed = target / "practice_bench/games/pacman/layouts"
+    assert shipped and sorted(path.name for path in installed.glob("*.txt")) == shipped, (
+        "PacMan's layout files must install with the package"
+    )

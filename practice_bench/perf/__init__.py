@@ -12,7 +12,11 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 # One module per area; each registers its benchmarks with @benchmark when imported.
-BENCHMARK_MODULES: tuple[str, ...] = ()
+BENCHMARK_MODULES: tuple[str, ...] = (
+    "practice_bench.perf.pong",
+    "practice_bench.perf.pacman",
+    "practice_bench.perf.corridor",
+)
 
 
 @dataclass(frozen=True)

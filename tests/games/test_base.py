@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import functools
+import types
+
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -17,7 +20,12 @@ def test_toy_game_passes_pettingzoo_tests() -> None:
     api_test(toy_game.env(), num_cycles=200)
     parallel_api_test(toy_game.parallel_env(), num_cycles=200)
     seed_test(toy_game.env, num_cycles=100)
-    max_cycles_test(toy_game)
+    # A game that cannot end within max_cycles_test's four cycles, as that test requires.
+    endless = types.SimpleNamespace(
+        env=functools.partial(toy_game.env, target=10**6),
+        parallel_env=functools.partial(toy_game.parallel_env, target=10**6),
+    )
+    max_cycles_test(endless)
 
 
 def test_rewards_arrive_after_the_cycle_and_accumulate_per_agent() -> None:

@@ -1,0 +1,355 @@
+"""REINFORCE with a value baseline: the paper's corridor learner, practising through a method.
+
+Read top to bottom: the settings; the networks; acting; ``play`` (what happens in a match or a
+practice period); the match update; the practice update, and the object it hands the method so
+that the method can differentiate the match loss through it (agents/meta_gradient.py).
+
+Every network sees the observation with the practice/match flag appended (agents/networks.py):
+policy π_θ(a | s, flag), the match value V(s, flag) trained on extrinsic returns, and a practice
+value V^in(s, flag) trained on practice returns, the baseline of practice updates. Practice returns
+change whenever the practice reward does, and are on another scale than match returns; a separate
+network keeps them from disturbing the match baseline.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from torch.func import functional_call
+
+from practice_bench.schedule import Budget
+
+from . import meta_gradient as mg
+from .methods.base import PracticeMethod
+from .networks import FlaggedMLP, NumpyMLP
+from .rollout import Rollout, play_episodes
+
+
+@dataclass(frozen=True)
+class ReinforceConfig:
+    """The learner's settings; defaults are the paper's corridor agent where the paper says."""
+
+    learning_rate: float = 0.01  # Adam's step size in matches (Appendix: "learning rate 0.01")
+    discount: float = 0.99  # γ (the paper does not give it)
+    hidden_sizes: tuple[int, ...] = (64, 64)  # every network (Appendix)
+    # Not in the paper; tuned for match_only on seeds 100-109 (0.01 let 2 of 10 runs collapse).
+    entropy_coefficient: float = 0.02
+    # Observations rescaled to [-1, 1] from the observation space's bounds (X in 0..7 otherwise).
+    scale_observations: bool = True
+    # α^p, the practice step size; tuned for meta_gradient on seeds 100-119 (README, "Tuning").
+    practice_learning_rate: float = 0.003
+    # "adam": Adam with moments of its own; "shared_adam": the match updates' moments; "sgd".
+    practice_optimizer: str = "adam"
+    practice_updates: str = "per_period"  # one update per practice period, or "per_episode"
+    # The baseline of practice returns: a network of its own, the match value net, or none.
+    practice_baseline: str = "practice_value"
+    adam_betas: tuple[float, float] = (0.9, 0.999)
+    adam_eps: float = 1e-8
+
+    def __post_init__(self) -> None:
+        for name in ("learning_rate", "practice_learning_rate", "adam_eps"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or value <= 0:
+                raise ValueError(f"{name}={value!r} is not allowed; it must be a number > 0")
+        if not 0 <= self.discount <= 1:
+            raise ValueError(f"discount={self.discount!r} is not allowed; it must be in [0, 1]")
+        choices = {
+            "practice_optimizer": ("adam", "shared_adam", "sgd"),
+            "practice_updates": ("per_period", "per_episode"),
+            "practice_baseline": ("practice_value", "match_value", "none"),
+        }
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name}={getattr(self, name)!r} is not allowed; choose {allowed}")
+        if not self.hidden_sizes or any(int(h) < 1 for h in self.hidden_sizes):
+            raise ValueError(f"hidden_sizes={self.hidden_sizes!r} must be positive widths")
+        object.__setattr__(self, "hidden_sizes", tuple(int(h) for h in self.hidden_sizes))
+        object.__setattr__(self, "adam_betas", tuple(float(b) for b in self.adam_betas))
+
+
+class Reinforce:
+    """The learner: acts, plays matches and practice periods, and owns every policy update.
+
+    Args:
+        obs_size: observation length (without the flag).
+        n_actions: number of discrete actions.
+        config: settings.
+        obs_bounds: (low, high) arrays of the observation space, used with scale_observations.
+    """
+
+    def __init__(
+        self,
+        obs_size: int,
+        n_actions: int,
+        config: ReinforceConfig,
+        obs_bounds: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> None:
+        self.obs_bounds = obs_bounds if config.scale_observations else None
+        self.config = config
+        self.discount = config.discount
+        self.obs_size = obs_size
+        self.policy = self.new_network(n_actions)
+        self.value = self.new_network(1)
+        self.practice_value = self.new_network(1)
+        self._acting_policy: NumpyMLP | None = None
+        # True: policy updates are computed (and handed to methods) but not applied; the value
+        # networks still learn (the reward-map procedure pauses the policy, as the paper does).
+        self.paused = False
+        # Adam's moments per network (Adam is elementwise, so this equals one joint optimiser).
+        self._adam = {
+            name: mg.AdamState.zeros_like(dict(net.named_parameters()))
+            for name, net in (
+                ("policy", self.policy),
+                ("value", self.value),
+                ("practice_value", self.practice_value),
+            )
+        }
+        self._adam["practice_policy"] = self._adam["policy"]
+
+    def new_network(self, out_size: int, squash: str | None = None) -> FlaggedMLP:
+        """A network of this learner's architecture (for methods' rewards and predictors too)."""
+        low, high = self.obs_bounds or (None, None)
+        return FlaggedMLP(self.obs_size, out_size, self.config.hidden_sizes, squash, low, high)
+
+    # -- acting ----------------------------------------------------------------------------------
+
+    def act(self, obs: np.ndarray, practice: bool, rng: np.random.Generator) -> tuple[int, float]:
+        """Sample a ~ π(·|obs, flag); return it with its log-probability.
+
+        The policy is evaluated in numpy on a copy of its weights, refreshed after each update:
+        one small forward per env step costs far less there than through torch's dispatcher.
+        """
+        if self._acting_policy is None:
+            self._acting_policy = NumpyMLP(self.policy)
+        logits = self._acting_policy(obs, practice)
+        logits = logits - logits.max()
+        log_probs = logits - np.log(np.exp(logits).sum())
+        cumulative = np.cumsum(np.exp(log_probs))
+        drawn = int(np.searchsorted(cumulative, rng.random() * cumulative[-1], side="right"))
+        action = min(drawn, len(log_probs) - 1)
+        return action, float(log_probs[action])
+
+    def log_prob(
+        self, params: mg.Params, obs: torch.Tensor, actions: torch.Tensor, practice: bool
+    ) -> torch.Tensor:
+        """log π_params(a_t | s_t, flag) for a batch, with the policy's parameters replaced."""
+        logits = functional_call(self.policy, dict(params), (obs, practice))
+        return torch.log_softmax(logits, dim=1).gather(1, actions[:, None]).squeeze(1)
+
+    # -- a match or a practice period ------------------------------------------------------------
+
+    def play(
+        self,
+        env: Any,
+        budget: Budget,
+        practice: bool,
+        method: PracticeMethod,
+        rng: np.random.Generator,
+        seed: int | None = None,
+    ) -> Played:
+        """Play ``budget`` in ``env`` and learn from it.
+
+        In a match (``practice=False``) the policy is updated after every episode, on the env's
+        reward, after the method has seen the episode. In practice the method rewards the steps,
+        the learner updates on those rewards (once per period, or per episode), and the method
+        learns from the update.
+        """
+        played = Played([], [])
+
+        def act(obs: np.ndarray, practice: bool) -> tuple[int, float]:
+            return self.act(obs, practice, rng)
+
+        if not practice:
+            for episode in play_episodes(env, act, budget, False, seed):
+                method.learn_from_match(episode)
+                self.match_update(episode)
+                played.episodes.append(episode)
+            return played
+        per_episode = self.config.practice_updates == "per_episode"
+        for episode in play_episodes(env, act, budget, True, seed):
+            played.episodes.append(episode)
+            if per_episode:
+                played.practice_rewards.append(self._practise_on(episode, method))
+        if not per_episode and played.episodes:
+            period = Rollout.concatenate(played.episodes)
+            played.practice_rewards.append(self._practise_on(period, method))
+        return played
+
+    def _practise_on(self, rollout: Rollout, method: PracticeMethod) -> torch.Tensor:
+        rewards = method.practice_reward(rollout)
+        if rewards.shape != (rollout.steps,):
+            raise ValueError(
+                f"{type(method).__name__}.practice_reward returned shape {list(rewards.shape)}; "
+                f"expected [{rollout.steps}]"
+            )
+        if not torch.isfinite(rewards).all():
+            raise FloatingPointError(f"{method.name}: practice rewards are not finite")
+        update = self.practice_update(rollout, rewards)
+        method.learn_from_practice(rollout, update)
+        return rewards.detach()
+
+    # -- the match update ------------------------------------------------------------------------
+
+    def _returns(
+        self, rollout: Rollout, rewards: torch.Tensor, value: FlaggedMLP
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Returns and bootstrap values; an episode cut short bootstraps from ``value``."""
+        discount_t = self.discount * (~rollout.terminals).float()
+        continues_t = (~rollout.episode_ends).float()
+        with torch.no_grad():
+            bootstrap_t = value(rollout.next_obs, rollout.practice).squeeze(1)
+        returns = mg.discounted_returns(rewards.detach(), discount_t, continues_t, bootstrap_t)
+        return returns, bootstrap_t
+
+    def match_update(self, rollout: Rollout) -> None:
+        """One REINFORCE step with the value baseline on a match episode, and a value step."""
+        returns, _ = self._returns(rollout, rollout.rewards, self.value)
+        values = self.value(rollout.obs, False).squeeze(1)
+        log_pi = self.log_prob(
+            dict(self.policy.named_parameters()), rollout.obs, rollout.actions, False
+        )
+        loss = mg.policy_gradient_loss(log_pi, returns - values.detach())
+        if self.config.entropy_coefficient:
+            logits = self.policy(rollout.obs, False)
+            entropy = -(torch.softmax(logits, 1) * torch.log_softmax(logits, 1)).sum(1).mean()
+            loss = loss - self.config.entropy_coefficient * entropy
+        self._step("policy", loss)
+        self._step("value", 0.5 * ((returns - values) ** 2).mean())
+
+    def _step(
+        self,
+        network: str,
+        loss: torch.Tensor,
+        learning_rate: float | None = None,
+        adam_key: str | None = None,
+        sgd: bool = False,
+    ) -> tuple[dict, dict, dict]:
+        """A step of one network on ``loss``, applied unless it is the paused policy: Adam with
+        the moments stored under ``adam_key`` (default: the network's own), or plain SGD.
+
+        Returns θ before (detached copies), θ after and the step's Jacobian diagonal ∂θ_new/∂g.
+        """
+        if not torch.isfinite(loss):
+            raise FloatingPointError(f"the {network} loss is not finite ({loss.item()})")
+        params = dict(getattr(self, network).named_parameters())
+        before = {name: p.detach().clone() for name, p in params.items()}
+        grads = dict(zip(params, torch.autograd.grad(loss, list(params.values())), strict=True))
+        learning_rate = learning_rate or self.config.learning_rate
+        key = None if sgd else adam_key or network
+        if key is None:
+            after, jacobian = mg.sgd_update(before, grads, learning_rate)
+        else:
+            after, state, jacobian = mg.adam_update(
+                before,
+                grads,
+                self._adam[key],
+                learning_rate,
+                self.config.adam_betas,
+                self.config.adam_eps,
+            )
+        if not (self.paused and network == "policy"):
+            with torch.no_grad():
+                for name, param in params.items():
+                    param.copy_(after[name])
+            if key is not None:
+                self._adam[key] = state
+            self._acting_policy = None
+        return before, after, jacobian
+
+    # -- the practice update ---------------------------------------------------------------------
+
+    def practice_update(self, rollout: Rollout, rewards: torch.Tensor) -> ReinforcePracticeUpdate:
+        """θ' -> θ'' on practice rewards; returns what a method needs to differentiate through it.
+
+        The advantage is G^in_t - V^in(s_t) (or the configured baseline); the step is Adam's with
+        step size α^p and moments of its own (or as ``practice_optimizer`` says).
+        """
+        config = self.config
+        baseline_net = {
+            "practice_value": self.practice_value,
+            "match_value": self.value,
+            "none": None,
+        }[config.practice_baseline]
+        returns, bootstrap = self._returns(rollout, rewards, baseline_net or self.practice_value)
+        if baseline_net is None:
+            baseline = torch.zeros_like(returns)
+        else:
+            baseline = baseline_net(rollout.obs, True).squeeze(1)
+        log_pi = self.log_prob(
+            dict(self.policy.named_parameters()), rollout.obs, rollout.actions, True
+        )
+        loss = mg.policy_gradient_loss(log_pi, returns - baseline.detach())
+        # Practice steps keep Adam moments of their own unless told to share the match updates'.
+        adam_key = "policy" if config.practice_optimizer == "shared_adam" else "practice_policy"
+        before, after, jacobian = self._step(
+            "policy",
+            loss,
+            config.practice_learning_rate,
+            adam_key,
+            sgd=config.practice_optimizer == "sgd",
+        )
+        if baseline_net is not None:
+            value_name = "practice_value" if baseline_net is self.practice_value else "value"
+            self._step(value_name, 0.5 * ((returns - baseline) ** 2).mean())
+        samples = mg.PracticeSamples(
+            obs=rollout.obs,
+            actions=rollout.actions,
+            r_t=rewards,
+            discount_t=self.discount * (~rollout.terminals).float(),
+            continues_t=(~rollout.episode_ends).float(),
+            bootstrap_t=bootstrap,
+            baseline_t=baseline.detach(),
+        )
+        return ReinforcePracticeUpdate(self, before, after, jacobian, samples)
+
+
+@dataclass(frozen=True)
+class Played:
+    """What ``play`` did: the episodes, and the practice rewards of each practice update."""
+
+    episodes: list[Rollout]
+    practice_rewards: list[torch.Tensor]  # [T] per practice update, detached
+
+    @property
+    def steps(self) -> int:
+        return sum(episode.steps for episode in self.episodes)
+
+
+@dataclass(frozen=True)
+class ReinforcePracticeUpdate:
+    """One practice update θ' -> θ'', kept so that a method can differentiate through it."""
+
+    learner: Reinforce
+    params_before: dict[str, torch.Tensor]  # θ'
+    params_after: dict[str, torch.Tensor]  # θ''
+    step_jacobian: dict[str, torch.Tensor]  # ∂θ''/∂g, diagonal, per parameter
+    samples: mg.PracticeSamples
+
+    def meta_gradient(
+        self, match: Rollout, wrt: Sequence[torch.Tensor]
+    ) -> tuple[torch.Tensor, ...]:
+        """∇_wrt L^ex(θ'') on ``match``: G^ex minus the current match value as the advantage."""
+        if match.practice:
+            raise ValueError("meta_gradient needs a match rollout, got a practice rollout")
+        if not self.samples.r_t.requires_grad:
+            raise ValueError("the practice rewards of this update do not depend on any parameters")
+        learner = self.learner
+        returns, _ = learner._returns(match, match.rewards, learner.value)
+        with torch.no_grad():
+            baseline = learner.value(match.obs, False).squeeze(1)
+        samples = mg.MatchSamples(
+            match.obs, match.actions, match.behaviour_log_probs, returns - baseline
+        )
+        return mg.meta_gradient(
+            learner.log_prob,
+            self.params_before,
+            self.params_after,
+            self.step_jacobian,
+            self.samples,
+            samples,
+            wrt,
+        )

@@ -1,0 +1,108 @@
+"""Corridor (v0): the paper's grid world, where an agent learns to carry trash to a bin, repeatedly.
+
+From "How Should an Agent Practice?" (Rajendran et al., AAAI 2020), "Illustration on grid-world"
+and Appendix "Grid-world experiments". A corridor of 8 cells: trash at X=0, a bin at X=7. The agent
+starts every episode at X=0 holding trash and moves left or right. Carrying the trash into the bin
+earns +1 in a match; the trash is gone the step after; back at X=0 without trash, the agent picks
+up new trash the step after. A good agent shuttles: 7 steps right, 7 steps left, again.
+
+============================  ===========================================================
+Agents                        ``["cleaner"]`` (one agent; ``default_policies`` is empty)
+Actions                       ``Discrete(2)``: 0 left, 1 right (moves are clipped at the ends)
+Observation                   ``Box([0, 0], [7, 1], (2,), float32)``: ``[X, has_trash]``
+Reward                        +1 on the step that carries trash into X=7, in a match only;
+                              always 0 with ``variant="practice"``
+Episode length                drawn uniformly from ``min_length .. max_length`` (45 .. 50)
+                              at every reset, from the env's seeded generator
+Import                        ``from practice_bench.games import corridor_v0``
+============================  ===========================================================
+
+The practice/match flag is *not* in the observation: a learner appends it (the paper's agent sees
+"its X position, a flag denoting if it has trash or not and a flag denoting if it is in practice or
+match"; the last flag is the learner's knowledge, not the world's).
+
+Rules and timing (one step = one action; exactly as the paper describes them):
+
+* Pending events first: an agent that is at X=7 with trash (it arrived on the previous step)
+  drops it now; an agent at X=0 without trash picks trash up now. Then it moves.
+* The reward is +1 when the move ends at X=7 and the agent holds trash: the state (7, trash) is
+  observed for exactly one step, right after the delivery, and (0, no trash) likewise right after
+  returning to the pile. Trash cannot be delivered twice: it is dropped before the next move.
+* Rewards are given when the step's cycle completes, so ``last()`` returns the reward of the
+  agent's previous action, as in every practice-bench game.
+
+Termination vs truncation: the episode *terminates* after its drawn length L (there is no other
+end; L is part of the task and is not observed, so a learner should not bootstrap past it). It is
+*truncated* only when ``max_cycles`` is smaller than L. After the end the agent takes one dead
+step (``step(None)``) and is removed, as PettingZoo's AEC API requires.
+
+Infos: ``{"x", "has_trash", "deliveries", "episode_length"}``; ``deliveries`` counts in practice
+too (it is how far a practising agent got, with no reward attached).
+
+Arguments:
+    variant: "match" (reward +1 per delivery) or "practice" (the same dynamics, reward 0).
+    min_length, max_length: the range of the uniform episode length, inclusive (45 and 50).
+    max_cycles: truncate after this many steps; default ``max_length`` (never truncates).
+    render_mode: None, "rgb_array" (a 48 x 256 frame: the cells, the pile, the bin, the agent in
+        blue with its trash; a grey bar shows the episode's time used; practice floors are green)
+        or "human" (a pygame window).
+
+Version history:
+    v0: first version.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from .base import CycleAECEnv, check_choice, check_int, env_metadata, module_constructors
+from .corridor.game import AGENT, CorridorGame
+from .corridor.rules import ACTION_MEANINGS, BIN_X
+
+VARIANTS = ("match", "practice")
+__all__ = ["VARIANTS", "default_policies", "env", "parallel_env", "raw_env"]
+
+
+class raw_env(CycleAECEnv):
+    """The corridor as an AEC env; see the module docstring for the rules and arguments."""
+
+    metadata = env_metadata("corridor_v0", render_fps=10)
+    action_meanings = ACTION_MEANINGS
+
+    def __init__(
+        self,
+        variant: str = "match",
+        min_length: int = 45,
+        max_length: int = 50,
+        max_cycles: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        check_choice("variant", variant, VARIANTS)
+        self.min_length = check_int("min_length", min_length, 1)
+        self.max_length = check_int("max_length", max_length, self.min_length)
+        super().__init__(
+            max_cycles=self.max_length if max_cycles is None else max_cycles,
+            render_mode=render_mode,
+        )
+        self.variant = variant
+        self.possible_agents = [AGENT]
+        box = spaces.Box(
+            low=np.zeros(2, dtype=np.float32),
+            high=np.array([BIN_X, 1], dtype=np.float32),
+            dtype=np.float32,
+        )
+        self.observation_spaces = {AGENT: box}
+        self.action_spaces = {AGENT: spaces.Discrete(len(ACTION_MEANINGS))}
+
+    def _new_game(self, rng: np.random.Generator) -> CorridorGame:
+        length = int(rng.integers(self.min_length, self.max_length + 1))
+        return CorridorGame(self.variant, length)
+
+
+env, parallel_env = module_constructors(raw_env)
+
+
+def default_policies(aec: raw_env) -> dict:
+    """No scripted agents: the cleaner is the only agent."""
+    return {}

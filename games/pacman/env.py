@@ -1,0 +1,103 @@
+"""The PettingZoo AEC env of PacMan: arguments, agents and spaces around :class:`.game.PacmanGame`.
+
+The manual (agents, spaces, reward timing, arguments) is the docstring of
+:mod:`practice_bench.games.pacman_v0`.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+from gymnasium import spaces
+
+from ..base import OBS_TYPES, CycleAECEnv, check_choice, check_int, env_metadata
+from .game import PACMAN, PacmanGame, ghost_names
+from .layout import DIRECTION_NAMES, load_layout
+from .observation import PIXEL_SHAPE, FeatureDrawer, PixelDrawer, feature_shape
+from .rules import GHOST_ACTIONS, PACMAN_ACTIONS
+
+VARIANTS = ("match", "practice")
+DEFAULT_NUM_GHOSTS = 2
+DEFAULT_MAX_CYCLES = {"match": 200, "practice": 100}  # the paper's match limit and practice length
+PACMAN_MEANINGS = tuple(DIRECTION_NAMES[action] for action in PACMAN_ACTIONS)
+GHOST_MEANINGS = tuple(DIRECTION_NAMES[action] for action in GHOST_ACTIONS)
+
+
+class raw_env(CycleAECEnv):
+    """PacMan as an AEC env; see :mod:`practice_bench.games.pacman_v0` for the manual."""
+
+    metadata = env_metadata("pacman_v0", render_fps=10)
+    action_meanings = PACMAN_MEANINGS
+
+    def __init__(
+        self,
+        variant: str = "match",
+        layout: str | os.PathLike[str] = "medium",
+        num_ghosts: int | None = None,
+        obs_type: str = "pixels",
+        max_cycles: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        check_choice("variant", variant, VARIANTS)
+        check_choice("obs_type", obs_type, OBS_TYPES)
+        self.variant = variant
+        self.obs_type = obs_type
+        self.layout = load_layout(layout)
+        starts = len(self.layout.ghost_starts)
+        if variant == "practice":
+            if num_ghosts not in (None, 0):
+                raise ValueError(
+                    f"num_ghosts={num_ghosts!r} is not allowed with variant='practice': the "
+                    "practice maze has no ghosts; leave num_ghosts out (or pass 0)"
+                )
+            self.num_ghosts = 0
+        else:
+            wanted = DEFAULT_NUM_GHOSTS if num_ghosts is None else num_ghosts
+            self.num_ghosts = check_int("num_ghosts", wanted, 0)
+            if self.num_ghosts > starts:
+                raise ValueError(
+                    f"num_ghosts={self.num_ghosts} is not allowed: layout {self.layout.name!r} "
+                    f"has {starts} ghost start{'s' if starts != 1 else ''} ('G'), so at most "
+                    f"{starts} ghosts"
+                )
+        if max_cycles is None:
+            max_cycles = DEFAULT_MAX_CYCLES[variant]
+        super().__init__(max_cycles=max_cycles, render_mode=render_mode)
+        self.possible_agents = [PACMAN, *ghost_names(self.num_ghosts)]
+        if obs_type == "pixels":
+            observation_space: spaces.Box = spaces.Box(0, 255, PIXEL_SHAPE, dtype=np.uint8)
+            self._drawer: PixelDrawer | FeatureDrawer = PixelDrawer(self.layout)
+        else:
+            shape = feature_shape(self.layout)
+            observation_space = spaces.Box(0.0, 1.0, shape, dtype=np.float32)
+            self._drawer = FeatureDrawer(self.layout)
+        # One space object per agent, so that seeding one agent's space leaves the others alone.
+        self.observation_spaces = {
+            agent: observation_space if i == 0 else _copy_box(observation_space)
+            for i, agent in enumerate(self.possible_agents)
+        }
+        self.action_spaces = {
+            agent: spaces.Discrete(len(PACMAN_ACTIONS if agent == PACMAN else GHOST_ACTIONS))
+            for agent in self.possible_agents
+        }
+
+    def _new_game(self, rng: np.random.Generator) -> PacmanGame:
+        # The rules have no chance in them; seeds matter through the policies that drive agents.
+        return PacmanGame(self.layout, self.num_ghosts, self.variant == "practice", self._drawer)
+
+    def _action_error(self, agent: str, action: object) -> str:
+        meanings = PACMAN_MEANINGS if agent == PACMAN else GHOST_MEANINGS
+        allowed = ", ".join(f"{i} ({name})" for i, name in enumerate(meanings))
+        return f"action {action!r} for agent {agent!r} is out of range; allowed actions: {allowed}"
+
+    def __repr__(self) -> str:
+        return (
+            f"pacman_v0.raw_env(variant={self.variant!r}, layout={self.layout.name!r}, "
+            f"num_ghosts={self.num_ghosts}, obs_type={self.obs_type!r}, "
+            f"max_cycles={self.max_cycles}, render_mode={self.render_mode!r})"
+        )
+
+
+def _copy_box(box: spaces.Box) -> spaces.Box:
+    return spaces.Box(box.low, box.high, box.shape, dtype=box.dtype)  # type: ignore[arg-type]

@@ -1,0 +1,137 @@
+"""Scripted ghost policies: callables on the game state, as the Berkeley (CS188) ghosts.
+
+Both follow :class:`practice_bench.games.base.ScriptedPolicy`: ``reset(rng)`` at the start of every
+episode, then ``policy(state, "ghost_i") -> action``. They draw randomness only from the generator
+given to ``reset``, so a seeded episode replays exactly. They only ever choose legal directions
+(never stop, never reverse except at a dead end).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..base import check_choice
+from .state import PacmanState
+
+DISTANCES = ("maze", "manhattan")
+_UNIFORM_BATCH = 256  # uniforms drawn from the generator at a time; the stream is the same
+
+
+def ghost_index(agent: str) -> int:
+    """The index of a ghost agent: "ghost_1" -> 1."""
+    if not agent.startswith("ghost_") or not agent[6:].isdigit():
+        raise ValueError(f"agent {agent!r} is not a ghost; ghosts are named ghost_0, ghost_1, ...")
+    return int(agent[6:])
+
+
+def _check_probability(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value <= 1:
+        raise ValueError(f"{name}={value!r} is not allowed; it must be a probability in [0, 1]")
+    return float(value)
+
+
+class _SeededPolicy:
+    """Uniform draws in [0, 1) from the generator of the current episode."""
+
+    def __init__(self) -> None:
+        self._rng: np.random.Generator | None = None
+        self._uniforms: list[float] = []
+        self._next = 0
+        self._indices: dict[str, int] = {}
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+        self._uniforms = []
+        self._next = 0
+
+    def _uniform(self) -> float:
+        if self._next == len(self._uniforms):
+            if self._rng is None:
+                raise RuntimeError(
+                    f"{type(self).__name__}.reset(rng) must be called before the policy acts"
+                )
+            self._uniforms = self._rng.random(_UNIFORM_BATCH).tolist()
+            self._next = 0
+        value = self._uniforms[self._next]
+        self._next += 1
+        return value
+
+    def _index(self, agent: str) -> int:
+        index = self._indices.get(agent)
+        if index is None:
+            index = self._indices[agent] = ghost_index(agent)
+        return index
+
+
+class RandomGhost(_SeededPolicy):
+    """Uniform over the ghost's legal directions (Berkeley's RandomGhost)."""
+
+    def __call__(self, state: PacmanState, agent: str) -> int:
+        index = self._index(agent)
+        moves = state.layout.ghost_moves[state.ghosts[index]][state.ghost_directions[index]]
+        return moves[min(int(self._uniform() * len(moves)), len(moves) - 1)]
+
+    def __repr__(self) -> str:
+        return "RandomGhost()"
+
+
+class DirectionalGhost(_SeededPolicy):
+    """Towards pacman with probability ``prob_attack``; away from it while scared.
+
+    Among the legal directions, the *best* are those whose next cell is nearest pacman (farthest
+    while the ghost is scared). With probability ``prob_attack`` (``prob_scared_flee`` while
+    scared) the ghost takes a best direction, uniformly among ties; otherwise a legal direction
+    uniformly at random, best ones included (Berkeley's DirectionalGhost distribution).
+
+    Args:
+        prob_attack: probability of a best move while not scared, in [0, 1].
+        prob_scared_flee: probability of a best move while scared, in [0, 1].
+        distance: "maze" (default: fewest moves through the maze, precomputed per layout) or
+            "manhattan" (row plus column difference, through walls, as Berkeley's ghosts).
+    """
+
+    def __init__(
+        self, prob_attack: float = 0.8, prob_scared_flee: float = 0.8, distance: str = "maze"
+    ) -> None:
+        super().__init__()
+        self.prob_attack = _check_probability("prob_attack", prob_attack)
+        self.prob_scared_flee = _check_probability("prob_scared_flee", prob_scared_flee)
+        check_choice("distance", distance, DISTANCES)
+        self.distance = distance
+
+    def __call__(self, state: PacmanState, agent: str) -> int:
+        index = self._index(agent)
+        layout = state.layout
+        cell = state.ghosts[index]
+        moves = layout.ghost_moves[cell][state.ghost_directions[index]]
+        if len(moves) == 1:
+            return moves[0]
+        targets = layout.step[cell]
+        pacman = state.pacman
+        if self.distance == "maze":
+            to_pacman = layout.distance[pacman]
+            distances = [to_pacman[targets[move]] for move in moves]
+        else:
+            row, column = layout.row, layout.column
+            distances = [
+                abs(row[targets[move]] - row[pacman]) + abs(column[targets[move]] - column[pacman])
+                for move in moves
+            ]
+        if state.scared[index]:
+            best_distance = max(distances)
+            prob_best = self.prob_scared_flee
+        else:
+            best_distance = min(distances)
+            prob_best = self.prob_attack
+        draw = self._uniform()
+        if draw < prob_best:
+            best = [move for move, d in zip(moves, distances, strict=True) if d == best_distance]
+            return best[min(int(draw / prob_best * len(best)), len(best) - 1)]
+        spread = (draw - prob_best) / (1.0 - prob_best)
+        return moves[min(int(spread * len(moves)), len(moves) - 1)]
+
+    def __repr__(self) -> str:
+        return (
+            f"DirectionalGhost(prob_attack={self.prob_attack}, "
+            f"prob_scared_flee={self.prob_scared_flee}, distance={self.distance!r})"
+        )

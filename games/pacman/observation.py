@@ -1,0 +1,174 @@
+"""Observations drawn from the state with numpy (no pygame, no display): pixels and features.
+
+Pixels: a 42 x 75 (height x width) uint8 grayscale image, the paper's size. The maze is stretched
+over the image, so each cell is a box of about (42 / rows) x (75 / columns) pixels. In each box:
+
+==============  ======================================  =====================
+thing           shape in its cell box                   gray level
+==============  ======================================  =====================
+floor           (everything else)                       0
+wall            the whole box                           60
+pellet          the centre pixel (or 2 x 2 centre)      200
+power pellet    a disc of radius 0.42 cell              230
+pacman          a disc of radius 0.45 cell              255
+ghost i         a dome: round top, square bottom        176, 164, 152, ... (128..176)
+scared ghost i  the same dome                           112, 104, 96, ... (80..112)
+==============  ======================================  =====================
+
+Features: a float32 grid of shape (5 + G, rows, columns), G the layout's number of ghost starts
+(so that a match and its practice share one space): channel 0 walls, 1 pellets, 2 power pellets,
+3 pacman, 4 .. 3+G ghost i (1 at its cell, scared or not; 0 everywhere for a ghost not in play),
+4+G the scared ghosts (their scared moves left / 40 at their cells, the larger where two meet).
+Every value is in [0, 1].
+
+Both drawers keep a per-episode layer of the walls and the pellets not yet eaten, erased as
+``state.eaten`` grows, so a frame costs one copy and a few assignments.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from .layout import Layout
+from .rules import SCARED_MOVES
+from .state import PacmanState
+
+PIXEL_SHAPE = (42, 75)  # (height, width)
+FLOOR_GRAY, WALL_GRAY, PELLET_GRAY, POWER_GRAY, PACMAN_GRAY = 0, 60, 200, 230, 255
+
+
+def _levels(count: int, top: int, step: int, bottom: int) -> tuple[int, ...]:
+    if top - step * (count - 1) >= bottom:
+        return tuple(top - step * i for i in range(count))
+    return tuple(round(level) for level in np.linspace(top, bottom, count))
+
+
+def ghost_grays(count: int) -> tuple[int, ...]:
+    """Ghost i's gray level when not scared: one level per ghost start, 176 down to 128."""
+    return _levels(count, 176, 12, 128)
+
+
+def scared_grays(count: int) -> tuple[int, ...]:
+    """Ghost i's gray level while scared, between the walls' and the unscared ghosts'."""
+    return _levels(count, 112, 8, 80)
+
+
+def feature_shape(layout: Layout) -> tuple[int, int, int]:
+    return (5 + len(layout.ghost_starts), layout.height, layout.width)
+
+
+class _Shapes:
+    """Flat pixel indices of each shape in each cell's box of the 42 x 75 image."""
+
+    def __init__(self, layout: Layout) -> None:
+        height, width = PIXEL_SHAPE
+        row_edges = np.round(np.linspace(0, height, layout.height + 1)).astype(int)
+        column_edges = np.round(np.linspace(0, width, layout.width + 1)).astype(int)
+        self.wall: list[np.ndarray] = []
+        self.pellet: list[np.ndarray] = []
+        self.power_pellet: list[np.ndarray] = []
+        self.pacman: list[np.ndarray] = []
+        self.ghost: list[np.ndarray] = []
+        for cell in range(layout.cells):
+            row, column = layout.position(cell)
+            top, bottom = row_edges[row], row_edges[row + 1]
+            left, right = column_edges[column], column_edges[column + 1]
+            ys, xs = np.mgrid[top:bottom, left:right]
+            # Pixel centres in the box's own coordinates, 0..1 across, centred on 0.
+            u = (ys + 0.5 - top) / (bottom - top) - 0.5
+            v = (xs + 0.5 - left) / (right - left) - 0.5
+            flat = (ys * width + xs).ravel()
+            radius = np.hypot(u, v).ravel()
+            self.wall.append(flat)
+            self.pellet.append(flat[((np.abs(u) <= 0.17) & (np.abs(v) <= 0.17)).ravel()])
+            self.power_pellet.append(flat[radius <= 0.42])
+            self.pacman.append(flat[radius <= 0.45])
+            self.ghost.append(flat[(radius <= 0.45) | (u >= 0).ravel()])
+
+
+@functools.lru_cache(maxsize=32)
+def _pixel_tables(layout: Layout) -> tuple[_Shapes, np.ndarray]:
+    """The shapes, and the first frame of an episode without its agents (walls and pellets)."""
+    shapes = _Shapes(layout)
+    start = np.full(PIXEL_SHAPE[0] * PIXEL_SHAPE[1], FLOOR_GRAY, dtype=np.uint8)
+    for wall in np.flatnonzero(layout.walls).tolist():
+        start[shapes.wall[wall]] = WALL_GRAY
+    for cell in layout.pellets:
+        start[shapes.pellet[cell]] = PELLET_GRAY
+    for cell in layout.power_pellets:
+        start[shapes.power_pellet[cell]] = POWER_GRAY
+    start.setflags(write=False)
+    return shapes, start
+
+
+class PixelDrawer:
+    """Draws the 42 x 75 grayscale observation of a state."""
+
+    def __init__(self, layout: Layout) -> None:
+        self._shapes, self._start = _pixel_tables(layout)
+        self._ghost_grays = ghost_grays(len(layout.ghost_starts))
+        self._scared_grays = scared_grays(len(layout.ghost_starts))
+        self._state: PacmanState | None = None
+        self._layer = self._start.copy()
+        self._erased = 0
+
+    def draw(self, state: PacmanState) -> np.ndarray:
+        """A new (42, 75) uint8 array."""
+        shapes = self._shapes
+        if state is not self._state or len(state.eaten) < self._erased:
+            self._state = state
+            self._layer = self._start.copy()
+            self._erased = 0
+        layer = self._layer
+        for cell in state.eaten[self._erased :]:
+            layer[shapes.wall[cell]] = FLOOR_GRAY
+        self._erased = len(state.eaten)
+        frame = layer.copy()
+        ghost_shapes = shapes.ghost
+        for index, cell in enumerate(state.ghosts):
+            gray = self._scared_grays[index] if state.scared[index] else self._ghost_grays[index]
+            frame[ghost_shapes[cell]] = gray
+        frame[shapes.pacman[state.pacman]] = PACMAN_GRAY
+        return frame.reshape(PIXEL_SHAPE)
+
+
+class FeatureDrawer:
+    """Encodes a state as the (5 + G, rows, columns) float32 feature grid."""
+
+    def __init__(self, layout: Layout) -> None:
+        self._cells = layout.cells
+        self.shape = feature_shape(layout)
+        start = np.zeros(self.shape, dtype=np.float32)
+        start[0] = layout.walls
+        start[1].flat[list(layout.pellets)] = 1.0
+        start[2].flat[list(layout.power_pellets)] = 1.0
+        self._start = start.ravel()
+        self._scared_channel = (4 + len(layout.ghost_starts)) * layout.cells
+        self._state: PacmanState | None = None
+        self._layer = self._start.copy()
+        self._erased = 0
+
+    def draw(self, state: PacmanState) -> np.ndarray:
+        """A new float32 array of ``self.shape``."""
+        cells = self._cells
+        if state is not self._state or len(state.eaten) < self._erased:
+            self._state = state
+            self._layer = self._start.copy()
+            self._erased = 0
+        layer = self._layer
+        for cell in state.eaten[self._erased :]:
+            layer[cells + cell] = 0.0  # a pellet
+            layer[2 * cells + cell] = 0.0  # or a power pellet
+        self._erased = len(state.eaten)
+        frame = layer.copy()
+        frame[3 * cells + state.pacman] = 1.0
+        scared_channel = self._scared_channel
+        for index, cell in enumerate(state.ghosts):
+            frame[(4 + index) * cells + cell] = 1.0
+            scared = state.scared[index]
+            if scared:
+                at = scared_channel + cell
+                frame[at] = max(frame[at], scared / SCARED_MOVES)
+        return frame.reshape(self.shape)

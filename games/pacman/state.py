@@ -1,0 +1,49 @@
+"""The state of one PacMan episode: every field documented here, and only here."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .layout import STOP, Layout
+
+PLAYING, CLEARED, CAUGHT = "playing", "cleared", "caught"
+
+
+@dataclass(slots=True)
+class PacmanState:
+    """Everything that changes during an episode. The rules update it; policies only read it.
+
+    Cells are flat indices ``row * layout.width + column``; directions are those of
+    :mod:`.layout` (UP, RIGHT, DOWN, LEFT, STOP).
+    """
+
+    layout: Layout  # the maze; it never changes during an episode
+    pacman: int  # pacman's cell
+    pacman_facing: int  # the direction of pacman's last move that changed its cell (for drawing)
+    ghosts: list[int]  # ghost i's cell (ghost_i); empty in practice
+    ghost_directions: list[int]  # ghost i's last move; STOP at its start, where any move is legal
+    scared: list[int]  # ghost i's scared moves left (0: not scared); it drops by one per move
+    pellets: set[int]  # cells still holding a pellet
+    power_pellets: set[int]  # cells still holding a power pellet
+    eaten: list[int] = field(default_factory=list)  # cells emptied so far, in the order eaten
+    score: int = 0  # the Berkeley match score so far (pellets, time, ghosts, win or loss)
+    pacman_moves: int = 0  # pacman's moves so far (STOP and moves into walls count)
+    pellets_eaten: int = 0
+    power_pellets_eaten: int = 0
+    ghosts_eaten: int = 0
+    # PLAYING; CLEARED once every pellet is eaten (a win in a match); CAUGHT by an unscared ghost
+    outcome: str = PLAYING
+
+
+def initial_state(layout: Layout, num_ghosts: int) -> PacmanState:
+    """Pacman and the first ``num_ghosts`` ghosts at their starts, every pellet in place."""
+    return PacmanState(
+        layout=layout,
+        pacman=layout.pacman_start,
+        pacman_facing=STOP,
+        ghosts=list(layout.ghost_starts[:num_ghosts]),
+        ghost_directions=[STOP] * num_ghosts,
+        scared=[0] * num_ghosts,
+        pellets=set(layout.pellets),
+        power_pellets=set(layout.power_pellets),
+    )

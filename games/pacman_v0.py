@@ -1,0 +1,153 @@
+"""PacMan as a PettingZoo AEC env: pacman against ghosts that are agents; practice has no ghosts.
+
+The rules and scores are those of the Berkeley (CS188) PacMan, on which "How Should an Agent
+Practice?" (Rajendran et al., AAAI 2020) built its PacMan experiments. ::
+
+    from practice_bench.games import pacman_v0, learner_env
+
+    env = pacman_v0.env(variant="match", obs_type="features")       # AEC, wrapped
+    par = pacman_v0.parallel_env(variant="practice")                # Parallel API
+    gym_env = learner_env("pacman", obs_type="pixels")              # pacman vs DirectionalGhosts
+
+Agents and spaces
+-----------------
+
+==============  ===============  ==========================================  =====================
+agent           variant          action space                                observation space
+==============  ===============  ==========================================  =====================
+``pacman``      match, practice  Discrete(5): 0 up, 1 right, 2 down, 3 left, pixels or features
+                                 4 stop
+``ghost_i``     match only,      Discrete(4): 0 up, 1 right, 2 down, 3 left  the same as pacman's
+                i < num_ghosts   (ghosts cannot stop)
+==============  ===============  ==========================================  =====================
+
+Observations are the same for every agent: ``obs_type="pixels"`` a ``Box(0, 255, (42, 75),
+uint8)`` grayscale image, height 42 by width 75 (the paper's size), each ghost in its own gray so
+that a ghost agent can find itself; ``obs_type="features"`` a ``Box(0, 1, (5 + G, rows, columns),
+float32)`` grid, G the number of ghost starts in the layout (7 x 11 x 20 on "medium"):
+
+=========  ==================================================================================
+channel    contents
+=========  ==================================================================================
+0          walls (1 on a wall)
+1          pellets left
+2          power pellets left
+3          pacman
+4 + i      ghost i, scared or not (channels of ghosts not in play, and all of them in practice,
+           stay 0, so that a match and its practice share one space)
+4 + G      scared ghosts: scared moves left / 40 at each scared ghost's cell
+=========  ==================================================================================
+
+The drawing of both is documented in :mod:`practice_bench.games.pacman.observation`. Infos of
+every agent carry ``action_mask`` (int8, 1 on the legal actions: pacman's open directions and
+stop; a ghost's directions that hit no wall and do not reverse, unless at a dead end; a ghost
+that pacman's move sends home has its mask updated at once, before it acts), ``pellets_eaten``,
+``power_pellets_eaten``, ``pellets_left`` and ``outcome`` ("playing", "cleared", "caught"), and in
+a match ``ghosts_eaten`` and ``score`` (the Berkeley score so far).
+
+A cycle: order of moves, collisions, rewards
+--------------------------------------------
+
+Every cycle, pacman moves first, then ghost_0, ghost_1, ... (the AEC order). Each move is
+applied the moment the agent acts, and collisions are checked right after every single move:
+after pacman's move against every ghost, after a ghost's move against pacman. Moves are one cell,
+so pacman and a ghost can never pass through each other. When a move ends the episode, the
+remaining agents of the cycle still act, and their actions change nothing.
+
+Scores (Berkeley): each pacman move -1 (stop included); a pellet +10; the last pellet +500 and the
+maze is cleared (a win); a power pellet scares every ghost for its next 40 moves (no points); a
+scared ghost met +200, and it returns to its start, unscared; an unscared ghost met -500 and
+pacman is caught (a loss; not once the maze is already cleared). A scared ghost counts its
+scared moves down by one per move, before the collision check; ghosts move one cell per cycle,
+scared or not (Berkeley slows scared ghosts to half speed; a grid has no half cells).
+
+Rewards arrive at the end of the cycle, after the last agent has moved: then pacman's reward is
+the change in the score during that cycle (its move and every ghost's move after it), and every
+ghost's reward is the negative of pacman's. ``last()`` gives each agent the reward accumulated
+since its own previous action. In practice every reward is 0 (no match reward exists there);
+infos count the pellets and power pellets eaten.
+
+Illegal actions are not errors: pacman moving into a wall stays where it is (like stop) and pays
+the -1; a ghost choosing a wall or a reversal away from a dead end turns clockwise (up, right,
+down, left) from its choice to the first legal direction, so it always moves. Actions outside the
+action space raise a ValueError naming the action and the allowed ones.
+
+Termination and truncation
+--------------------------
+
+Terminated: pacman caught, or every pellet ('.') eaten (power pellets need not be). Truncated:
+``max_cycles`` cycles (pacman moves) completed without termination: 200 in a match and 100 in
+practice by default (the paper). After either, every agent takes one dead step (``step(None)``).
+The rules have no chance in them: given the actions an episode is fully determined, and a seed
+matters through the scripted policies that drive agents (``learner_env`` seeds them from
+``reset(seed=...)``).
+
+Arguments (``env``, ``raw_env``, ``parallel_env``)
+--------------------------------------------------
+
+- ``variant``: "match" (default) pacman and ``num_ghosts`` ghost agents; "practice" the same maze
+  and pellets with no ghosts at all, reward 0.
+- ``layout``: a registered layout name, "medium" (default; 20 x 11 cells, 2 ghost starts, 2 power
+  pellets) or "small" (13 x 7, 2 ghost starts, 2 power pellets), or the path of a text file in the
+  Berkeley legend: ``%`` wall, ``.`` pellet, ``o`` power pellet, ``P`` pacman, ``G`` ghost start,
+  space empty. A malformed file raises :class:`LayoutError` naming the problem with its line and
+  column (unknown character, rows of different widths, no or two pacman starts, no pellets, a
+  pellet, power pellet or ghost start no path from pacman reaches).
+- ``num_ghosts``: ghosts in a match, default 2, at most the layout's ghost starts; ghost i starts
+  on the i-th 'G' in reading order. Not allowed with "practice" (which has none).
+- ``obs_type``: "pixels" (default) or "features", as above.
+- ``max_cycles``: cycles before truncation; default 200 (match) or 100 (practice).
+- ``render_mode``: None, "rgb_array" (``render()`` returns an H x W x 3 uint8 colour frame) or
+  "human" (a pygame window). Colour frames are drawn with pygame; observations never are.
+
+Scripted ghosts
+---------------
+
+``RandomGhost()`` picks uniformly among a ghost's legal directions. ``DirectionalGhost(
+prob_attack=0.8, prob_scared_flee=0.8, distance="maze")`` takes, with probability
+``prob_attack``, a direction whose next cell is nearest pacman (farthest while scared, with
+``prob_scared_flee``) and otherwise a uniformly random legal one; ``distance`` is "maze" (fewest
+moves, precomputed for the layout) or "manhattan" (as Berkeley). Both are
+:class:`~practice_bench.games.base.ScriptedPolicy` objects: ``policy.reset(rng)``, then
+``policy(state, "ghost_0")``, where ``state`` is ``raw_env.game.state``, a :class:`PacmanState`
+(its fields are documented in :mod:`practice_bench.games.pacman.state`). They draw randomness only
+from the generator given to ``reset``. ``default_policies(env)`` gives a DirectionalGhost per
+ghost; that is what ``learner_env`` uses unless told otherwise.
+
+Version history
+---------------
+
+- v0: first version.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .base import module_constructors
+from .pacman.env import raw_env
+from .pacman.ghosts import DirectionalGhost, RandomGhost
+from .pacman.layout import LayoutError, load_layout, registered_layouts
+from .pacman.state import PacmanState
+
+__all__ = [
+    "DirectionalGhost",
+    "LayoutError",
+    "PacmanState",
+    "RandomGhost",
+    "default_policies",
+    "env",
+    "load_layout",
+    "parallel_env",
+    "raw_env",
+    "registered_layouts",
+]
+
+env, parallel_env = module_constructors(raw_env)
+
+
+def default_policies(aec: Any) -> dict[str, DirectionalGhost]:
+    """A DirectionalGhost (default arguments) for each ghost agent of ``aec``."""
+    return {
+        agent: DirectionalGhost() for agent in aec.possible_agents if agent.startswith("ghost_")
+    }

@@ -1,0 +1,82 @@
+"""Pong's AEC adapter: validates the arguments, declares the spaces, builds a game per episode.
+
+Everything else (agent selection, dead steps, reward accumulation, max_cycles) is the shared
+:class:`~practice_bench.games.base.CycleAECEnv`; the rules are in games/pong/game.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from ..base import OBS_TYPES, CycleAECEnv, check_choice, check_int, env_metadata
+from .constants import (
+    DEFAULT_MATCH_MAX_CYCLES,
+    DEFAULT_POINTS_TO_WIN,
+    DEFAULT_PRACTICE_MAX_CYCLES,
+    PHYSICS_HZ,
+)
+from .game import PongGame
+from .observations import features_space, pixels_space
+from .rules import ACTION_MEANINGS
+from .state import OPPONENTS, VARIANTS, PongConfig
+
+ENV_NAME = "pong_v0"
+
+
+class PongEnv(CycleAECEnv):
+    """The unwrapped pong_v0 AEC env; its arguments are described in the pong_v0 manual."""
+
+    # "human" shows one frame per decision: real time at the default frame_skip of 4.
+    metadata = env_metadata(ENV_NAME, render_fps=PHYSICS_HZ // 4)
+    action_meanings = ACTION_MEANINGS
+
+    def __init__(
+        self,
+        variant: str = "match",
+        opponent: str | None = None,
+        obs_type: str = "pixels",
+        frame_skip: int = 4,
+        points_to_win: int | None = None,
+        max_cycles: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        check_choice("variant", variant, VARIANTS)
+        if variant == "practice":
+            # Arguments that mean nothing in practice are refused rather than silently ignored.
+            for name, value in (("opponent", opponent), ("points_to_win", points_to_win)):
+                if value is not None:
+                    raise ValueError(
+                        f"{name}={value!r} is not allowed with variant='practice': the practice "
+                        f"court has a wall instead of an opponent and no score; leave {name} unset"
+                    )
+            default_max_cycles = DEFAULT_PRACTICE_MAX_CYCLES
+        else:
+            opponent = "cpu" if opponent is None else opponent
+            check_choice("opponent", opponent, OPPONENTS)
+            if points_to_win is None:
+                points_to_win = DEFAULT_POINTS_TO_WIN
+            points_to_win = check_int("points_to_win", points_to_win, 1)
+            default_max_cycles = DEFAULT_MATCH_MAX_CYCLES
+        check_choice("obs_type", obs_type, OBS_TYPES)
+        frame_skip = check_int("frame_skip", frame_skip, 1)
+        super().__init__(
+            max_cycles=default_max_cycles if max_cycles is None else max_cycles,
+            render_mode=render_mode,
+        )
+        self.config = PongConfig(
+            variant=variant,
+            opponent=opponent,
+            obs_type=obs_type,
+            frame_skip=frame_skip,
+            points_to_win=points_to_win,
+        )
+        self.possible_agents = list(self.config.agents)
+        make_space = pixels_space if obs_type == "pixels" else features_space
+        self.observation_spaces = {agent: make_space() for agent in self.possible_agents}
+        self.action_spaces = {
+            agent: spaces.Discrete(len(ACTION_MEANINGS)) for agent in self.possible_agents
+        }
+
+    def _new_game(self, rng: np.random.Generator) -> PongGame:
+        return PongGame(self.config, rng)

@@ -1,0 +1,141 @@
+"""Pong's observations, drawn from the state with numpy: no display and no pygame needed.
+
+Both kinds are egocentric: the agent "opponent" sees the court mirrored left to right, so every
+agent sees itself on the right and one policy can play either side.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from gymnasium import spaces
+
+from .constants import (
+    BALL_RADIUS,
+    COURT_HEIGHT,
+    COURT_WIDTH,
+    MAX_BALL_SPEED,
+    OPPONENT_X,
+    PADDLE_HALF_HEIGHT,
+    PADDLE_HALF_WIDTH,
+    PLAYER_X,
+    PRACTICE_WALL_X,
+    WALL_THICKNESS,
+)
+from .state import OPPONENT, PongState
+
+PIXELS_SIZE = 84  # the paper's (and DQN's) 84 x 84 pre-processing
+FEATURES = (
+    "ball_x",  # 0 at the far goal line, 1 at the agent's own goal line
+    "ball_y",  # 0 at the top of the court, 1 at the bottom
+    "ball_vx",  # / MAX_BALL_SPEED; > 0: towards the agent's own goal line
+    "ball_vy",  # / MAX_BALL_SPEED; > 0: downwards
+    "own_paddle_y",  # the centre of the agent's paddle: 0 top .. 1 bottom
+    "far_paddle_y",  # the centre of the other paddle; in practice 0.5, the wall's centre
+)
+
+# Grey levels of the pixel observation: each object has its own, so none can be mistaken.
+# (numpy scalars, because numpy fills a slice with one faster than with a Python int.)
+BACKGROUND, WALL_GREY, FAR_GREY, OWN_GREY, BALL_GREY = map(np.uint8, (0, 100, 150, 200, 255))
+
+_VIEW_TOP = -WALL_THICKNESS  # the frame shows the walls too, and the court between them
+_SX = PIXELS_SIZE / COURT_WIDTH  # pixels per court unit, across
+_SY = PIXELS_SIZE / (COURT_HEIGHT + 2 * WALL_THICKNESS)  # pixels per court unit, down
+
+
+def features_space() -> spaces.Box:
+    low = np.array([0.0, 0.0, -1.0, -1.0, 0.0, 0.0], dtype=np.float32)
+    return spaces.Box(low=low, high=np.ones(len(FEATURES), dtype=np.float32), dtype=np.float32)
+
+
+def pixels_space() -> spaces.Box:
+    return spaces.Box(0, 255, shape=(PIXELS_SIZE, PIXELS_SIZE), dtype=np.uint8)
+
+
+class FeatureEncoder:
+    """The feature vector of :data:`FEATURES`, float32, every entry within [-1, 1]."""
+
+    def __init__(self, state: PongState) -> None:
+        self.state = state
+
+    def observe(self, agent: str) -> np.ndarray:
+        s = self.state
+        if agent == OPPONENT:
+            values = (
+                1.0 - s.ball_x / COURT_WIDTH,
+                s.ball_y / COURT_HEIGHT,
+                -s.ball_vx / MAX_BALL_SPEED,
+                s.ball_vy / MAX_BALL_SPEED,
+                s.opponent_y / COURT_HEIGHT,
+                s.player_y / COURT_HEIGHT,
+            )
+        else:
+            values = (
+                s.ball_x / COURT_WIDTH,
+                s.ball_y / COURT_HEIGHT,
+                s.ball_vx / MAX_BALL_SPEED,
+                s.ball_vy / MAX_BALL_SPEED,
+                s.player_y / COURT_HEIGHT,
+                s.opponent_y / COURT_HEIGHT,
+            )
+        return np.array(values, dtype=np.float32)
+
+
+def _columns(x_low: float, x_high: float, mirrored: bool = False) -> tuple[int, int]:
+    """The pixel columns covering court x in [x_low, x_high], seen from the right or mirrored."""
+    if mirrored:
+        x_low, x_high = COURT_WIDTH - x_high, COURT_WIDTH - x_low
+    return max(0, math.floor(x_low * _SX)), min(PIXELS_SIZE, math.ceil(x_high * _SX))
+
+
+class PixelPainter:
+    """The 84 x 84 uint8 grey frame: walls, both paddles (or the practice wall) and the ball.
+
+    The court from wall to wall fills the frame (so it is squeezed across, as Atari frames are in
+    the usual pre-processing); the score is not drawn, since it does not change what to do.
+    """
+
+    def __init__(self, state: PongState, practice: bool) -> None:
+        self.state = state
+        self.practice = practice
+        self._backgrounds = {mirrored: self._background(mirrored) for mirrored in (False, True)}
+        # Egocentric: the agent's own paddle is always drawn on the right, the other on the left.
+        self._own_columns = _columns(PLAYER_X - PADDLE_HALF_WIDTH, PLAYER_X + PADDLE_HALF_WIDTH)
+        self._far_columns = _columns(OPPONENT_X - PADDLE_HALF_WIDTH, OPPONENT_X + PADDLE_HALF_WIDTH)
+
+    def _background(self, mirrored: bool) -> np.ndarray:
+        frame = np.full((PIXELS_SIZE, PIXELS_SIZE), BACKGROUND, dtype=np.uint8)
+        wall_rows = math.ceil(WALL_THICKNESS * _SY)
+        frame[:wall_rows] = WALL_GREY
+        frame[PIXELS_SIZE - wall_rows :] = WALL_GREY
+        if self.practice:
+            first, last = _columns(PRACTICE_WALL_X - WALL_THICKNESS, PRACTICE_WALL_X, mirrored)
+            frame[:, first:last] = FAR_GREY
+        frame.flags.writeable = False
+        return frame
+
+    def observe(self, agent: str) -> np.ndarray:
+        s = self.state
+        mirrored = agent == OPPONENT
+        frame = self._backgrounds[mirrored].copy()
+        own_y, far_y = (s.opponent_y, s.player_y) if mirrored else (s.player_y, s.opponent_y)
+        first, last = self._own_columns
+        top, bottom = _rows(own_y, PADDLE_HALF_HEIGHT)
+        frame[top:bottom, first:last] = OWN_GREY
+        if not self.practice:
+            first, last = self._far_columns
+            top, bottom = _rows(far_y, PADDLE_HALF_HEIGHT)
+            frame[top:bottom, first:last] = FAR_GREY
+        first, last = _columns(s.ball_x - BALL_RADIUS, s.ball_x + BALL_RADIUS, mirrored)
+        top, bottom = _rows(s.ball_y, BALL_RADIUS)
+        frame[top:bottom, first:last] = BALL_GREY
+        return frame
+
+
+def _rows(y: float, half_height: float) -> tuple[int, int]:
+    """The pixel rows covering court y in [y - half_height, y + half_height]; anything on court
+    (paddles, and the ball, which never leaves it vertically) lies within the frame."""
+    return math.floor((y - half_height - _VIEW_TOP) * _SY), math.ceil(
+        (y + half_height - _VIEW_TOP) * _SY
+    )

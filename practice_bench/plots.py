@@ -1,0 +1,188 @@
+"""Learning curves from a ``load_results`` DataFrame: mean and standard error over seeds.
+
+``learning_curves(results)`` is the table behind the plots (one row per game x method x point);
+``plot_learning_curves(results, path)`` draws the paper's figure, match return against matches (or
+against total env steps), one panel per game, one colour per method, standard-error shading;
+``final_scores(results)`` is each method's mean match return over a range of matches. From a
+shell::
+
+    python -m practice_bench.plots DIR --out curves.png [--x env_steps] [--window 10]
+
+prints the final scores (matches 160-199) and writes the figure.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+X_AXES = ("match", "env_steps")
+# Fixed colours per method, so that every figure of the benchmark reads the same way.
+METHOD_COLOURS = {
+    "match_only": "tab:blue",
+    "meta_gradient": "tab:red",
+    "random_reward": "tab:green",
+    "reward_prediction": "black",
+    "extra_matches": "tab:purple",
+}
+
+
+def learning_curves(
+    results: pd.DataFrame, x: str = "match", window: int = 1, points: int = 200
+) -> pd.DataFrame:
+    """Mean and standard error over seeds of each run's match return, per game and method.
+
+    Args:
+        results: a ``load_results`` DataFrame.
+        x: "match" (the curve at every match index) or "env_steps" (each seed's curve
+            interpolated onto ``points`` evenly spaced total env steps, up to the smallest total
+            any seed of that game and method reached, so no seed is extrapolated).
+        window: each run's match return is first averaged over its last ``window`` matches (a
+            trailing moving average; 1 leaves it as it is).
+
+    Returns columns game, method, x (named as ``x``), mean, sem (standard error; NaN with one
+    seed), seeds.
+    """
+    if x not in X_AXES:
+        raise ValueError(f"x={x!r} is not allowed; choose one of {X_AXES}")
+    if isinstance(window, bool) or not isinstance(window, int) or window < 1:
+        raise ValueError(f"window={window!r} is not allowed; it must be an integer >= 1")
+    missing = {"game", "method", "seed", "match", "match_return", "env_steps"} - set(results)
+    if missing:
+        raise ValueError(f"results lack the columns {sorted(missing)}; pass load_results(DIR)")
+    rows = []
+    for (game, method), group in results.groupby(["game", "method"], sort=True):
+        curves = []
+        for _, run in group.sort_values("match").groupby("seed"):
+            smoothed = run["match_return"].rolling(window, min_periods=1).mean().to_numpy()
+            curves.append((run[x].to_numpy(dtype=float), smoothed))
+        if x == "match":
+            length = min(len(c[0]) for c in curves)
+            grid = curves[0][0][:length]
+            values = np.stack([c[1][:length] for c in curves])
+        else:
+            end = min(c[0][-1] for c in curves)
+            grid = np.linspace(max(c[0][0] for c in curves), end, points)
+            values = np.stack([np.interp(grid, steps, ys) for steps, ys in curves])
+        seeds = values.shape[0]
+        sem = (
+            values.std(axis=0, ddof=1) / np.sqrt(seeds) if seeds > 1 else np.full(len(grid), np.nan)
+        )
+        rows.append(
+            pd.DataFrame(
+                {
+                    "game": game,
+                    "method": method,
+                    x: grid,
+                    "mean": values.mean(axis=0),
+                    "sem": sem,
+                    "seeds": seeds,
+                }
+            )
+        )
+    return pd.concat(rows, ignore_index=True)
+
+
+def plot_learning_curves(
+    results: pd.DataFrame,
+    path: str | Path,
+    x: str = "match",
+    window: int = 1,
+    methods: Sequence[str] | None = None,
+    title: str | None = None,
+) -> Path:
+    """Draw match return vs ``x`` (mean ± standard error over seeds) per game; save a PNG/SVG.
+
+    ``methods`` picks and orders the methods drawn (default: all). The file type follows the
+    suffix of ``path``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    curves = learning_curves(results, x=x, window=window)
+    chosen = list(methods) if methods is not None else sorted(curves["method"].unique())
+    unknown = sorted(set(chosen) - set(curves["method"]))
+    if unknown:
+        raise ValueError(
+            f"methods {unknown} are not in the results: {sorted(curves['method'].unique())}"
+        )
+    games = sorted(curves["game"].unique())
+    figure, axes = plt.subplots(1, len(games), figsize=(6.4 * len(games), 4.2), squeeze=False)
+    for axis, game in zip(axes[0], games, strict=True):
+        for method in chosen:
+            curve = curves[(curves["game"] == game) & (curves["method"] == method)]
+            if curve.empty:
+                continue
+            colour = METHOD_COLOURS.get(method)
+            seeds = int(curve["seeds"].iloc[0])
+            axis.plot(curve[x], curve["mean"], color=colour, label=f"{method} ({seeds} seeds)")
+            low, high = curve["mean"] - curve["sem"], curve["mean"] + curve["sem"]
+            axis.fill_between(curve[x], low, high, color=colour, alpha=0.2, linewidth=0)
+        axis.set_xlabel({"match": "matches", "env_steps": "env steps (practice + match)"}[x])
+        smoothing = f", mean of last {window} matches" if window > 1 else ""
+        axis.set_ylabel(f"match return{smoothing}")
+        axis.set_title(title or game)
+        axis.grid(alpha=0.3)
+        axis.legend(loc="lower right")
+    figure.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+    return path
+
+
+def final_scores(results: pd.DataFrame, first: int = 160, last: int = 199) -> pd.DataFrame:
+    """Per game and method: each seed's mean match return over matches ``first``..``last``
+    (inclusive), then the mean, standard error and per-seed values over seeds."""
+    window = results[(results["match"] >= first) & (results["match"] <= last)]
+    if window.empty:
+        raise ValueError(f"no matches between {first} and {last} in the results")
+    per_seed = window.groupby(["game", "method", "seed"])["match_return"].mean()
+    rows = []
+    for (game, method), scores in per_seed.groupby(["game", "method"]):
+        values = scores.to_numpy()
+        sem = values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else float("nan")
+        rows.append(
+            {
+                "game": game,
+                "method": method,
+                "mean": values.mean(),
+                "sem": sem,
+                "seeds": len(values),
+                "per_seed": np.round(values, 3).tolist(),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def main(
+    results_dir: Path,
+    out: Path = Path("learning_curves.png"),
+    x: str = "match",
+    window: int = 1,
+    first: int = 160,
+    last: int = 199,
+) -> None:
+    """Print the final scores of a results directory and draw its learning curves."""
+    from practice_bench.results import load_results
+
+    results = load_results(results_dir)
+    scores = final_scores(results, first, last)
+    for row in scores.itertuples():
+        print(
+            f"{row.game} {row.method:14s} matches {first}-{last}: {row.mean:.2f} ± {row.sem:.2f} "
+            f"(s.e., {row.seeds} seeds) per seed {row.per_seed}"
+        )
+    print(f"wrote {plot_learning_curves(results, out, x=x, window=window)}")
+
+
+if __name__ == "__main__":
+    import typer
+
+    typer.run(main)

@@ -1,0 +1,308 @@
+"""pacman_v0 as an env: agents, spaces, observations, every argument, bad input, seeds, frames."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pettingzoo
+import pytest
+
+from practice_bench.games import learner_env, learner_vector_env, pacman_v0
+from practice_bench.games.pacman.observation import (
+    PACMAN_GRAY,
+    PELLET_GRAY,
+    POWER_GRAY,
+    WALL_GRAY,
+    ghost_grays,
+    scared_grays,
+)
+from practice_bench.games.pacman.rules import SCARED_MOVES
+from practice_bench.games.pacman.viewer import CELL, GHOST_COLOURS, PACMAN, SCARED
+from practice_bench.games.render import save_png
+
+from .pacman_helpers import LEFT, RIGHT, STOP, UP, path_actions, scenario, step_cycle
+
+
+def test_agents_and_spaces_of_a_match_and_of_practice() -> None:
+    match = pacman_v0.raw_env()
+    assert match.possible_agents == ["pacman", "ghost_0", "ghost_1"]
+    assert match.action_space("pacman").n == 5 and match.action_space("ghost_1").n == 4
+    pixels = match.observation_space("ghost_0")
+    assert pixels.shape == (42, 75) and pixels.dtype == np.uint8
+    practice = pacman_v0.raw_env(variant="practice", obs_type="features")
+    assert practice.possible_agents == ["pacman"]
+    assert practice.observation_space("pacman").shape == (7, 11, 20)
+    features_match = pacman_v0.raw_env(obs_type="features", num_ghosts=1)
+    assert features_match.observation_space("pacman") == practice.observation_space("pacman")
+
+
+def test_pixels_draw_the_maze_pellets_pacman_and_each_ghost_in_its_own_gray() -> None:
+    env = pacman_v0.raw_env()
+    env.reset(seed=0)
+    frame = env.observe("pacman")
+    assert frame.shape == (42, 75) and frame.dtype == np.uint8
+    levels = set(np.unique(frame).tolist())
+    assert {0, WALL_GRAY, PELLET_GRAY, POWER_GRAY, PACMAN_GRAY} <= levels
+    assert set(ghost_grays(2)) <= levels
+    assert len({*ghost_grays(12), *scared_grays(12), WALL_GRAY, PELLET_GRAY}) == 26  # all distinct
+    assert (frame[0] == WALL_GRAY).all() and (frame[-1] == WALL_GRAY).all()  # border walls
+    # Pacman's pixels sit in its cell's box: row 9 of 11, column 9 of 20.
+    rows, columns = np.nonzero(frame == PACMAN_GRAY)
+    assert 9 * 42 / 11 <= rows.mean() <= 10 * 42 / 11
+    assert 9 * 75 / 20 <= columns.mean() <= 10 * 75 / 20
+    for agent in env.agents:  # the same picture for everyone, and a fresh array each time
+        np.testing.assert_array_equal(env.observe(agent), frame)
+    frame[:] = 0
+    assert env.observe("pacman").any()
+
+
+def test_eating_erases_a_pellet_and_a_scared_ghost_changes_gray(tmp_path: Path) -> None:
+    env = scenario(tmp_path, "%%%%%%%%%%\n%Po  G  .%\n%%%%%%%%%%", num_ghosts=1)
+    before = env.observe("pacman")
+    assert (before == POWER_GRAY).any()
+    ghost_gray = ghost_grays(1)[0]
+    assert (before == ghost_gray).any()
+    step_cycle(env, RIGHT, LEFT)
+    after = env.observe("pacman")
+    assert not (after == POWER_GRAY).any()
+    assert (after == scared_grays(1)[0]).any() and not (after == ghost_gray).any()
+    assert (after == PELLET_GRAY).sum() == (before == PELLET_GRAY).sum()
+
+
+def test_features_encode_every_channel() -> None:
+    env = pacman_v0.raw_env(obs_type="features")
+    env.reset(seed=0)
+    layout = env.layout
+    actions = path_actions(layout, layout.pacman_start, layout.power_pellets[1])
+    ghost = pacman_v0.DirectionalGhost(prob_attack=0.0)
+    ghost.reset(np.random.default_rng(0))
+    for action in actions:
+        env.step(action)
+        env.step(ghost(env.game.state, "ghost_0"))
+        env.step(ghost(env.game.state, "ghost_1"))
+    state = env.game.state
+    assert state.outcome == "playing" and state.power_pellets_eaten == 1
+    grid = env.observe("ghost_1")
+    assert grid.dtype == np.float32 and grid.shape == (7, 11, 20)
+    assert grid.min() >= 0.0 and grid.max() <= 1.0
+    np.testing.assert_array_equal(grid[0], layout.walls)
+    expected_pellets = np.zeros(layout.cells, dtype=np.float32)
+    expected_pellets[list(state.pellets)] = 1.0
+    np.testing.assert_array_equal(grid[1].ravel(), expected_pellets)
+    assert grid[2].sum() == 1.0 and grid[2].flat[layout.power_pellets[0]] == 1.0
+    assert grid[3].sum() == 1.0 and grid[3].flat[state.pacman] == 1.0
+    for index in range(2):
+        assert grid[4 + index].sum() == 1.0 and grid[4 + index].flat[state.ghosts[index]] == 1.0
+    for index in range(2):
+        expected = state.scared[index] / SCARED_MOVES
+        assert expected > 0 and grid[6].flat[state.ghosts[index]] == pytest.approx(expected)
+
+
+def test_infos_give_fresh_action_masks_of_the_legal_moves() -> None:
+    env = pacman_v0.raw_env()
+    env.reset(seed=0)
+    # Pacman's start (9, 9): left, right and stop; up and down are walls.
+    np.testing.assert_array_equal(env.infos["pacman"]["action_mask"], [0, 1, 0, 1, 1])
+    # A ghost in its house corner at the start may only go towards the door.
+    np.testing.assert_array_equal(env.infos["ghost_0"]["action_mask"], [0, 1, 0, 0])
+    np.testing.assert_array_equal(env.infos["ghost_1"]["action_mask"], [0, 0, 0, 1])
+    mask = env.infos["pacman"]["action_mask"]
+    mask[:] = 0
+    step_cycle(env, LEFT, RIGHT, LEFT)
+    assert env.infos["pacman"]["action_mask"].any()
+    assert env.infos["pacman"]["action_mask"] is not env.infos["ghost_0"]["action_mask"]
+
+
+def test_a_ghost_eaten_by_pacmans_move_gets_its_home_mask_before_it_acts(tmp_path: Path) -> None:
+    env = scenario(tmp_path, "%%%%%%%%%%\n%Po  G  .%\n%%%%%%%%%%", num_ghosts=1)
+    step_cycle(env, RIGHT, LEFT)  # pacman eats the power pellet
+    step_cycle(env, STOP, LEFT)  # the scared ghost comes next to pacman, heading left
+    np.testing.assert_array_equal(env.infos["ghost_0"]["action_mask"], [0, 0, 0, 1])
+    env.step(RIGHT)  # pacman eats it: it is home, where left and right are open
+    assert env.game.state.ghosts_eaten == 1
+    np.testing.assert_array_equal(env.last()[4]["action_mask"], [0, 1, 0, 1])
+
+
+def test_each_argument_changes_behaviour(tmp_path: Path) -> None:
+    def rewards_along(env, actions):
+        env.reset(seed=0)
+        got = []
+        for action in actions:
+            env.step(action)
+            got.append(env.rewards["pacman"])
+        return got
+
+    walk = [LEFT, LEFT, LEFT]
+    # variant: the same walk earns pellets in a match, nothing in practice.
+    assert rewards_along(pacman_v0.raw_env(num_ghosts=0), walk) == [9.0, 9.0, 9.0]
+    assert rewards_along(pacman_v0.raw_env(variant="practice"), walk) == [0.0, 0.0, 0.0]
+    # layout: another maze, another picture and another feature grid.
+    small = pacman_v0.raw_env(layout="small", obs_type="features")
+    assert small.observation_space("pacman").shape == (7, 7, 13)
+    medium, other = pacman_v0.raw_env(), pacman_v0.raw_env(layout="small")
+    medium.reset(seed=0)
+    other.reset(seed=0)
+    assert not np.array_equal(medium.observe("pacman"), other.observe("pacman"))
+    # num_ghosts: which agents play.
+    assert pacman_v0.raw_env(num_ghosts=1).possible_agents == ["pacman", "ghost_0"]
+    assert pacman_v0.raw_env(num_ghosts=0).possible_agents == ["pacman"]
+    # obs_type: pixels or features.
+    assert pacman_v0.raw_env(obs_type="features").observation_space("pacman").dtype == np.float32
+    # max_cycles: truncation after exactly that many cycles.
+    env = pacman_v0.raw_env(num_ghosts=0, max_cycles=7)
+    env.reset(seed=0)
+    for _ in range(6):
+        env.step(STOP)
+    assert not env.truncations["pacman"]
+    env.step(STOP)
+    assert env.truncations["pacman"]
+    # render_mode: a colour frame, a window, or nothing.
+    colour = pacman_v0.raw_env(render_mode="rgb_array")
+    colour.reset(seed=0)
+    assert colour.render().shape == (11 * CELL + 22, 20 * CELL, 3)
+    human = pacman_v0.raw_env(render_mode="human")
+    human.reset(seed=0)
+    assert human.render() is None and human._window is not None
+    human.close()
+    plain = pacman_v0.raw_env()
+    plain.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert plain.render() is None
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"variant": "cup"}, r"variant='cup' is not allowed; choose one of \['match'"),
+        ({"obs_type": "rgb"}, r"obs_type='rgb' is not allowed; choose one of \['pixels'"),
+        ({"num_ghosts": 3}, r"num_ghosts=3 is not allowed: layout 'medium' has 2 ghost starts"),
+        ({"num_ghosts": -1}, r"num_ghosts=-1 is not allowed; it must be an integer >= 0"),
+        ({"num_ghosts": 1.5}, r"num_ghosts=1.5 is not allowed"),
+        ({"variant": "practice", "num_ghosts": 2}, r"num_ghosts=2 is not allowed with variant="),
+        ({"max_cycles": 0}, r"max_cycles=0 is not allowed"),
+        ({"render_mode": "ansi"}, r"render_mode='ansi' is not allowed"),
+        ({"layout": "nowhere/maze.txt"}, r"layout='nowhere/maze.txt' is neither a registered"),
+    ],
+)
+def test_bad_arguments_get_clear_errors(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        pacman_v0.raw_env(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("agent_actions", "message"),
+    [
+        ([5], r"action 5 for agent 'pacman' is out of range; allowed actions: 0 \(up\), "
+         r"1 \(right\), 2 \(down\), 3 \(left\), 4 \(stop\)$"),
+        ([-1], r"action -1 for agent 'pacman'"),
+        ([0.5], r"action 0.5 for agent 'pacman'"),
+        ([STOP, 4], r"action 4 for agent 'ghost_0' is out of range; allowed actions: 0 \(up\), "
+         r"1 \(right\), 2 \(down\), 3 \(left\)$"),
+    ],
+)  # fmt: skip
+def test_out_of_range_actions_name_the_value_and_the_allowed_ones(agent_actions, message) -> None:
+    for env in (pacman_v0.raw_env(), pacman_v0.env()):
+        env.reset(seed=0)
+        for action in agent_actions[:-1]:
+            env.step(action)
+        with pytest.raises(ValueError, match=message):
+            env.step(agent_actions[-1])
+
+
+def test_a_seed_replays_a_learner_episode_and_another_seed_differs() -> None:
+    def episode(seed: int) -> tuple[list[float], np.ndarray, list[int]]:
+        env = learner_env("pacman", obs_type="features")
+        env.reset(seed=seed)
+        rng = np.random.default_rng(0)
+        rewards, ghost_cells = [], []
+        done = False
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(int(rng.integers(5)))
+            rewards.append(reward)
+            ghost_cells.extend(env.aec.game.state.ghosts)
+            done = terminated or truncated
+        return rewards, obs, ghost_cells
+
+    first, again, other = episode(11), episode(11), episode(12)
+    assert first[0] == again[0] and first[2] == again[2]
+    np.testing.assert_array_equal(first[1], again[1])
+    assert first[2] != other[2]
+
+
+def test_the_raw_env_is_deterministic_given_the_actions() -> None:
+    def trace() -> list[tuple]:
+        env = pacman_v0.raw_env(obs_type="features")
+        env.reset(seed=None)
+        rng = np.random.default_rng(5)
+        out = []
+        while env.agents:
+            agent = env.agent_selection
+            done = env.terminations[agent] or env.truncations[agent]
+            n = env.action_space(agent).n
+            env.step(None if done else int(rng.integers(n)))
+            out.append((agent, env.rewards.get(agent), tuple(env.game.state.ghosts)))
+        return out
+
+    assert trace() == trace()
+
+
+def test_pettingzoo_make_and_the_parallel_api_play_a_match() -> None:
+    import practice_bench.games  # noqa: F401  (registers the envs with PettingZoo)
+
+    par = pettingzoo.make("parallel", "practice_bench/pacman-v0", obs_type="features")
+    observations, _ = par.reset(seed=0)
+    assert set(observations) == {"pacman", "ghost_0", "ghost_1"}
+    _, rewards, *_ = par.step({"pacman": LEFT, "ghost_0": RIGHT, "ghost_1": LEFT})
+    assert rewards == {"pacman": 9.0, "ghost_0": -9.0, "ghost_1": -9.0}
+    aec = pettingzoo.make("aec", "practice_bench/pacman-v0", variant="practice")
+    aec.reset(seed=0)
+    assert aec.agents == ["pacman"]
+
+
+def test_the_vector_learner_env_batches_pacman() -> None:
+    vec = learner_vector_env("pacman", num_envs=3, obs_type="features")
+    obs, _ = vec.reset(seed=0)
+    assert obs.shape == (3, 7, 11, 20)
+    finished = 0
+    for _ in range(200):
+        obs, _, terminations, truncations, _ = vec.step(np.full(3, UP))
+        finished += int((terminations | truncations).sum())
+    assert finished > 0  # pacman standing against a wall is caught: episodes end and restart
+
+
+def test_colour_frames_show_the_maze_pacman_and_ghosts(tmp_path: Path) -> None:
+    env = pacman_v0.raw_env(render_mode="rgb_array")
+    env.reset(seed=0)
+    for _ in range(4):
+        step_cycle(env, LEFT, RIGHT, LEFT)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.shape == (11 * CELL + 22, 20 * CELL, 3)
+    state = env.game.state
+    layout = state.layout
+
+    def centre(cell: int, dy: int = 0) -> tuple:
+        row, column = layout.position(cell)
+        return tuple(frame[row * CELL + CELL // 2 + dy, column * CELL + CELL // 2 - 6])
+
+    assert centre(state.pacman) == PACMAN
+    assert centre(state.ghosts[0], dy=6) == GHOST_COLOURS[0]
+    assert centre(state.ghosts[1], dy=6) == GHOST_COLOURS[1]
+    assert frame[: 11 * CELL, :, 2].mean() > frame[: 11 * CELL, :, 0].mean()  # blue walls
+    save_png(frame, tmp_path / "match.png")
+    assert (tmp_path / "match.png").stat().st_size > 1000
+
+
+def test_a_practice_frame_has_no_ghosts_and_scared_ghosts_turn_blue(tmp_path: Path) -> None:
+    practice = pacman_v0.raw_env(variant="practice", render_mode="rgb_array")
+    practice.reset(seed=0)
+    frame = practice.render()
+    for colour in GHOST_COLOURS[:2]:
+        assert not (frame == colour).all(axis=-1).any()
+    env = scenario(
+        tmp_path, "%%%%%%%%%%\n%Po  G  .%\n%%%%%%%%%%", num_ghosts=1, render_mode="rgb_array"
+    )
+    step_cycle(env, RIGHT, LEFT)
+    frame = env.render()
+    row, column = env.layout.position(env.game.state.ghosts[0])
+    assert tuple(frame[row * CELL + CELL // 2 + 6, column * CELL + CELL // 2 - 6]) == SCARED

@@ -1,0 +1,102 @@
+"""The demo and perf commands: every option changes what they do."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from practice_bench import perf
+from practice_bench.cli import app
+
+runner = CliRunner()
+
+
+def demo(tmp_path: Path, *args: str) -> tuple[str, list[str]]:
+    result = runner.invoke(app, ["demo", "--out", str(tmp_path), *args])
+    assert result.exit_code == 0, result.output
+    return result.output, sorted(path.name for path in tmp_path.glob("*.png"))
+
+
+def test_demo_saves_match_frames_and_a_practice_frame(tmp_path: Path) -> None:
+    output, names = demo(tmp_path / "a", "--frames", "2", "--every", "100")
+    assert names == [
+        "pong_v0_match_final.png",
+        "pong_v0_match_step00000.png",
+        "pong_v0_match_step00100.png",
+        "pong_v0_practice.png",
+    ]
+    assert "random player vs scripted opponents" in output
+    _, names = demo(tmp_path / "b", "--frames", "3", "--every", "50")
+    assert "pong_v0_match_step00100.png" in names
+    assert len(names) == 5
+
+
+def test_demo_game_and_seed_change_the_match(tmp_path: Path) -> None:
+    _, names = demo(tmp_path / "pacman", "--game", "pacman", "--frames", "1")
+    assert names == [
+        "pacman_v0_match_final.png",
+        "pacman_v0_match_step00000.png",
+        "pacman_v0_practice.png",
+    ]
+    first, _ = demo(tmp_path / "s0", "--game", "pacman", "--seed", "0", "--frames", "1")
+    again, _ = demo(tmp_path / "s0b", "--game", "pacman", "--seed", "0", "--frames", "1")
+    other, _ = demo(tmp_path / "s1", "--game", "pacman", "--seed", "1", "--frames", "1")
+    summary = [text.splitlines()[0] for text in (first, again, other)]
+    assert summary[0] == summary[1]
+    assert summary[0] != summary[2]
+
+
+def test_demo_rejects_an_unknown_game(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["demo", "--out", str(tmp_path), "--game", "chess"])
+    assert result.exit_code == 2
+    assert "unknown game 'chess'" in result.output
+    assert "Traceback" not in result.output
+
+
+@pytest.fixture
+def fake_benchmarks(monkeypatch: pytest.MonkeyPatch) -> list[float]:
+    """Two fast benchmarks in place of the real ones; records the seconds each was given."""
+    calls: list[float] = []
+
+    def fast(seconds: float) -> list[perf.Figure]:
+        calls.append(seconds)
+        return [perf.at_least("fast_steps_per_s", 10.0 / seconds, 5.0, "steps/s")]
+
+    def slow(seconds: float) -> list[perf.Figure]:
+        calls.append(seconds)
+        return [perf.at_most("slow_ratio", 3.0, 1.5, "ratio")]
+
+    monkeypatch.setattr(perf, "BENCHMARK_MODULES", ())
+    monkeypatch.setattr(perf, "_BENCHMARKS", {"fast": fast, "slow": slow})
+    return calls
+
+
+def test_perf_json_only_and_seconds(fake_benchmarks: list[float]) -> None:
+    result = runner.invoke(app, ["perf", "--json", "--only", "fast", "--seconds", "0.5"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.output) == {"fast_steps_per_s": 20.0}
+    assert fake_benchmarks == [0.5]
+    result = runner.invoke(app, ["perf", "--json"])
+    assert json.loads(result.output) == {"fast_steps_per_s": 5.0, "slow_ratio": 3.0}
+
+
+def test_perf_table_shows_targets_and_whether_they_are_met(fake_benchmarks: list[float]) -> None:
+    result = runner.invoke(app, ["perf", "--seconds", "1"])
+    assert result.exit_code == 0, result.output
+    lines = {line.split()[1]: line for line in result.output.splitlines() if "_" in line}
+    assert ">= 5" in lines["fast_steps_per_s"] and "yes" in lines["fast_steps_per_s"]
+    assert "<= 1.5" in lines["slow_ratio"] and "no" in lines["slow_ratio"]
+
+
+def test_perf_rejects_unknown_benchmarks(fake_benchmarks: list[float]) -> None:
+    result = runner.invoke(app, ["perf", "--only", "fast,warp"])
+    assert result.exit_code == 2
+    assert "unknown benchmarks ['warp']; known: fast, slow" in result.output
+    assert fake_benchmarks == []
+
+
+def test_every_shipped_benchmark_module_registers_one() -> None:
+    assert {"pong", "pacman", "corridor"} <= set(perf.available())

@@ -1,0 +1,118 @@
+"""The practice-match schedule: validation with clear errors, and a JSON round trip."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+
+from practice_bench.schedule import Budget, EnvConfig, Schedule, ScheduleError, paper_schedule
+
+
+def corridor(variant: str = "match", **kwargs: object) -> EnvConfig:
+    return EnvConfig("corridor", {"variant": variant, **kwargs})
+
+
+def test_paper_corridor_schedule() -> None:
+    schedule = paper_schedule("corridor")
+    assert schedule.matches == 200
+    assert schedule.practice_before == Budget(3, "episodes")
+    assert schedule.practice_after == Budget(0, "episodes")
+    assert schedule.match_env.game == schedule.practice_env.game == "corridor_v0"
+    assert dict(schedule.practice_env.kwargs) == {"variant": "practice"}
+    assert paper_schedule("corridor", matches=5).matches == 5
+
+
+def test_json_round_trip_is_exact() -> None:
+    schedule = Schedule(
+        match_env=corridor("match", min_length=10),
+        practice_env=corridor("practice"),
+        matches=7,
+        practice_before=Budget(30, "steps"),
+        practice_after=Budget(2, "episodes"),
+        practice_as_extra_matches=True,
+    )
+    text = schedule.to_json()
+    assert json.loads(text)["practice_before"] == {"amount": 30, "unit": "steps"}
+    again = Schedule.from_json(text)
+    assert again == schedule and again.to_dict() == schedule.to_dict()
+
+
+def test_schedule_is_frozen_and_its_kwargs_immutable() -> None:
+    schedule = paper_schedule("corridor")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        schedule.matches = 3  # type: ignore[misc]
+    with pytest.raises(TypeError):
+        schedule.match_env.kwargs["variant"] = "practice"  # type: ignore[index]
+
+
+def test_replace_validates_again() -> None:
+    schedule = paper_schedule("corridor")
+    assert schedule.replace(matches=3).matches == 3
+    with pytest.raises(ScheduleError, match="matches=0 is not allowed"):
+        schedule.replace(matches=0)
+    with pytest.raises(ScheduleError, match=r"unknown schedule fields \['rounds'\]"):
+        schedule.replace(rounds=3)
+
+
+@pytest.mark.parametrize("matches", [0, -1, 2.5, True])
+def test_a_schedule_needs_matches(matches: object) -> None:
+    with pytest.raises(ScheduleError, match=f"matches={matches!r} is not allowed"):
+        Schedule(corridor(), corridor("practice"), matches)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("amount", [-1, 1.5, None])
+def test_budgets_must_be_non_negative_integers(amount: object) -> None:
+    with pytest.raises(ScheduleError, match=f"amount={amount!r} is not allowed"):
+        Budget(amount)  # type: ignore[arg-type]
+
+
+def test_budget_units_are_named() -> None:
+    with pytest.raises(ScheduleError, match=r"unit='minutes' is not allowed; choose one of"):
+        Budget(3, "minutes")  # type: ignore[arg-type]
+
+
+def test_unknown_env_lists_the_known_ones() -> None:
+    with pytest.raises(ScheduleError, match=r"unknown game 'chess'; known games: .*corridor"):
+        EnvConfig("chess")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"variant": "scrimmage"}, "variant='scrimmage' is not allowed"),
+        ({"colour": "red"}, "bad kwargs .* for corridor_v0: .*colour"),
+        ({"variant": ["match"]}, "values JSON scalars"),
+        ({"render_mode": "human"}, "render_mode is not a schedule setting"),
+    ],
+)
+def test_bad_env_kwargs_fail_at_construction(kwargs: dict, message: str) -> None:
+    with pytest.raises(ScheduleError, match=message):
+        EnvConfig("corridor", kwargs)
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"matches": 3}, r"missing \['match_env', 'practice_env'\]"),
+        ({**paper_schedule("corridor").to_dict(), "extra": 1}, r"unknown \['extra'\]"),
+        ([1, 2], "must be a JSON object"),
+        (
+            {**paper_schedule("corridor").to_dict(), "practice_before": {"amount": 1, "x": 2}},
+            "malformed schedule",
+        ),
+    ],
+)
+def test_bad_json_is_refused(data: object, message: str) -> None:
+    with pytest.raises(ScheduleError, match=message):
+        Schedule.from_dict(data)  # type: ignore[arg-type]
+
+
+def test_schedule_errors_are_value_errors() -> None:
+    assert issubclass(ScheduleError, ValueError)
+
+
+def test_games_without_a_paper_schedule_say_which_have_one() -> None:
+    with pytest.raises(ScheduleError, match="no paper schedule for 'pong_v0' yet"):
+        paper_schedule("pong")

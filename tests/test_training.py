@@ -1,0 +1,145 @@
+"""The practice-match loop: schedule semantics, records, determinism, every learner setting."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+import torch
+
+from practice_bench.agents.reinforce import ReinforceConfig
+from practice_bench.schedule import Budget, paper_schedule
+from practice_bench.training import RunConfig, run
+
+
+def records(method: str = "meta_gradient", matches: int = 3, seed: int = 0, **changes):  # type: ignore[no-untyped-def]
+    schedule_changes = {
+        k: v
+        for k, v in changes.items()
+        if k in ("practice_before", "practice_after", "practice_as_extra_matches")
+    }
+    learner = {k: v for k, v in changes.items() if k in ReinforceConfig.__dataclass_fields__}
+    options = changes.get("options", {})
+    schedule = paper_schedule("corridor", matches).replace(**schedule_changes)
+    config = RunConfig(schedule, method, seed, options, ReinforceConfig(**learner))
+    return list(run(config))
+
+
+def without_wall_time(rows):  # type: ignore[no-untyped-def]
+    return [{**dataclasses.asdict(r), "wall_time": None} for r in rows]
+
+
+def test_a_run_yields_one_record_per_match_with_cumulative_steps() -> None:
+    rows = records(matches=4)
+    assert [r.match for r in rows] == [0, 1, 2, 3]
+    total = 0
+    for r in rows:
+        assert 45 <= r.match_length <= 50 and r.match_env_steps == r.match_length
+        assert 3 * 45 <= r.practice_env_steps <= 3 * 50  # 3 practice episodes before each match
+        total += r.match_length + r.practice_env_steps
+        assert r.env_steps == total
+        assert -1 <= r.practice_reward_min <= r.practice_reward_mean <= r.practice_reward_max <= 1
+        assert r.practice_reward_std > 0 and r.wall_time > 0 and r.extra_matches == 0
+
+
+def test_same_seed_same_records_and_seeds_differ() -> None:
+    first, again = records(seed=3), records(seed=3)
+    assert without_wall_time(first) == without_wall_time(again)
+    assert without_wall_time(first) != without_wall_time(records(seed=4))
+
+
+def test_methods_on_one_seed_share_the_first_match() -> None:
+    """Same policy initialisation and match actions: the first match is played identically."""
+    first = {m: records(m, matches=1)[0] for m in ("match_only", "random_reward", "meta_gradient")}
+    assert len({(r.match_return, r.match_length) for r in first.values()}) == 1
+    assert (
+        first["random_reward"].practice_reward_mean == first["meta_gradient"].practice_reward_mean
+    )
+
+
+def test_match_only_spends_no_practice_steps() -> None:
+    rows = records("match_only")
+    for r in rows:
+        assert r.practice_env_steps == 0
+        assert r.env_steps == sum(x.match_length for x in rows[: r.match + 1])
+        assert math.isnan(r.practice_reward_mean)
+
+
+def test_practice_budgets_in_steps_before_and_after() -> None:
+    rows = records(practice_before=Budget(30, "steps"), practice_after=Budget(20, "steps"))
+    assert [r.practice_env_steps for r in rows] == [50, 50, 50]
+    assert records(practice_before=Budget(0, "steps"))[0].practice_env_steps == 0
+
+
+def test_practice_as_extra_matches_plays_matches_for_every_method() -> None:
+    for method in ("match_only", "meta_gradient"):
+        rows = records(method, practice_as_extra_matches=True)
+        assert all(r.extra_matches == 3 and 3 * 45 <= r.practice_env_steps <= 150 for r in rows)
+        assert all(math.isnan(r.practice_reward_mean) for r in rows)  # no practice rewards
+    steps = records(
+        "match_only", practice_as_extra_matches=True, practice_before=Budget(100, "steps")
+    )
+    assert [r.practice_env_steps for r in steps] == [100, 100, 100]
+    assert all(r.extra_matches == 3 for r in steps)  # 100 steps: two whole matches and a cut one
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"learning_rate": 0.003},
+        {"discount": 0.9},
+        {"hidden_sizes": (32, 32)},
+        {"practice_learning_rate": 0.01},
+        {"practice_optimizer": "shared_adam"},
+        {"practice_optimizer": "sgd"},
+        {"practice_updates": "per_episode"},
+        {"practice_baseline": "match_value"},
+        {"practice_baseline": "none"},
+        {"entropy_coefficient": 0.0},
+        {"scale_observations": False},
+        {"adam_betas": (0.5, 0.9)},
+        {"adam_eps": 1e-3},
+        {"options": {"match_samples": "previous"}},
+        {"options": {"learning_rate": 0.01}},
+        {"options": {"replay_matches": 3}},
+    ],
+    ids=lambda change: "-".join(f"{k}={v}" for k, v in change.items()),
+)
+def test_every_setting_changes_the_run(change: dict) -> None:
+    assert without_wall_time(records(matches=6, **change)) != without_wall_time(records(matches=6))
+
+
+def test_bad_settings_are_named() -> None:
+    with pytest.raises(ValueError, match="practice_optimizer='rmsprop' is not allowed"):
+        ReinforceConfig(practice_optimizer="rmsprop")
+    with pytest.raises(ValueError, match="learning_rate=0 is not allowed"):
+        ReinforceConfig(learning_rate=0)
+    with pytest.raises(ValueError, match="unknown method 'mystery'; known methods: match_only"):
+        RunConfig(paper_schedule("corridor"), "mystery", 0)
+    with pytest.raises(ValueError, match=r"unknown options \['beta'\] for method 'meta_gradient'"):
+        RunConfig(paper_schedule("corridor"), "meta_gradient", 0, {"beta": 1})
+    with pytest.raises(ValueError, match="match_samples='both' is not allowed"):
+        RunConfig(paper_schedule("corridor"), "meta_gradient", 0, {"match_samples": "both"})
+    with pytest.raises(ValueError, match="seed=-1 is not allowed"):
+        RunConfig(paper_schedule("corridor"), "match_only", -1)
+
+
+def test_run_config_round_trips_through_its_dict() -> None:
+    config = RunConfig(
+        paper_schedule("corridor", 9),
+        "meta_gradient",
+        4,
+        {"match_samples": "previous"},
+        ReinforceConfig(hidden_sizes=(8,)),
+    )
+    assert RunConfig.from_dict(config.to_dict()).to_dict() == config.to_dict()
+
+
+def test_runs_use_one_torch_thread() -> None:
+    before = torch.get_num_threads()
+    try:
+        next(run(RunConfig(paper_schedule("corridor", 1), "match_only", 0)))
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)
