@@ -6,6 +6,8 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 PIP := $(BIN)/python -m pip install --disable-pip-version-check --quiet -c constraints.txt
 BENCH_OUT ?= bench_out
+BENCH_SUITE ?= quick
+BENCH_WORKERS ?= 2
 
 # No display is needed: pygame draws to memory in tests and in the bench.
 export SDL_VIDEODRIVER ?= dummy
@@ -13,9 +15,14 @@ export SDL_AUDIODRIVER ?= dummy
 
 .PHONY: bench test test-slow lint format install install-dev clean
 
+# The quick suite (CPU, about an hour on 2 cores); rerunning resumes. The report and figures are
+# made even when some runs failed, and then make fails with the run's exit code.
 bench: $(VENV)/.installed-bench
-	$(BIN)/practice-bench demo --out $(BENCH_OUT)/demo
-	$(BIN)/practice-bench perf
+	$(BIN)/practice-bench run --suite $(BENCH_SUITE) --workers $(BENCH_WORKERS) \
+		--out $(BENCH_OUT)/$(BENCH_SUITE); status=$$?; \
+	$(BIN)/practice-bench report $(BENCH_OUT)/$(BENCH_SUITE) \
+		--plots $(BENCH_OUT)/$(BENCH_SUITE)/plots > $(BENCH_OUT)/$(BENCH_SUITE)/report.md \
+		&& cat $(BENCH_OUT)/$(BENCH_SUITE)/report.md; exit $$((status || $$?))
 
 test: $(VENV)/.installed-dev
 	$(BIN)/ruff check .

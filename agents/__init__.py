@@ -1,1 +1,5 @@
 """Learners, networks and practice methods of practice-bench."""
+
+from .errors import NonFiniteLossError
+
+__all__ = ["NonFiniteLossError"]

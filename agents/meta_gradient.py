@@ -137,6 +137,8 @@ def discounted_returns(
     if bootstrap_t is None:
         bootstrap_t = torch.zeros_like(r_t)
     _check_time_series("bootstrap_t", bootstrap_t, length)
+    if not r_t.requires_grad:  # constants: the scan alone, without autograd's bookkeeping
+        return _returns_scan(r_t, discount_t, continues_t, bootstrap_t)
     return _DiscountedReturns.apply(r_t, discount_t, continues_t, bootstrap_t)
 
 

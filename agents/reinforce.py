@@ -24,9 +24,10 @@ from torch.func import functional_call
 from practice_bench.schedule import Budget
 
 from . import meta_gradient as mg
+from .errors import check_finite
 from .methods.base import PracticeMethod
 from .networks import FlaggedMLP, NumpyMLP
-from .rollout import Rollout, play_episodes
+from .rollout import Played, Rollout, play_episodes
 
 
 @dataclass(frozen=True)
@@ -40,10 +41,13 @@ class ReinforceConfig:
     entropy_coefficient: float = 0.02
     # Observations rescaled to [-1, 1] from the observation space's bounds (X in 0..7 otherwise).
     scale_observations: bool = True
-    # α^p, the practice step size; tuned for meta_gradient on seeds 100-119 (README, "Tuning").
-    practice_learning_rate: float = 0.003
-    # "adam": Adam with moments of its own; "shared_adam": the match updates' moments; "sgd".
-    practice_optimizer: str = "adam"
+    # α^p, the practice step size, and the practice optimiser: "sgd" is the paper's practice
+    # update (θ'' = θ' + α^p Σ_t G^in_t ∇ log π); "adam" (moments of its own) and "shared_adam"
+    # (the match updates' moments) take steps of the same size whatever the practice reward's
+    # scale, so practice keeps moving a near-optimal policy. SGD at 0.01 with β 0.01 was the best
+    # meta_gradient setting on tuning seeds 100-109 (README, "The corridor: what we measured").
+    practice_learning_rate: float = 0.01
+    practice_optimizer: str = "sgd"
     practice_updates: str = "per_period"  # one update per practice period, or "per_episode"
     # The baseline of practice returns: a network of its own, the match value net, or none.
     practice_baseline: str = "practice_value"
@@ -74,12 +78,16 @@ class ReinforceConfig:
 class Reinforce:
     """The learner: acts, plays matches and practice periods, and owns every policy update.
 
+    One env copy: a run's blocks hold one match each.
+
     Args:
         obs_size: observation length (without the flag).
         n_actions: number of discrete actions.
         config: settings.
         obs_bounds: (low, high) arrays of the observation space, used with scale_observations.
     """
+
+    name = "reinforce"
 
     def __init__(
         self,
@@ -92,6 +100,12 @@ class Reinforce:
         self.config = config
         self.discount = config.discount
         self.obs_size = obs_size
+        self.n_actions = n_actions
+        self.copies = 1
+        self.progress = 0.0  # the fraction of the run's blocks played (the session sets it)
+        self.updates = {"match": 0, "practice": 0}  # counted for error messages
+        self._updating = "match"
+        self._method_name = ""
         self.policy = self.new_network(n_actions)
         self.value = self.new_network(1)
         self.practice_value = self.new_network(1)
@@ -150,6 +164,7 @@ class Reinforce:
         method: PracticeMethod,
         rng: np.random.Generator,
         seed: int | None = None,
+        copies: int = 1,
     ) -> Played:
         """Play ``budget`` in ``env`` and learn from it.
 
@@ -158,7 +173,11 @@ class Reinforce:
         the learner updates on those rewards (once per period, or per episode), and the method
         learns from the update.
         """
-        played = Played([], [])
+        if copies != 1:
+            raise ValueError(f"copies={copies!r}: REINFORCE plays one env copy")
+        self._method_name = method.name
+        episodes: list[Rollout] = []
+        practice_rewards: list[torch.Tensor] = []
 
         def act(obs: np.ndarray, practice: bool) -> tuple[int, float]:
             return self.act(obs, practice, rng)
@@ -167,17 +186,21 @@ class Reinforce:
             for episode in play_episodes(env, act, budget, False, seed):
                 method.learn_from_match(episode)
                 self.match_update(episode)
-                played.episodes.append(episode)
-            return played
-        per_episode = self.config.practice_updates == "per_episode"
-        for episode in play_episodes(env, act, budget, True, seed):
-            played.episodes.append(episode)
-            if per_episode:
-                played.practice_rewards.append(self._practise_on(episode, method))
-        if not per_episode and played.episodes:
-            period = Rollout.concatenate(played.episodes)
-            played.practice_rewards.append(self._practise_on(period, method))
-        return played
+                episodes.append(episode)
+        else:
+            per_episode = self.config.practice_updates == "per_episode"
+            for episode in play_episodes(env, act, budget, True, seed):
+                episodes.append(episode)
+                if per_episode:
+                    practice_rewards.append(self._practise_on(episode, method))
+            if not per_episode and episodes:
+                period = Rollout.concatenate(episodes)
+                practice_rewards.append(self._practise_on(period, method))
+        return Played(
+            (tuple(e.episode_returns[0] for e in episodes),),
+            (tuple(e.steps for e in episodes),),
+            tuple(practice_rewards),
+        )
 
     def _practise_on(self, rollout: Rollout, method: PracticeMethod) -> torch.Tensor:
         rewards = method.practice_reward(rollout)
@@ -186,8 +209,8 @@ class Reinforce:
                 f"{type(method).__name__}.practice_reward returned shape {list(rewards.shape)}; "
                 f"expected [{rollout.steps}]"
             )
-        if not torch.isfinite(rewards).all():
-            raise FloatingPointError(f"{method.name}: practice rewards are not finite")
+        update_name = f"practice update {self.updates['practice'] + 1} of the reinforce learner"
+        check_finite(rewards.detach(), method.name, update_name, "practice reward")
         update = self.practice_update(rollout, rewards)
         method.learn_from_practice(rollout, update)
         return rewards.detach()
@@ -207,6 +230,8 @@ class Reinforce:
 
     def match_update(self, rollout: Rollout) -> None:
         """One REINFORCE step with the value baseline on a match episode, and a value step."""
+        self.updates["match"] += 1
+        self._updating = "match"
         returns, _ = self._returns(rollout, rollout.rewards, self.value)
         values = self.value(rollout.obs, False).squeeze(1)
         log_pi = self.log_prob(
@@ -233,8 +258,9 @@ class Reinforce:
 
         Returns θ before (detached copies), θ after and the step's Jacobian diagonal ∂θ_new/∂g.
         """
-        if not torch.isfinite(loss):
-            raise FloatingPointError(f"the {network} loss is not finite ({loss.item()})")
+        kind = self._updating
+        update_name = f"{kind} update {self.updates[kind]} of the reinforce learner"
+        check_finite(loss.detach(), self._method_name, update_name, f"{network} loss")
         params = dict(getattr(self, network).named_parameters())
         before = {name: p.detach().clone() for name, p in params.items()}
         grads = dict(zip(params, torch.autograd.grad(loss, list(params.values())), strict=True))
@@ -269,6 +295,8 @@ class Reinforce:
         step size α^p and moments of its own (or as ``practice_optimizer`` says).
         """
         config = self.config
+        self.updates["practice"] += 1
+        self._updating = "practice"
         baseline_net = {
             "practice_value": self.practice_value,
             "match_value": self.value,
@@ -305,18 +333,6 @@ class Reinforce:
             baseline_t=baseline.detach(),
         )
         return ReinforcePracticeUpdate(self, before, after, jacobian, samples)
-
-
-@dataclass(frozen=True)
-class Played:
-    """What ``play`` did: the episodes, and the practice rewards of each practice update."""
-
-    episodes: list[Rollout]
-    practice_rewards: list[torch.Tensor]  # [T] per practice update, detached
-
-    @property
-    def steps(self) -> int:
-        return sum(episode.steps for episode in self.episodes)
 
 
 @dataclass(frozen=True)

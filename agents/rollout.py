@@ -17,23 +17,28 @@ ActFn = Callable[[np.ndarray, bool], tuple[int, float]]
 
 @dataclass(frozen=True)
 class Rollout:
-    """Consecutive steps of one or more episodes of one env, in time order (T steps in all).
+    """Consecutive steps of one or more episode pieces, each in time order (T steps in all).
 
-    An episode ends on a step with ``episode_ends`` set: by termination (``terminals``: nothing
-    follows, no bootstrapping), by the env's truncation, or because the budget ran out (the last
-    two are cut: a learner may bootstrap from ``next_obs``).
+    A piece ends on a step with ``episode_ends`` set: by termination (``terminals``: nothing
+    follows, no bootstrapping), by the env's truncation, or because the budget or the learner's
+    n-step window ran out (the last three are cut: a learner may bootstrap from ``next_obs``).
+    REINFORCE's rollouts are whole episodes; A2C's hold the n-step window of every env copy, one
+    piece per copy after another.
     """
 
-    obs: torch.Tensor  # [T, obs_size] float32, s_t as the env gave it (no practice/match flag)
+    obs: torch.Tensor  # [T, *obs_shape], s_t as the learner saw it (float32; uint8 frames)
     actions: torch.Tensor  # [T] int64, a_t
     rewards: torch.Tensor  # [T] float32, the env's reward for a_t (0 in practice envs)
-    next_obs: torch.Tensor  # [T, obs_size] float32, s_{t+1} (the final observation at an end)
-    episode_ends: torch.Tensor  # [T] bool, the last step of an episode
+    next_obs: torch.Tensor  # [T, *obs_shape], s_{t+1} (the final observation at an end)
+    episode_ends: torch.Tensor  # [T] bool, the last step of a piece
     terminals: torch.Tensor  # [T] bool, the episode terminated at this step
     behaviour_log_probs: torch.Tensor  # [T] float32, log μ(a_t|s_t) of the policy that acted
-    practice: bool  # collected in practice (the flag the learner appends)
-    episode_returns: tuple[float, ...]  # each episode's summed env reward
-    episode_lengths: tuple[int, ...]  # each episode's steps in this rollout
+    practice: bool  # collected in practice (the flag the learner gives its networks)
+    episode_returns: tuple[float, ...]  # each piece's summed env reward
+    episode_lengths: tuple[int, ...]  # each piece's steps
+    # [T] float32, the return targets the learner trains on (A2C: n-step returns of the clipped
+    # reward, bootstrapped by its value at collection), where the learner computes them first.
+    returns: torch.Tensor | None = None
 
     @property
     def steps(self) -> int:
@@ -58,7 +63,36 @@ class Rollout:
             practice=practice.pop(),
             episode_returns=sum((r.episode_returns for r in rollouts), ()),
             episode_lengths=sum((r.episode_lengths for r in rollouts), ()),
+            returns=None
+            if any(r.returns is None for r in rollouts)
+            else torch.cat([r.returns for r in rollouts if r.returns is not None]),
         )
+
+
+@dataclass(frozen=True)
+class Played:
+    """What a learner's ``play`` did in each env copy (REINFORCE has one, A2C ``num_envs``).
+
+    Episodes are counted as begun: one cut by the budget is included with its steps so far.
+    """
+
+    episode_returns: tuple[tuple[float, ...], ...]  # [copy][episode] summed env reward
+    episode_lengths: tuple[tuple[int, ...], ...]  # [copy][episode] steps
+    practice_rewards: tuple[torch.Tensor, ...]  # [T] per practice update, detached
+
+    @staticmethod
+    def nothing(copies: int) -> Played:
+        return Played(((),) * copies, ((),) * copies, ())
+
+    @property
+    def steps(self) -> int:
+        return sum(sum(lengths) for lengths in self.episode_lengths)
+
+    def steps_of(self, copy: int) -> int:
+        return sum(self.episode_lengths[copy])
+
+    def episodes_of(self, copy: int) -> int:
+        return len(self.episode_lengths[copy])
 
 
 def play_episodes(

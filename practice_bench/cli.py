@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import json
+import signal
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
@@ -28,8 +29,20 @@ def fail(message: str) -> typer.Exit:
 
 
 @app.command("list")
-def list_command() -> None:
-    """Show the registered games and practice methods (and, once they exist, suites)."""
+def list_command(
+    suite: Annotated[
+        str | None, typer.Option(help="Print this suite's full spec as JSON instead.")
+    ] = None,
+) -> None:
+    """Show the registered games, practice methods and suites (or one suite's JSON)."""
+    from practice_bench.suites import get_suite, shipped_suites
+
+    if suite is not None:
+        try:
+            typer.echo(get_suite(suite).to_json())
+        except ValueError as error:
+            raise fail(str(error)) from None
+        return
     from practice_bench.games import GAMES
 
     table = Table(title="games")
@@ -47,64 +60,277 @@ def list_command() -> None:
         summary = (method.__doc__ or "").strip().splitlines()[0]
         methods.add_row(name, "yes" if method.practises else "no", summary)
     console.print(methods)
+    suites = Table(title="suites (practice-bench list --suite NAME prints one as JSON)")
+    for column in ("name", "version", "digest", "games: matches", "methods", "seeds", "summary"):
+        suites.add_column(column)
+    for spec in shipped_suites():
+        matches = ", ".join(f"{g} {e.schedule.matches}" for g, e in spec.games.items())
+        seeds = f"{len(spec.seeds)} ({spec.seeds[0]}-{spec.seeds[-1]})"
+        suites.add_row(
+            spec.name,
+            str(spec.version),
+            spec.digest,
+            matches,
+            str(len(spec.methods)),
+            seeds,
+            spec.description,
+        )
+    console.print(suites)
+
+
+class SweepDisplay:
+    """The live view of a sweep: runs done of total with an ETA, and each running run's matches.
+
+    On a terminal it redraws in place; in a log (make bench, CI) it prints a line per finished run.
+    """
+
+    def __init__(self, plan: Any) -> None:
+        from rich.progress import (
+            BarColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        self.total = plan.total
+        self.jobs = len(plan.jobs)
+        self.skipped = len(plan.complete)
+        self.finished = 0
+        self.failed = 0
+        self.fractions: dict[str, float] = {}
+        self.progress = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            TextColumn("{task.fields[count]}"),
+            TimeElapsedColumn(),
+            TextColumn("eta"),
+            TimeRemainingColumn(),
+            console=console,
+        )
+        self.overall = self.progress.add_task("runs", total=len(plan.jobs), count=self._count())
+        self.running: dict[str, Any] = {}
+        self.ended: set[str] = set()
+
+    def _count(self) -> str:
+        failed = f", {self.failed} failed" if self.failed else ""
+        return f"{self.skipped + self.finished}/{self.total} runs done{failed}"
+
+    def __enter__(self) -> SweepDisplay:
+        self.progress.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.progress.stop()
+
+    def _update_overall(self) -> None:
+        done = self.finished + sum(self.fractions.values())
+        self.progress.update(self.overall, completed=done, count=self._count())
+
+    def on_progress(self, run_id: str, done: int, matches: int) -> None:
+        if run_id in self.ended:
+            return
+        if run_id not in self.running:
+            self.running[run_id] = self.progress.add_task(
+                f"  {run_id}", total=matches, count=f"0/{matches} matches"
+            )
+        self.progress.update(
+            self.running[run_id], completed=done, count=f"{done}/{matches} matches"
+        )
+        self.fractions[run_id] = done / max(matches, 1)
+        self._update_overall()
+
+    def on_outcome(self, outcome: Any) -> None:
+        task = self.running.pop(outcome.run_id, None)
+        if task is not None:
+            self.progress.remove_task(task)
+        self.fractions.pop(outcome.run_id, None)
+        self.ended.add(outcome.run_id)
+        self.finished += 1
+        if outcome.failed:
+            self.failed += 1
+            console.print(
+                f"[red]failed[/] {outcome.run_id} after {outcome.matches_done} matches: "
+                f"{outcome.error}",
+                highlight=False,
+            )
+        else:
+            console.print(
+                f"done {outcome.run_id}: {outcome.matches_done} matches in {outcome.seconds:.1f} s",
+                highlight=False,
+            )
+        self._update_overall()
 
 
 @app.command("run")
 def run_command(
-    games: Annotated[str, typer.Option(help="Comma-separated games, e.g. corridor.")],
-    methods: Annotated[
-        str, typer.Option(help="Comma-separated practice methods, e.g. meta_gradient,match_only.")
-    ],
     out: Annotated[Path, typer.Option(help="Results directory (one folder per run).")],
-    seeds: Annotated[str, typer.Option(help='Seeds: "0-4", "0,3,5" or "7".')] = "0",
+    suite: Annotated[
+        str,
+        typer.Option(help="smoke, quick, paper, or a suite .json file (practice-bench list)."),
+    ] = "paper",
+    games: Annotated[
+        str | None, typer.Option(help="Comma-separated games of the suite (default: all of them).")
+    ] = None,
+    methods: Annotated[
+        str, typer.Option(help='Comma-separated practice methods, or "all" (the suite\'s).')
+    ] = "all",
+    seeds: Annotated[
+        str | None, typer.Option(help='Seeds: "0-4", "0,3,5" or "7" (default: the suite\'s).')
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(help="Runs at once (default: one per core; on a Ray cluster: its CPUs)."),
+    ] = None,
+    backend: Annotated[str, typer.Option(help="local (a process pool) or ray.")] = "local",
+    address: Annotated[
+        str | None,
+        typer.Option(help="Ray cluster to join: auto or HOST:PORT (default: a local instance)."),
+    ] = None,
     matches: Annotated[
-        int | None, typer.Option(min=1, help="Matches per run (default: the game's schedule).")
+        int | None, typer.Option(min=1, help="Override: matches per run, in every game.")
     ] = None,
     method_option: Annotated[
         list[str] | None,
-        typer.Option(help="METHOD.NAME=VALUE, e.g. meta_gradient.match_samples=previous."),
+        typer.Option(
+            help="Override: METHOD.NAME=VALUE, e.g. meta_gradient.match_samples=previous."
+        ),
     ] = None,
     learner_option: Annotated[
         list[str] | None,
-        typer.Option(help="NAME=VALUE of the learner's settings, e.g. entropy_coefficient=0.01."),
+        typer.Option(
+            help="Override: NAME=VALUE of every game's learner, e.g. entropy_coefficient=0.01."
+        ),
     ] = None,
 ) -> None:
-    """Run games x methods x seeds on each game's schedule; write each run's config and metrics."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+    """Run a suite's games x methods x seeds; resume what is missing; store each run's results.
 
+    Without --suite it runs the paper suite. Overrides (--matches, --method-option,
+    --learner-option) make a variant of the suite, recorded as such: its results never mix with
+    the plain suite's.
+    """
+    from practice_bench.backends import make_backend
     from practice_bench.runner import (
-        execute,
-        expand_runs,
-        is_done,
         parse_learner_options,
         parse_method_options,
         parse_names,
         parse_seeds,
+        plan_sweep,
+        run_sweep,
     )
+    from practice_bench.suites import get_suite
 
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt  # SIGTERM stops a sweep as Ctrl-C does, its workers with it
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    display: SweepDisplay | None = None
     try:
-        method_names = parse_names(methods, "methods")
-        configs = expand_runs(
-            parse_names(games, "games"),
-            method_names,
-            parse_seeds(seeds),
-            matches,
-            parse_method_options(method_option or [], method_names),
-            parse_learner_options(learner_option or []),
+        try:
+            spec = get_suite(suite)
+            game_names = None if games is None else parse_names(games, "games")
+            method_names = parse_names(methods, "methods")
+            chosen = list(spec.methods) if method_names == ["all"] else method_names
+            spec = spec.with_overrides(
+                matches,
+                parse_method_options(method_option or [], chosen),
+                parse_learner_options(learner_option or []),
+            )
+            plan = plan_sweep(
+                spec, out, game_names, chosen, None if seeds is None else parse_seeds(seeds)
+            )
+            runner_backend = make_backend(backend, workers, address)
+        except ValueError as error:
+            raise fail(str(error)) from None
+        console.print(
+            f"{spec.describe()}: {plan.total} runs, {len(plan.complete)} complete already, "
+            f"{len(plan.jobs)} to run ({len(plan.retried)} of them failed or unfinished before) "
+            f"on {runner_backend.describe()}",
+            highlight=False,
         )
-        todo = [config for config in configs if not is_done(config, out)]
+        if plan.drifted:
+            run_id, what = plan.drifted[0]
+            console.print(
+                f"[yellow]note:[/] {len(plan.drifted)} complete runs were made with other code or "
+                f"libraries than this sweep's (e.g. {run_id}: {what}); they are kept, so {out} "
+                "mixes them",
+                highlight=False,
+            )
+        display = SweepDisplay(plan)
+        try:
+            with display:
+                summary = run_sweep(plan, runner_backend, display.on_progress, display.on_outcome)
+        except ValueError as error:  # a Ray cluster that refused us once the sweep started
+            raise fail(str(error)) from None
+    except KeyboardInterrupt:
+        done = (
+            "before any run started"
+            if display is None
+            else f"{display.finished} of {display.jobs} runs finished and stored under {out}"
+        )
+        console.print(
+            f"[bold red]interrupted:[/] {done}; the same command runs the rest", highlight=False
+        )
+        raise typer.Exit(code=130) from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    console.print(
+        f"{len(summary.completed)} runs written, {summary.skipped} already complete, "
+        f"{len(summary.failed)} failed, under {out} ({summary.seconds:.1f} s)",
+        highlight=False,
+    )
+    if summary.failed:
+        console.print(
+            f"[bold red]error:[/] {len(summary.failed)} of {len(plan.jobs)} runs failed; each "
+            "folder's failed.json holds the error and traceback, and rerunning the command "
+            "runs them again",
+            highlight=False,
+        )
+        raise typer.Exit(code=1)
+
+
+@app.command()
+def report(
+    results_dir: Annotated[Path, typer.Argument(help="A results directory of practice-bench run.")],
+    form: Annotated[str, typer.Option("--format", help="md, csv or json.")] = "md",
+    plots: Annotated[
+        Path | None, typer.Option(help="Folder for the figures, one per game (PNG and SVG).")
+    ] = None,
+    window: Annotated[
+        int | None,
+        typer.Option(
+            min=1, help="Figures: mean of the last N matches (default: a tenth of a run)."
+        ),
+    ] = None,
+    replicates: Annotated[int, typer.Option(min=100, help="Bootstrap replicates.")] = 2000,
+) -> None:
+    """Scores per game x method with 95 % bootstrap CIs, and the paper's learning-curve figures."""
+    from practice_bench.plots import default_window, plot_game
+    from practice_bench.report import FORMATS, format_report, report_table
+    from practice_bench.results import load_results, load_status
+
+    if form not in FORMATS:
+        raise fail(f"--format {form!r} is not allowed; choose one of {', '.join(FORMATS)}")
+    try:
+        results = load_results(results_dir)
+        status = load_status(results_dir)
+        table = report_table(results, replicates=replicates)
     except ValueError as error:
         raise fail(str(error)) from None
-    total = sum(config.schedule.matches for config in todo)
-    columns = (*Progress.get_default_columns()[:1], BarColumn(), MofNCompleteColumn())
-    with Progress(*columns, TimeRemainingColumn(), console=console) as progress:
-        task = progress.add_task("matches", total=total)
-        for config in todo:
-            game = config.schedule.match_env.game
-            progress.update(task, description=f"{game} {config.method} seed {config.seed}")
-            execute(config, out, lambda _: progress.advance(task))
-    skipped = len(configs) - len(todo)
-    console.print(f"{len(todo)} runs written, {skipped} already complete, under {out}")
+    typer.echo(format_report(table, form), nl=False)
+    missing = status[status["status"] != "complete"]
+    for row in missing.itertuples():
+        detail = f": {row.error}" if row.error else ""
+        typer.echo(
+            f"note: {row.game}/{row.method}/seed_{row.seed} is {row.status}{detail}", err=True
+        )
+    if plots is not None:
+        for game in sorted(results["game"].unique()):
+            smoothing = window or default_window(results[results["game"] == game])
+            for path in plot_game(
+                results, game, [plots / f"{game}.png", plots / f"{game}.svg"], smoothing
+            ):
+                typer.echo(f"wrote {path}", err=True)
 
 
 @app.command()

@@ -3,8 +3,9 @@
 ``learning_curves(results)`` is the table behind the plots (one row per game x method x point);
 ``plot_learning_curves(results, path)`` draws the paper's figure, match return against matches (or
 against total env steps), one panel per game, one colour per method, standard-error shading;
-``final_scores(results)`` is each method's mean match return over a range of matches. From a
-shell::
+``plot_game(results, game, paths)`` is the report's figure of one game, against matches and
+against total env steps side by side; ``final_scores(results)`` is each method's mean match
+return over a range of matches. From a shell::
 
     python -m practice_bench.plots DIR --out curves.png [--x env_steps] [--window 10]
 
@@ -20,6 +21,14 @@ import numpy as np
 import pandas as pd
 
 X_AXES = ("match", "env_steps")
+# The order methods are listed and drawn in: the baseline first, the paper's method last.
+METHOD_ORDER = (
+    "match_only",
+    "extra_matches",
+    "random_reward",
+    "reward_prediction",
+    "meta_gradient",
+)
 # Fixed colours per method, so that every figure of the benchmark reads the same way.
 METHOD_COLOURS = {
     "match_only": "tab:blue",
@@ -135,6 +144,68 @@ def plot_learning_curves(
     figure.savefig(path, dpi=120)
     plt.close(figure)
     return path
+
+
+def method_order(methods: Sequence[str]) -> list[str]:
+    """``methods`` in METHOD_ORDER, any others after them by name."""
+    known = [method for method in METHOD_ORDER if method in methods]
+    return known + sorted(set(methods) - set(known))
+
+
+def default_window(results: pd.DataFrame) -> int:
+    """The smoothing window of a game's figure: a tenth of its shortest run's matches."""
+    matches = results.groupby(["game", "method", "seed"])["match"].count().min()
+    return max(1, int(matches) // 10)
+
+
+def plot_game(
+    results: pd.DataFrame,
+    game: str,
+    paths: Sequence[str | Path],
+    window: int = 1,
+    methods: Sequence[str] | None = None,
+) -> list[Path]:
+    """The paper's figure for one game: match return vs matches (left) and vs total env steps,
+    practice + match (right); mean over seeds with standard-error shading, one colour per method.
+
+    Each of ``paths`` gets the same figure (its suffix sets the type: .png, .svg).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    mine = results[results["game"] == game]
+    if mine.empty:
+        raise ValueError(f"no results for game {game!r}; games: {sorted(results['game'].unique())}")
+    order = list(methods) if methods is not None else method_order(list(mine["method"].unique()))
+    figure, axes = plt.subplots(1, 2, figsize=(12.8, 4.4), squeeze=False)
+    for axis, x in zip(axes[0], X_AXES, strict=True):
+        curves = learning_curves(mine, x=x, window=window)
+        for method in order:
+            curve = curves[curves["method"] == method]
+            if curve.empty:
+                continue
+            colour = METHOD_COLOURS.get(method)
+            seeds = int(curve["seeds"].iloc[0])
+            axis.plot(curve[x], curve["mean"], color=colour, label=f"{method} ({seeds} seeds)")
+            low, high = curve["mean"] - curve["sem"], curve["mean"] + curve["sem"]
+            axis.fill_between(curve[x], low, high, color=colour, alpha=0.2, linewidth=0)
+        axis.set_xlabel({"match": "matches", "env_steps": "time steps (practice + match)"}[x])
+        smoothing = f", mean of the last {window} matches" if window > 1 else ""
+        axis.set_ylabel(f"match return{smoothing}")
+        axis.grid(alpha=0.3)
+    axes[0][0].legend(loc="best", fontsize="small")
+    env_id = mine["env_id"].iloc[0] if "env_id" in mine else game
+    figure.suptitle(f"{env_id}: mean over seeds ± standard error")
+    figure.tight_layout()
+    written = []
+    for path in map(Path, paths):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        figure.savefig(path, dpi=120)
+        written.append(path)
+    plt.close(figure)
+    return written
 
 
 def final_scores(results: pd.DataFrame, first: int = 160, last: int = 199) -> pd.DataFrame:

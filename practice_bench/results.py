@@ -1,31 +1,46 @@
-"""The results store: one folder per run, holding its config and its per-match metrics.
+"""The results store: one folder per run, holding its config, its per-match metrics and its status.
 
 Layout under a results directory ``DIR``::
 
-    DIR/<game>/<method>/seed_<seed>/config.json     the run's full config, written first
-    DIR/<game>/<method>/seed_<seed>/metrics.parquet one row per match, written last
+    DIR/suite.json                                  the suite's identity and spec (first write)
+    DIR/<game>/<method>/seed_<seed>/config.json     the run's fully resolved config and versions
+    DIR/<game>/<method>/seed_<seed>/metrics.parquet one row per match
+    DIR/<game>/<method>/seed_<seed>/complete.json   the completion marker, written last
+    DIR/<game>/<method>/seed_<seed>/failed.json     instead of the two above: the run's error
 
-Both files are written atomically (a temporary file in the same folder, then a rename), so a
-folder with ``metrics.parquet`` holds a complete run and a crash never leaves half a file.
-:func:`load_results` reads every complete run into one tidy DataFrame.
+Every file is written atomically (a temporary file in the same folder, then a rename), so a crash
+never leaves half a file. A run is *complete* when its marker exists; the marker holds the
+metrics file's SHA-256, so a metrics file damaged or replaced later is detected, never read as
+results. A folder with config.json and neither marker is *unfinished* (the sweep was stopped):
+the next sweep runs it again from the start.
+
+:func:`load_results` reads every complete run into one tidy DataFrame; :func:`load_status`
+lists every run with its status and error.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
 from collections.abc import Iterable, Mapping
-from dataclasses import asdict
+from dataclasses import asdict, is_dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import pandas as pd
 
+SUITE_FILE = "suite.json"
 CONFIG_FILE = "config.json"
 METRICS_FILE = "metrics.parquet"
-# The identifying columns load_results puts first, then the metrics in MatchRecord's order.
+COMPLETE_FILE = "complete.json"
+FAILED_FILE = "failed.json"
+# The identifying columns load_results puts first, then the metrics in MatchRecord's order, then
+# the suite's name and version.
 ID_COLUMNS = ("game", "env_id", "method", "seed")
+SUITE_COLUMNS = ("suite", "suite_version")
+RunStatus = Literal["complete", "failed", "unfinished"]
 
 
 class ResultsError(ValueError):
@@ -34,6 +49,11 @@ class ResultsError(ValueError):
 
 def run_directory(out: Path, game: str, method: str, seed: int) -> Path:
     return Path(out) / game / method / f"seed_{seed}"
+
+
+def run_folders(out: Path) -> list[Path]:
+    """Every run folder under ``out`` (any status), sorted."""
+    return sorted(path.parent for path in Path(out).glob(f"*/*/seed_*/{CONFIG_FILE}"))
 
 
 def _atomic_write(path: Path, write: Any) -> None:
@@ -49,27 +69,112 @@ def _atomic_write(path: Path, write: Any) -> None:
         raise
 
 
+def _write_json(path: Path, data: Mapping[str, Any]) -> None:
+    text = json.dumps(data, indent=2, sort_keys=True)
+    _atomic_write(path, lambda temporary: temporary.write_text(text + "\n"))
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text())
+    except OSError as error:
+        raise ResultsError(f"cannot read {path}: {error.strerror}") from None
+    except json.JSONDecodeError as error:
+        raise ResultsError(f"cannot read {path}: not JSON ({error})") from None
+    if not isinstance(data, dict):
+        raise ResultsError(f"cannot read {path}: expected a JSON object")
+    return data
+
+
 def write_config(directory: Path, config: Mapping[str, Any]) -> None:
-    text = json.dumps(config, indent=2, sort_keys=True)
-    _atomic_write(directory / CONFIG_FILE, lambda path: path.write_text(text + "\n"))
+    _write_json(Path(directory) / CONFIG_FILE, config)
 
 
 def read_config(directory: Path) -> dict[str, Any]:
-    path = Path(directory) / CONFIG_FILE
-    try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as error:
-        raise ResultsError(f"cannot read {path}: {error}") from None
+    return _read_json(Path(directory) / CONFIG_FILE)
 
 
-def write_metrics(directory: Path, records: Iterable[Any]) -> None:
-    """Write a run's per-match records (dataclasses) as Parquet; the run is complete after this."""
-    frame = pd.DataFrame([asdict(record) for record in records])
-    _atomic_write(directory / METRICS_FILE, lambda path: frame.to_parquet(path, index=False))
+def read_suite_record(out: Path) -> dict[str, Any] | None:
+    """The suite record of a results directory; None when it has none yet."""
+    path = Path(out) / SUITE_FILE
+    return _read_json(path) if path.exists() else None
+
+
+def write_suite_record(out: Path, record: Mapping[str, Any]) -> None:
+    _write_json(Path(out) / SUITE_FILE, record)
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def write_metrics(directory: Path, records: Iterable[Any]) -> dict[str, Any]:
+    """Write a run's per-match records (dataclasses or dicts) as Parquet.
+
+    Returns what the completion marker records of it: the row count and the file's SHA-256.
+    """
+    rows = [
+        asdict(record) if is_dataclass(record) and not isinstance(record, type) else dict(record)
+        for record in records
+    ]
+    frame = pd.DataFrame(rows)
+    path = Path(directory) / METRICS_FILE
+    _atomic_write(path, lambda temporary: frame.to_parquet(temporary, index=False))
+    return {"rows": len(frame), "metrics_sha256": _sha256(path)}
+
+
+def mark_complete(directory: Path, facts: Mapping[str, Any]) -> None:
+    """Write the completion marker (last); a failure record from an earlier try is removed."""
+    _write_json(Path(directory) / COMPLETE_FILE, facts)
+    (Path(directory) / FAILED_FILE).unlink(missing_ok=True)
+
+
+def mark_failed(directory: Path, facts: Mapping[str, Any]) -> None:
+    """Record a run's failure (its error and traceback); it has no metrics."""
+    _write_json(Path(directory) / FAILED_FILE, facts)
+
+
+def clear_run(directory: Path) -> None:
+    """Forget an earlier failed or unfinished try before the run starts again."""
+    for name in (COMPLETE_FILE, METRICS_FILE, FAILED_FILE):
+        (Path(directory) / name).unlink(missing_ok=True)
+
+
+def run_status(directory: Path) -> RunStatus | None:
+    """complete, failed or unfinished; None when the folder holds no run."""
+    directory = Path(directory)
+    if (directory / COMPLETE_FILE).is_file():
+        return "complete"
+    if (directory / FAILED_FILE).is_file():
+        return "failed"
+    if (directory / CONFIG_FILE).is_file():
+        return "unfinished"
+    return None
 
 
 def is_complete(directory: Path) -> bool:
-    return (Path(directory) / METRICS_FILE).is_file()
+    return run_status(directory) == "complete"
+
+
+def read_metrics(directory: Path) -> pd.DataFrame:
+    """A complete run's metrics, checked against its marker; ResultsError names a damaged file."""
+    directory = Path(directory)
+    marker = _read_json(directory / COMPLETE_FILE)
+    path = directory / METRICS_FILE
+    if not path.is_file():
+        raise ResultsError(f"{path} is missing, but {directory / COMPLETE_FILE} says complete")
+    if _sha256(path) != marker.get("metrics_sha256"):
+        raise ResultsError(
+            f"{path} is damaged or was changed after the run completed (its SHA-256 differs "
+            f"from {COMPLETE_FILE}'s); delete {directory} to run it again"
+        )
+    try:
+        frame = pd.read_parquet(path)
+    except Exception as error:  # pyarrow raises several types for damaged files
+        raise ResultsError(f"cannot read {path}: {error}") from None
+    if len(frame) != marker.get("rows"):
+        raise ResultsError(f"{path} has {len(frame)} rows; {COMPLETE_FILE} says {marker['rows']}")
+    return frame
 
 
 def load_results(directory: str | os.PathLike[str]) -> pd.DataFrame:
@@ -77,28 +182,60 @@ def load_results(directory: str | os.PathLike[str]) -> pd.DataFrame:
 
     Columns: game, env_id, method, seed, then the per-match metrics (match 0-based, match_return,
     match_length, match_env_steps, practice_env_steps, extra_matches, env_steps (cumulative
-    practice + match steps), practice_reward_mean/std/min/max, wall_time). Sorted by game, method,
-    seed, match. Raises ResultsError when the directory is missing, holds no complete run, or a
-    file cannot be read.
+    practice + match steps), practice_reward_mean/std/min/max, wall_time), then suite and
+    suite_version. Sorted by game, method, seed, match. Failed and unfinished runs are left out
+    (:func:`load_status` lists them). Raises ResultsError when the directory is missing, holds no
+    complete run, or a file is damaged.
     """
     root = Path(directory)
     if not root.is_dir():
         raise ResultsError(f"results directory {str(root)!r} does not exist")
     frames = []
-    for metrics_path in sorted(root.glob(f"*/*/seed_*/{METRICS_FILE}")):
-        run = metrics_path.parent
+    for run in run_folders(root):
+        if not is_complete(run):
+            continue
         config = read_config(run)
-        try:
-            frame = pd.read_parquet(metrics_path)
-        except Exception as error:  # pyarrow raises several types for damaged files
-            raise ResultsError(f"cannot read {metrics_path}: {error}") from None
+        frame = read_metrics(run)
         env_id = config["schedule"]["match_env"]["game"]
         frame.insert(0, "seed", int(config["seed"]))
         frame.insert(0, "method", config["method"])
         frame.insert(0, "env_id", env_id)
         frame.insert(0, "game", config.get("game", env_id.rsplit("_v", 1)[0]))
+        suite = config.get("suite") or {}
+        frame["suite"] = suite.get("name")
+        frame["suite_version"] = suite.get("version")
         frames.append(frame)
     if not frames:
-        raise ResultsError(f"no complete runs under {str(root)!r} (no */*/seed_*/{METRICS_FILE})")
+        raise ResultsError(f"no complete runs under {str(root)!r}")
     results = pd.concat(frames, ignore_index=True)
     return results.sort_values(["game", "method", "seed", "match"], ignore_index=True)
+
+
+def load_status(directory: str | os.PathLike[str]) -> pd.DataFrame:
+    """One row per run folder: game, method, seed, status, matches (of the schedule), seconds and
+    cpu_seconds (the run's wall and CPU time, once it finished or failed), error, path."""
+    root = Path(directory)
+    if not root.is_dir():
+        raise ResultsError(f"results directory {str(root)!r} does not exist")
+    rows = []
+    for run in run_folders(root):
+        config = read_config(run)
+        status = run_status(run)
+        marker = {"complete": COMPLETE_FILE, "failed": FAILED_FILE}.get(status or "")
+        facts = _read_json(run / marker) if marker else {}
+        rows.append(
+            {
+                "game": config.get("game"),
+                "method": config.get("method"),
+                "seed": config.get("seed"),
+                "status": status,
+                "matches": config.get("schedule", {}).get("matches"),
+                "seconds": facts.get("seconds"),
+                "cpu_seconds": facts.get("worker", {}).get("cpu_seconds"),
+                "error": facts.get("error"),
+                "path": str(run),
+            }
+        )
+    columns = ["game", "method", "seed", "status", "matches", "seconds", "cpu_seconds"]
+    columns += ["error", "path"]
+    return pd.DataFrame(rows, columns=columns)

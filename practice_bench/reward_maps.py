@@ -86,7 +86,8 @@ def converged_reward_map(
         previous, blocks, converged, returns = at_pause, 0, False, []
         while blocks < max_blocks and not converged:
             for _ in range(check_every):
-                returns.append(session.play_block(at_match + blocks).match_return)
+                (record,) = session.play_block(at_match + blocks)  # REINFORCE: one per block
+                returns.append(record.match_return)
                 blocks += 1
             current = reward_map(session)
             converged = float(np.abs(current - previous).max()) <= tolerance

@@ -196,10 +196,18 @@ class Schedule:
 
 
 def paper_schedule(game: str, matches: int | None = None) -> Schedule:
-    """The paper's schedule for ``game`` (only the corridor's is defined so far).
+    """The paper's schedule for ``game``: corridor, pong or pacman.
 
-    Corridor: the match env and the practice env are the same world (practice without extrinsic
-    reward), 3 practice episodes before every match, 200 matches in the paper's figure.
+    * Corridor: the match env and the practice env are the same world (practice without
+      extrinsic reward), 3 practice episodes before every match, 200 matches (the paper's figure).
+    * Pong (pixels, as the paper): "The agent practices in this modified practice environment
+      for 3000 time steps after every match" — 3,000 steps of the wall env after each match.
+    * PacMan (pixels): "Each practice episode lasts 100 time steps, and there are 3 practice
+      episodes after every match" — the ghost-free maze, 3 episodes of 100 steps; matches end at
+      200 steps, on being caught or on clearing the maze.
+
+    The paper does not give the Atari runs' number of matches; ``matches`` defaults to
+    PONG_MATCHES and PACMAN_MATCHES (ours). With A2C the budgets hold per env copy.
     """
     env_id = get_game(game).env_id
     if env_id == "corridor_v0":
@@ -209,7 +217,24 @@ def paper_schedule(game: str, matches: int | None = None) -> Schedule:
             matches=200 if matches is None else matches,
             practice_before=Budget(3, "episodes"),
         )
-    raise ScheduleError(f"no paper schedule for {env_id!r} yet; schedules exist for: {SCHEDULED}")
+    if env_id == "pong_v0":
+        return Schedule(
+            match_env=EnvConfig("pong", {"variant": "match", "obs_type": "pixels"}),
+            practice_env=EnvConfig("pong", {"variant": "practice", "obs_type": "pixels"}),
+            matches=PONG_MATCHES if matches is None else matches,
+            practice_after=Budget(3000, "steps"),
+        )
+    if env_id == "pacman_v0":
+        return Schedule(
+            match_env=EnvConfig("pacman", {"variant": "match", "obs_type": "pixels"}),
+            practice_env=EnvConfig("pacman", {"variant": "practice", "obs_type": "pixels"}),
+            matches=PACMAN_MATCHES if matches is None else matches,
+            practice_after=Budget(3, "episodes"),
+        )
+    raise ScheduleError(f"no paper schedule for {env_id!r}; schedules exist for: {SCHEDULED}")
 
 
-SCHEDULED = ("corridor",)  # the games paper_schedule knows
+SCHEDULED = ("corridor", "pong", "pacman")  # the games paper_schedule knows
+# Our choice of run lengths (the paper's text does not say): Pong matches run to 21 points,
+# PacMan's end within 200 steps, so PacMan gets more of them for a comparable number of steps.
+PONG_MATCHES, PACMAN_MATCHES = 2_000, 10_000

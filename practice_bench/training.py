@@ -1,25 +1,33 @@
 """The practice-match loop: one run of a schedule, a learner and a practice method, under a seed.
 
-``run(config)`` yields one :class:`MatchRecord` per match, in order. The loop itself is short::
+``run(config)`` yields one :class:`MatchRecord` per match, in order. The loop is short::
 
-    for match in range(schedule.matches):
+    for block in range(blocks):
         practice period before the match    (schedule.practice_before)
         the match: one episode of the match env, the learner updates on its extrinsic reward
         practice period after the match     (schedule.practice_after)
 
-A practice period is played in the practice env and learned from through the method; it is
-skipped for a method that does not practise (match_only); with
-``schedule.practice_as_extra_matches`` it is played in the match env as extra matches instead.
+A learner plays one or more env copies at once (REINFORCE one, A2C ``num_envs``): in a block every
+copy plays its own practice budgets and one match, so a block holds as many matches as copies
+(fewer in the last block when ``schedule.matches`` is not a multiple), numbered copy by copy.
 
-Same seed, same records (wall time aside): torch runs on one thread, and every source of
-randomness (network initialisation, the two envs, action sampling in matches and in practice)
-gets its own generator derived from the run's seed, so methods on the same seed start from the
-same policy and play the same first match.
+A practice period is played in the practice env and learned from through the method; it is
+skipped for a method that does not practise (match_only). With
+``schedule.practice_as_extra_matches`` it is played in the match env as extra matches instead, for
+the same budget. A method that plays extra matches (extra_matches, the paper's Question 4) spends
+the same env steps on matches: a budget in episodes counts as that many practice episodes of the
+practice env's full length (its max_cycles).
+
+Same seed, same records (wall time aside): torch runs on one thread (or on
+``PRACTICE_BENCH_TORCH_THREADS``), and every source of randomness (network initialisation, the
+two envs, action sampling in matches and in practice) gets its own generator derived from the
+run's seed, so methods on the same seed start from the same policy and play the same first match.
 """
 
 from __future__ import annotations
 
-import dataclasses
+import math
+import os
 import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -28,54 +36,87 @@ from typing import Any
 import numpy as np
 import torch
 
+from practice_bench.agents.learners import LEARNERS, default_learner, get_learner
 from practice_bench.agents.methods import get_method, make_options, options_to_dict
-from practice_bench.agents.reinforce import Played, Reinforce, ReinforceConfig
-from practice_bench.games import learner_env
+from practice_bench.agents.rollout import Played
 from practice_bench.schedule import Budget, Schedule
 
 ONE_MATCH = Budget(1, "episodes")
+THREADS_VARIABLE = "PRACTICE_BENCH_TORCH_THREADS"
 
 
 @dataclass(frozen=True)
 class RunConfig:
-    """Everything a run depends on; ``to_dict`` is what results record as config.json."""
+    """Everything a run depends on; ``to_dict`` is what results record as config.json.
+
+    ``learner`` is a registered learner ("reinforce", "a2c"), None for the game's default
+    (corridor: reinforce; pong, pacman: a2c); ``learner_options`` changes its settings by name.
+    A learner's settings object (``ReinforceConfig(...)``) stands for its name and settings.
+    """
 
     schedule: Schedule
     method: str  # a registered practice method
     seed: int
     method_options: Mapping[str, Any] = field(default_factory=dict)
-    learner: ReinforceConfig = field(default_factory=ReinforceConfig)
+    learner: str | Any | None = None
+    learner_options: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        method = get_method(self.method)  # raises, naming the known methods
-        make_options(method, self.method_options)
+        get_method(self.method)  # raises, naming the known methods
+        for spec in LEARNERS.values():  # a settings object stands for its learner and settings
+            if isinstance(self.learner, spec.config):
+                object.__setattr__(self, "learner_options", spec.config_to_dict(self.learner))
+                object.__setattr__(self, "learner", spec.name)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed={self.seed!r} is not allowed; it must be an integer >= 0")
+        if not isinstance(self.learner_options, Mapping):
+            raise ValueError(f"learner_options must be a mapping, not {self.learner_options!r}")
+        self.learner_config()  # raises, naming the unknown or bad settings
+        self.resolved_method_options()  # raises likewise
+
+    @property
+    def learner_name(self) -> str:
+        if self.learner is None:
+            return default_learner(self.schedule.match_env.game)
+        return get_learner(self.learner).name  # raises, naming the known learners
+
+    def learner_config(self) -> Any:
+        """The learner's settings, every one filled in."""
+        return get_learner(self.learner_name).make_config(self.learner_options)
+
+    def resolved_method_options(self) -> Any:
+        """The method's options as the run uses them (defaults of this learner and game in)."""
+        return make_options(
+            get_method(self.method),
+            self.method_options,
+            self.learner_name,
+            self.schedule.match_env.game,
+        )
 
     def to_dict(self) -> dict[str, Any]:
+        spec = get_learner(self.learner_name)
         return {
             "schedule": self.schedule.to_dict(),
             "method": self.method,
-            "method_options": options_to_dict(
-                make_options(get_method(self.method), self.method_options)
-            ),
+            "method_options": options_to_dict(self.resolved_method_options()),
             "seed": self.seed,
-            "learner": {"name": "reinforce", **dataclasses.asdict(self.learner)},
+            "learner": spec.name,
+            "learner_options": spec.config_to_dict(self.learner_config()),
         }
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> RunConfig:
-        learner = dict(data["learner"])
-        learner.pop("name", None)
-        for key in ("hidden_sizes", "adam_betas"):
-            if key in learner:
-                learner[key] = tuple(learner[key])
+        learner, options = data.get("learner"), dict(data.get("learner_options", {}))
+        if isinstance(learner, Mapping):  # config.json before A2C: {"name": ..., settings}
+            options = {k: v for k, v in learner.items() if k != "name"}
+            learner = learner.get("name")
         return cls(
             schedule=Schedule.from_dict(data["schedule"]),
             method=data["method"],
             seed=data["seed"],
             method_options=dict(data.get("method_options", {})),
-            learner=ReinforceConfig(**learner),
+            learner=learner,
+            learner_options=options,
         )
 
 
@@ -83,18 +124,19 @@ class RunConfig:
 class MatchRecord:
     """What one match of a run produced (one row of the run's metrics)."""
 
-    match: int  # 0-based match index
-    match_return: float  # the match's summed extrinsic reward
+    match: int  # 0-based match index (copy by copy within a block)
+    match_return: float  # the match's summed extrinsic reward (the game's score, not clipped)
     match_length: int  # the match's steps
     match_env_steps: int  # = match_length: steps in the match env for the match itself
-    practice_env_steps: int  # steps spent in this match's practice periods (or extra matches)
-    extra_matches: int  # extra match episodes played in place of practice (Question 4)
-    env_steps: int  # cumulative steps of every kind, through the end of this match's block
-    practice_reward_mean: float  # over this block's practice steps; NaN without practice
+    practice_env_steps: int  # steps this match's env copy spent in its block's practice periods
+    extra_matches: int  # extra match episodes that copy played in place of practice (Q4)
+    env_steps: int  # cumulative steps of every kind, through this record
+    practice_reward_mean: float  # over the block's practice steps (all copies); NaN without
     practice_reward_std: float
     practice_reward_min: float
     practice_reward_max: float
-    wall_time: float  # seconds for this match's block
+    wall_time: float  # seconds for the block, shared equally by its matches
+    block: int  # the block the match was played in (its matches were played at the same time)
 
 
 def _seeds(seed: int) -> dict[str, int]:
@@ -112,6 +154,18 @@ def _seeds(seed: int) -> dict[str, int]:
     }
 
 
+def set_torch_threads() -> int:
+    """One torch thread (same seed, same result), or what PRACTICE_BENCH_TORCH_THREADS says."""
+    raw = os.environ.get(THREADS_VARIABLE)
+    threads = 1
+    if raw is not None:
+        if not raw.strip().isdigit() or int(raw) < 1:
+            raise ValueError(f"{THREADS_VARIABLE}={raw!r} must be an integer >= 1")
+        threads = int(raw)
+    torch.set_num_threads(threads)
+    return threads
+
+
 class Session:
     """A run in progress: its two envs, the learner and the method, played block by block.
 
@@ -120,32 +174,45 @@ class Session:
     """
 
     def __init__(self, config: RunConfig) -> None:
-        torch.set_num_threads(1)
+        set_torch_threads()
         self.config = config
         self.schedule = schedule = config.schedule
         seeds = _seeds(config.seed)
-        self.match_env = learner_env(schedule.match_env.game, **schedule.match_env.kwargs)
-        self.practice_env = learner_env(schedule.practice_env.game, **schedule.practice_env.kwargs)
-        space = self.match_env.observation_space
-        torch.manual_seed(seeds["learner_init"])
-        self.learner = Reinforce(
-            int(np.prod(space.shape)),
-            int(self.match_env.action_space.n),
-            config.learner,
-            (space.low, space.high),
+        spec = get_learner(config.learner_name)
+        learner_config = config.learner_config()
+        self.match_env = spec.make_env(
+            schedule.match_env.game, schedule.match_env.kwargs, learner_config
         )
+        self.practice_env = spec.make_env(
+            schedule.practice_env.game, schedule.practice_env.kwargs, learner_config
+        )
+        match_space, practice_space = (
+            self.match_env.observation_space,
+            self.practice_env.observation_space,
+        )
+        if (match_space.shape, match_space.dtype) != (practice_space.shape, practice_space.dtype):
+            self.close()
+            raise ValueError(
+                f"the match env's observations {match_space} and the practice env's "
+                f"{practice_space} differ; one learner cannot see both"
+            )
+        torch.manual_seed(seeds["learner_init"])
+        self.learner = spec.build(self.match_env, learner_config)
         torch.manual_seed(seeds["method_init"])
         method_class = get_method(config.method)
-        self.method = method_class(self.learner, make_options(method_class, config.method_options))
+        self.method = method_class(self.learner, config.resolved_method_options())
         self.rngs = {  # match and practice draw their actions from generators of their own
             "match": np.random.default_rng(seeds["match_acts"]),
             "practice": np.random.default_rng(seeds["practice_acts"]),
         }
         self._env_seeds = {"match": seeds["match_env"], "practice": seeds["practice_env"]}
+        self.copies = int(self.learner.copies)
+        self.blocks = math.ceil(schedule.matches / self.copies)
         self.env_steps = 0
 
-    def play(self, where: str, budget: Budget) -> Played:
-        """Play ``budget`` in the "match" or "practice" env (each env is seeded on first use)."""
+    def play(self, where: str, budget: Budget, copies: int) -> Played:
+        """Play ``budget`` in ``copies`` copies of the "match" or "practice" env (each env is
+        seeded on first use)."""
         env = self.practice_env if where == "practice" else self.match_env
         return self.learner.play(
             env,
@@ -154,43 +221,67 @@ class Session:
             self.method,
             self.rngs[where],
             seed=self._env_seeds.pop(where, None),
+            copies=copies,
         )
 
-    def practise(self, budget: Budget) -> tuple[Played, int]:
-        """A practice period: what was played, and how many of its episodes were extra matches."""
+    def practise(self, budget: Budget, copies: int) -> tuple[Played, bool]:
+        """A practice period: what was played, and whether it was extra matches."""
         if budget.amount == 0:
-            return Played([], []), 0
+            return Played.nothing(copies), False
+        if self.method.plays_extra_matches:
+            return self.play("match", self._in_steps(budget), copies), True
         if self.schedule.practice_as_extra_matches:
-            extra = self.play("match", budget)
-            return extra, len(extra.episodes)
+            return self.play("match", budget, copies), True
         if not self.method.practises:
-            return Played([], []), 0
-        return self.play("practice", budget), 0
+            return Played.nothing(copies), False
+        return self.play("practice", budget, copies), False
 
-    def play_block(self, match_index: int) -> MatchRecord:
-        """Practice before, the match, practice after; the match's record."""
+    def _in_steps(self, budget: Budget) -> Budget:
+        """The env steps a practice budget takes: an episode counts as the practice env's episode
+        length limit (max_cycles; PacMan's practice episodes last 100 steps, Pong's 3,000)."""
+        if budget.unit == "steps":
+            return budget
+        env = self.practice_env
+        first = env.envs[0] if hasattr(env, "envs") else env
+        return Budget(budget.amount * int(first.aec.max_cycles), "steps")
+
+    def play_block(self, block: int) -> list[MatchRecord]:
+        """Practice before, the match, practice after, in every copy; the block's records."""
         start = time.perf_counter()
-        before, extra_before = self.practise(self.schedule.practice_before)
-        match = self.play("match", ONE_MATCH).episodes[0]
-        after, extra_after = self.practise(self.schedule.practice_after)
-        practice_steps = before.steps + after.steps
-        self.env_steps += match.steps + practice_steps
+        # Blocks past the schedule's (the reward maps' paused phase) are full blocks.
+        left = self.schedule.matches - block * self.copies
+        copies = self.copies if left <= 0 else min(self.copies, left)
+        self.learner.progress = min(block / self.blocks, 1.0)
+        before, extra_before = self.practise(self.schedule.practice_before, copies)
+        match = self.play("match", ONE_MATCH, copies)
+        after, extra_after = self.practise(self.schedule.practice_after, copies)
         rewards = before.practice_rewards + after.practice_rewards
         stats = _summary(torch.cat(rewards) if rewards else torch.zeros(0))
-        return MatchRecord(
-            match=match_index,
-            match_return=match.episode_returns[0],
-            match_length=match.steps,
-            match_env_steps=match.steps,
-            practice_env_steps=practice_steps,
-            extra_matches=extra_before + extra_after,
-            env_steps=self.env_steps,
-            practice_reward_mean=stats[0],
-            practice_reward_std=stats[1],
-            practice_reward_min=stats[2],
-            practice_reward_max=stats[3],
-            wall_time=time.perf_counter() - start,
-        )
+        wall_time = (time.perf_counter() - start) / copies
+        records = []
+        for copy in range(copies):
+            practice_steps = before.steps_of(copy) + after.steps_of(copy)
+            length = match.episode_lengths[copy][0]
+            self.env_steps += length + practice_steps
+            extra = before.episodes_of(copy) * extra_before + after.episodes_of(copy) * extra_after
+            records.append(
+                MatchRecord(
+                    match=block * self.copies + copy,
+                    match_return=match.episode_returns[copy][0],
+                    match_length=length,
+                    match_env_steps=length,
+                    practice_env_steps=practice_steps,
+                    extra_matches=extra,
+                    env_steps=self.env_steps,
+                    practice_reward_mean=stats[0],
+                    practice_reward_std=stats[1],
+                    practice_reward_min=stats[2],
+                    practice_reward_max=stats[3],
+                    wall_time=wall_time,
+                    block=block,
+                )
+            )
+        return records
 
     def close(self) -> None:
         self.match_env.close()
@@ -198,11 +289,11 @@ class Session:
 
 
 def run(config: RunConfig) -> Iterator[MatchRecord]:
-    """Run ``config``'s schedule with REINFORCE and its method; yield one record per match."""
+    """Run ``config``'s schedule with its learner and method; yield one record per match."""
     session = Session(config)
     try:
-        for match_index in range(config.schedule.matches):
-            yield session.play_block(match_index)
+        for block in range(session.blocks):
+            yield from session.play_block(block)
     finally:
         session.close()
 

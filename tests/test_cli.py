@@ -99,4 +99,19 @@ def test_perf_rejects_unknown_benchmarks(fake_benchmarks: list[float]) -> None:
 
 
 def test_every_shipped_benchmark_module_registers_one() -> None:
-    assert {"pong", "pacman", "corridor"} <= set(perf.available())
+    assert {"pong", "pacman", "corridor", "harness"} <= set(perf.available())
+
+
+def test_the_harness_figures_are_ratios_of_the_sweeps() -> None:
+    from practice_bench.perf.harness import figures
+
+    seconds = {"local_1": 10.0, "local_2": 5.5, "ray_2": 5.61, "ray_start": 4.0}
+    seconds |= {"local_warm_up": 1.0, "ray_warm_up": 3.0, "speedup": 1.9, "ray_ratio": 1.02}
+    found = {figure.key: figure for figure in figures(seconds, "note")}
+    assert found["harness_workers_speedup"].value == 1.9
+    assert found["harness_workers_speedup"].met is True
+    assert found["harness_ray_overhead"].value == pytest.approx(0.02)
+    assert found["harness_ray_overhead"].met is True
+    assert found["harness_sweep_ray_2_s"].value == 5.61
+    slow = figures({**seconds, "speedup": 1.5, "ray_ratio": 1.2}, "note")
+    assert [f.met for f in slow[:2]] == [False, False]

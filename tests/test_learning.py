@@ -1,4 +1,5 @@
-"""Learning is shown, not assumed: the corridor's learners deliver trash again and again."""
+"""Learning is shown, not assumed: the corridor's learners deliver trash again and again, and A2C
+learns to win points at Pong and to eat pellets at PacMan (features, match_only)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import numpy as np
 import pytest
 
 from practice_bench.games import learner_env
-from practice_bench.schedule import paper_schedule
+from practice_bench.schedule import EnvConfig, Schedule, paper_schedule
 from practice_bench.training import RunConfig, run
 
 
@@ -43,3 +44,45 @@ def test_match_only_learns_to_shuttle() -> None:
 def test_practising_methods_learn_to_shuttle(method: str) -> None:
     finals = [final_return(method, seed) for seed in range(3)]
     assert np.mean(finals) >= 2.5, finals
+
+
+# -- A2C on Pong and PacMan (features) -----------------------------------------------------------
+# Budgets from the calibration in the agents issue's report: match_only with A2C's defaults
+# (16 copies, the learning rate annealed to 0 over the run) on feature observations.
+A2C_MATCHES = {"pong": 640, "pacman": 4800}
+ABOVE_RANDOM = {"pong": 10.0, "pacman": 25.0}  # points of match return over a random policy's
+
+
+def features_schedule(game: str, matches: int) -> Schedule:
+    schedule = paper_schedule(game, matches)
+    return schedule.replace(
+        match_env=EnvConfig(game, {"variant": "match", "obs_type": "features"}),
+        practice_env=EnvConfig(game, {"variant": "practice", "obs_type": "features"}),
+    )
+
+
+def random_match_return(game: str, matches: int) -> float:
+    env = learner_env(game, variant="match", obs_type="features")
+    rng = np.random.default_rng(0)
+    returns = []
+    for episode in range(matches):
+        env.reset(seed=episode)
+        done, total = False, 0.0
+        while not done:
+            action = int(rng.integers(env.action_space.n))
+            _, reward, terminated, truncated, _ = env.step(action)
+            total += reward
+            done = terminated or truncated
+        returns.append(total)
+    return float(np.mean(returns))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("game", ["pong", "pacman"])
+def test_a2c_match_only_learns_with_features(game: str) -> None:
+    random_return = random_match_return(game, 16 if game == "pong" else 200)
+    rows = list(run(RunConfig(features_schedule(game, A2C_MATCHES[game]), "match_only", 0)))
+    final = float(np.mean([r.match_return for r in rows[-len(rows) // 10 :]]))  # the last 10%
+    first = float(np.mean([r.match_return for r in rows[:16]]))  # the untrained policy's block
+    assert abs(first - random_return) < ABOVE_RANDOM[game] / 2, (first, random_return)
+    assert final >= random_return + ABOVE_RANDOM[game], (final, random_return)

@@ -1,4 +1,4 @@
-"""`practice-bench run` end to end on tiny budgets, the results store and load_results."""
+"""`practice-bench run` end to end on the smoke suite: the results store, resuming, bad input."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ import practice_bench
 from practice_bench.cli import app
 from practice_bench.results import ResultsError, load_results
 from practice_bench.runner import parse_method_options, parse_seeds
+from practice_bench.suites import get_suite
 
 runner = CliRunner()
 METHODS = "meta_gradient,match_only,random_reward"
@@ -22,58 +23,71 @@ def invoke(*args: str):  # type: ignore[no-untyped-def]
     return runner.invoke(app, list(args), catch_exceptions=False, terminal_width=200)
 
 
+def said(result) -> str:  # type: ignore[no-untyped-def]
+    return " ".join(result.output.split())
+
+
+def smoke(out: Path, *args: str):  # type: ignore[no-untyped-def]
+    return invoke("run", "--suite", "smoke", "--games", "corridor", "--out", str(out), *args)
+
+
 @pytest.fixture(scope="module")
 def results_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("results")
-    result = invoke(
-        "run",
-        "--games",
-        "corridor",
-        "--methods",
-        METHODS,
-        "--seeds",
-        "0-1",
-        "--matches",
-        "3",
-        "--out",
-        str(out),
-    )
+    result = smoke(out, "--methods", METHODS, "--seeds", "0-1", "--workers", "2")
     assert result.exit_code == 0, result.output
-    assert "6 runs written, 0 already complete" in " ".join(result.output.split())
+    assert "6 runs written, 0 already complete, 0 failed" in said(result)
+    assert "6/6 runs done" in said(result)
     return out
 
 
-def test_each_run_has_its_config_and_metrics(results_dir: Path) -> None:
-    folders = sorted(p.parent for p in results_dir.glob("*/*/seed_*/metrics.parquet"))
+def test_each_run_has_its_config_metrics_and_marker(results_dir: Path) -> None:
+    folders = sorted(p.parent for p in results_dir.glob("*/*/seed_*/complete.json"))
     assert len(folders) == 6
-    config = json.loads((results_dir / "corridor/meta_gradient/seed_1/config.json").read_text())
+    run = results_dir / "corridor/meta_gradient/seed_1"
+    config = json.loads((run / "config.json").read_text())
     assert config["game"] == "corridor" and config["method"] == "meta_gradient"
-    assert config["seed"] == 1 and config["schedule"]["matches"] == 3
-    assert config["schedule"]["match_env"]["game"] == "corridor_v0"
+    assert config["seed"] == 1 and config["schedule"]["matches"] == 6
+    assert config["env_versions"] == {"match_env": "corridor_v0", "practice_env": "corridor_v0"}
     assert config["method_options"]["match_samples"] == "next"  # the default, recorded
-    assert set(config["versions"]) >= {"practice_bench", "torch", "numpy"}
+    smoke_suite = get_suite("smoke")
+    assert config["suite"] == {
+        "name": "smoke",
+        "version": smoke_suite.version,
+        "digest": smoke_suite.digest,
+        "overrides": {},
+    }
+    versions = config["versions"]
+    assert {"practice_bench", "git_commit", "torch", "numpy", "pettingzoo", "pyarrow"} <= set(
+        versions
+    )
+    assert versions["torch"].startswith("2.")
+    assert versions["git_commit"] is None or len(versions["git_commit"]) == 40
+    marker = json.loads((run / "complete.json").read_text())
+    assert marker["rows"] == 6 and len(marker["metrics_sha256"]) == 64
+    record = json.loads((results_dir / "suite.json").read_text())
+    assert record["identity"] == config["suite"] and record["suite"]["name"] == "smoke"
     assert not list(results_dir.rglob("*.tmp")), "no temporary files are left behind"
 
 
 def test_load_results_is_tidy(results_dir: Path) -> None:
     frame = practice_bench.load_results(results_dir)
-    assert isinstance(frame, pd.DataFrame) and len(frame) == 6 * 3
+    assert isinstance(frame, pd.DataFrame) and len(frame) == 6 * 6
+    assert list(frame.columns[:5]) == ["game", "env_id", "method", "seed", "match"]
     for column in (
-        "game",
-        "method",
-        "seed",
-        "match",
         "match_return",
         "env_steps",
         "match_length",
         "practice_env_steps",
         "practice_reward_mean",
         "wall_time",
+        "suite",
+        "suite_version",
     ):
         assert column in frame.columns
     assert set(frame["method"]) == set(METHODS.split(","))
-    assert sorted(frame["match"].unique()) == [0, 1, 2]
-    assert frame.groupby(["method", "seed"]).size().eq(3).all()
+    assert set(frame["suite"]) == {"smoke"}
+    assert frame.groupby(["method", "seed"]).size().eq(6).all()
     steps = frame[(frame.method == "match_only") & (frame.seed == 0)]
     assert steps["env_steps"].tolist() == steps["match_length"].cumsum().tolist()
     practising = frame[frame.method == "meta_gradient"]
@@ -82,48 +96,39 @@ def test_load_results_is_tidy(results_dir: Path) -> None:
     ).all()
 
 
-def test_rerunning_skips_complete_runs_and_refuses_a_different_config(results_dir: Path) -> None:
-    again = invoke(
-        "run",
-        "--games",
-        "corridor",
-        "--methods",
-        "match_only",
-        "--seeds",
-        "0,1",
-        "--matches",
-        "3",
-        "--out",
-        str(results_dir),
-    )
-    assert again.exit_code == 0
-    assert "0 runs written, 2 already complete" in " ".join(again.output.split())
+def test_rerunning_skips_complete_runs_and_refuses_overrides(results_dir: Path) -> None:
     before = (results_dir / "corridor/match_only/seed_0/metrics.parquet").read_bytes()
-    changed = invoke(
+    again = smoke(results_dir, "--methods", "match_only", "--seeds", "0,1")
+    assert again.exit_code == 0
+    assert "0 runs written, 2 already complete" in said(again)
+    changed = smoke(results_dir, "--methods", "match_only", "--seeds", "0", "--matches", "4")
+    assert changed.exit_code == 2
+    assert "holds results of suite 'smoke' v1" in said(changed)
+    assert 'with overrides {"matches": 4}' in said(changed)
+    quick = invoke(
         "run",
+        "--suite",
+        "quick",
         "--games",
         "corridor",
         "--methods",
         "match_only",
-        "--seeds",
-        "0",
-        "--matches",
-        "4",
         "--out",
         str(results_dir),
     )
-    assert changed.exit_code == 2
-    assert "holds a complete run with a different config" in " ".join(changed.output.split())
+    assert quick.exit_code == 2 and "this sweep is suite 'quick' v1" in said(quick)
     assert (results_dir / "corridor/match_only/seed_0/metrics.parquet").read_bytes() == before
 
 
-def test_matches_and_method_options_reach_the_run(tmp_path: Path) -> None:
+def test_the_default_suite_is_the_papers_and_overrides_reach_the_run(tmp_path: Path) -> None:
     result = invoke(
         "run",
         "--games",
         "corridor",
         "--methods",
         "meta_gradient",
+        "--seeds",
+        "3",
         "--matches",
         "2",
         "--method-option",
@@ -134,100 +139,119 @@ def test_matches_and_method_options_reach_the_run(tmp_path: Path) -> None:
         str(tmp_path),
     )
     assert result.exit_code == 0, result.output
-    config = json.loads((tmp_path / "corridor/meta_gradient/seed_0/config.json").read_text())
-    assert config["method_options"] == {
-        "match_samples": "previous",
-        "learning_rate": 0.05,
-        "replay_matches": 0,
+    config = json.loads((tmp_path / "corridor/meta_gradient/seed_3/config.json").read_text())
+    assert config["suite"]["name"] == "paper"
+    assert config["suite"]["overrides"] == {
+        "matches": 2,
+        "method_options": {"meta_gradient": {"match_samples": "previous", "learning_rate": 0.05}},
     }
+    assert config["schedule"]["matches"] == 2
+    assert config["method_options"]["match_samples"] == "previous"
+    assert config["method_options"]["learning_rate"] == 0.05
     assert len(load_results(tmp_path)) == 2
 
 
 def test_learner_options_reach_the_run(tmp_path: Path) -> None:
-    result = invoke(
-        "run",
-        "--games",
-        "corridor",
+    result = smoke(
+        tmp_path,
         "--methods",
         "match_only",
-        "--matches",
-        "2",
+        "--seeds",
+        "0",
         "--learner-option",
         "entropy_coefficient=0.05",
         "--learner-option",
         "hidden_sizes=[8, 8]",
-        "--out",
-        str(tmp_path),
     )
     assert result.exit_code == 0, result.output
     config = json.loads((tmp_path / "corridor/match_only/seed_0/config.json").read_text())
-    assert config["learner"]["entropy_coefficient"] == 0.05
-    assert config["learner"]["hidden_sizes"] == [8, 8]
+    assert config["learner"] == "reinforce"
+    assert config["learner_options"]["entropy_coefficient"] == 0.05
+    assert config["learner_options"]["hidden_sizes"] == [8, 8]
+    assert config["suite"]["overrides"]["learner_options"] == {
+        "entropy_coefficient": 0.05,
+        "hidden_sizes": [8, 8],
+    }
+
+
+def test_the_suites_seeds_and_methods_are_the_defaults(tmp_path: Path) -> None:
+    result = smoke(tmp_path / "seeds", "--methods", "match_only")
+    assert result.exit_code == 0, result.output
+    assert sorted(load_results(tmp_path / "seeds")["seed"].unique()) == [0, 1]
+    every = smoke(tmp_path / "all", "--seeds", "0", "--matches", "1")
+    assert every.exit_code == 0, every.output
+    assert set(load_results(tmp_path / "all")["method"]) == set(get_suite("smoke").methods)
+
+
+def test_runs_that_fail_are_recorded_and_counted(tmp_path: Path) -> None:
+    result = smoke(
+        tmp_path,
+        "--methods",
+        "match_only,random_reward",
+        "--seeds",
+        "0",
+        "--learner-option",
+        "learning_rate=1e12",
+    )
+    assert result.exit_code == 1
+    text = said(result)
+    assert "0 runs written, 0 already complete, 2 failed" in text
+    assert "error: 2 of 2 runs failed" in text and "Traceback" not in result.output
+    failure = json.loads((tmp_path / "corridor/match_only/seed_0/failed.json").read_text())
+    assert "finite" in failure["error"] or "nan" in failure["error"].lower()
+    with pytest.raises(ResultsError, match="no complete runs"):
+        load_results(tmp_path)
 
 
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--games", "chess", "--methods", "match_only"], "unknown game 'chess'; known games:"),
+        (["--suite", "huge"], "unknown suite 'huge'; known suites: smoke, quick, paper"),
+        (["--games", "chess"], "unknown game 'chess'; known games: pong (pong_v0)"),
+        (["--methods", "telepathy"], "unknown method 'telepathy'; known methods:"),
+        (["--seeds", "5-2"], "seed range '5-2' is empty"),
+        (["--seeds", "-1"], "is not a seed"),
+        (["--seeds", "1,1"], "repeat [1]"),
+        (["--workers", "0"], "--workers 0 is not allowed; it must be an integer >= 1"),
+        (["--backend", "slurm"], "unknown backend 'slurm'; known backends: local, ray"),
+        (["--address", "auto"], "--address is for --backend ray"),
         (
-            ["--games", "corridor", "--methods", "telepathy"],
-            "unknown method 'telepathy'; known methods: match_only, random_reward, meta_gradient",
+            ["--backend", "ray", "--address", "127.0.0.1:9"],
+            "cannot reach a Ray cluster at --address '127.0.0.1:9'",
         ),
+        (["--backend", "ray", "--address", "nowhere"], "must be auto or HOST:PORT"),
+        (["--method-option", "x"], "must look like METHOD.NAME=VALUE"),
         (
-            ["--games", "corridor", "--methods", "match_only", "--seeds", "5-2"],
-            "seed range '5-2' is empty",
-        ),
-        (["--games", "corridor", "--methods", "match_only", "--seeds", "-1"], "is not a seed"),
-        (["--games", "corridor", "--methods", "match_only", "--seeds", "1,1"], "repeat [1]"),
-        (
-            ["--games", "corridor", "--methods", "match_only", "--method-option", "x"],
-            "must look like METHOD.NAME=VALUE",
-        ),
-        (
-            [
-                "--games",
-                "corridor",
-                "--methods",
-                "meta_gradient",
-                "--method-option",
-                "meta_gradient.beta=2",
-            ],
+            ["--methods", "meta_gradient", "--method-option", "meta_gradient.beta=2"],
             "unknown options ['beta'] for method 'meta_gradient'",
         ),
         (
-            [
-                "--games",
-                "corridor",
-                "--methods",
-                "match_only",
-                "--method-option",
-                "meta_gradient.match_samples=next",
-            ],
+            ["--methods", "match_only", "--method-option", "meta_gradient.match_samples=next"],
             "which is not being run",
         ),
-        (
-            ["--games", "corridor", "--methods", "match_only", "--learner-option", "entropy=1"],
-            "unknown learner option 'entropy'; the learner's: ['adam_betas'",
-        ),
-        (
-            ["--games", "corridor", "--methods", "match_only", "--learner-option", "discount=2"],
-            "discount=2 is not allowed",
-        ),
+        (["--learner-option", "entropy=1"], "entropy"),
+        (["--learner-option", "discount=2"], "discount=2 is not allowed"),
     ],
 )
 def test_bad_input_is_a_clear_error(tmp_path: Path, args: list[str], message: str) -> None:
-    result = invoke("run", *args, "--out", str(tmp_path / "out"))
+    base = ["--suite", "smoke", "--games", "corridor", "--methods", "match_only", "--seeds", "0"]
+    result = invoke("run", *base, *args, "--out", str(tmp_path / "out"))
     assert result.exit_code == 2
-    assert message in " ".join(result.output.split()), result.output
+    assert message in said(result), result.output
     assert "Traceback" not in result.output
     assert not (tmp_path / "out").exists()
 
 
-def test_games_without_a_schedule_say_which_run() -> None:
-    from practice_bench.runner import expand_runs
-
-    with pytest.raises(ValueError, match="has no schedule yet; games that run: corridor"):
-        expand_runs(["pong"], ["match_only"], [0])
+def test_a_damaged_metrics_file_stops_the_sweep_and_is_kept(tmp_path: Path) -> None:
+    assert smoke(tmp_path, "--methods", "match_only", "--seeds", "0").exit_code == 0
+    path = tmp_path / "corridor/match_only/seed_0/metrics.parquet"
+    path.write_bytes(path.read_bytes()[:50])
+    damaged = path.read_bytes()
+    result = smoke(tmp_path, "--methods", "match_only", "--seeds", "0-1")
+    assert result.exit_code == 2
+    assert "metrics.parquet is damaged" in said(result) and "Traceback" not in result.output
+    assert path.read_bytes() == damaged
+    assert not (tmp_path / "corridor/match_only/seed_1").exists()
 
 
 def test_seed_parsing() -> None:
@@ -248,23 +272,24 @@ def test_method_option_values_are_json_or_strings() -> None:
     assert parsed == {"meta_gradient": {"learning_rate": 0.001, "match_samples": "previous"}}
 
 
-def test_list_shows_the_methods() -> None:
+def test_list_shows_games_methods_and_suites() -> None:
     result = invoke("list")
     assert result.exit_code == 0
-    for name in ("corridor", "match_only", "random_reward", "meta_gradient"):
+    for name in ("corridor", "match_only", "random_reward", "meta_gradient", "smoke", "quick"):
         assert name in result.output
+    assert get_suite("quick").digest in result.output
+    spec = invoke("list", "--suite", "quick")
+    assert json.loads(spec.output)["name"] == "quick"
+    unknown = invoke("list", "--suite", "huge")
+    assert unknown.exit_code == 2 and "unknown suite 'huge'" in said(unknown)
 
 
-def test_load_results_errors_name_the_problem(tmp_path: Path, results_dir: Path) -> None:
-    with pytest.raises(ResultsError, match="does not exist"):
-        load_results(tmp_path / "missing")
-    with pytest.raises(ResultsError, match="no complete runs under"):
-        load_results(tmp_path)
-    broken = tmp_path / "broken"
-    run = broken / "corridor/match_only/seed_0"
-    run.mkdir(parents=True)
-    source = results_dir / "corridor/match_only/seed_0"
-    (run / "config.json").write_text((source / "config.json").read_text())
-    (run / "metrics.parquet").write_bytes((source / "metrics.parquet").read_bytes()[:50])
-    with pytest.raises(ResultsError, match=r"cannot read .*metrics\.parquet"):
-        load_results(broken)
+def test_ray_auto_without_a_cluster_is_a_clear_error(tmp_path: Path) -> None:
+    from ray._private.services import find_bootstrap_address, find_gcs_addresses
+
+    if find_gcs_addresses() or find_bootstrap_address(None):
+        pytest.skip("a Ray cluster is running on this machine")
+    result = smoke(tmp_path / "out", "--backend", "ray", "--address", "auto")
+    assert result.exit_code == 2
+    assert "--address auto found no running Ray cluster on this machine" in said(result)
+    assert "Traceback" not in result.output and not (tmp_path / "out").exists()

@@ -7,7 +7,15 @@ import json
 
 import pytest
 
-from practice_bench.schedule import Budget, EnvConfig, Schedule, ScheduleError, paper_schedule
+from practice_bench.schedule import (
+    PACMAN_MATCHES,
+    PONG_MATCHES,
+    Budget,
+    EnvConfig,
+    Schedule,
+    ScheduleError,
+    paper_schedule,
+)
 
 
 def corridor(variant: str = "match", **kwargs: object) -> EnvConfig:
@@ -113,6 +121,16 @@ def test_schedule_errors_are_value_errors() -> None:
     assert issubclass(ScheduleError, ValueError)
 
 
-def test_games_without_a_paper_schedule_say_which_have_one() -> None:
-    with pytest.raises(ScheduleError, match="no paper schedule for 'pong_v0' yet"):
-        paper_schedule("pong")
+def test_paper_atari_schedules() -> None:
+    """Pong: 3,000 practice steps after every match; PacMan: 3 practice episodes of 100 steps."""
+    pong = paper_schedule("pong")
+    assert pong.practice_after == Budget(3000, "steps") and pong.practice_before == Budget()
+    assert dict(pong.match_env.kwargs) == {"variant": "match", "obs_type": "pixels"}
+    assert dict(pong.practice_env.kwargs) == {"variant": "practice", "obs_type": "pixels"}
+    pacman = paper_schedule("pacman", matches=7)
+    assert pacman.practice_after == Budget(3, "episodes") and pacman.matches == 7
+    assert pacman.practice_env.game == "pacman_v0" and pacman.match_env.game == "pacman_v0"
+    assert paper_schedule("pong").matches == PONG_MATCHES
+    assert paper_schedule("pacman").matches == PACMAN_MATCHES
+    with pytest.raises(ValueError, match="unknown game 'tetris'; known games: pong"):
+        paper_schedule("tetris")

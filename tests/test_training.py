@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import pytest
 import torch
 
 from practice_bench.agents.reinforce import ReinforceConfig
-from practice_bench.schedule import Budget, paper_schedule
+from practice_bench.schedule import Budget, EnvConfig, Schedule, paper_schedule
 from practice_bench.training import RunConfig, run
 
 
@@ -22,12 +23,19 @@ def records(method: str = "meta_gradient", matches: int = 3, seed: int = 0, **ch
     learner = {k: v for k, v in changes.items() if k in ReinforceConfig.__dataclass_fields__}
     options = changes.get("options", {})
     schedule = paper_schedule("corridor", matches).replace(**schedule_changes)
-    config = RunConfig(schedule, method, seed, options, ReinforceConfig(**learner))
+    config = RunConfig(schedule, method, seed, options, "reinforce", learner)
     return list(run(config))
 
 
 def without_wall_time(rows):  # type: ignore[no-untyped-def]
-    return [{**dataclasses.asdict(r), "wall_time": None} for r in rows]
+    """Records as comparable dicts: wall time dropped, NaN (no practice) made equal to itself."""
+    return [
+        {
+            k: "nan" if isinstance(v, float) and math.isnan(v) else v
+            for k, v in {**dataclasses.asdict(r), "wall_time": None}.items()
+        }
+        for r in rows
+    ]
 
 
 def test_a_run_yields_one_record_per_match_with_cumulative_steps() -> None:
@@ -90,9 +98,9 @@ def test_practice_as_extra_matches_plays_matches_for_every_method() -> None:
         {"learning_rate": 0.003},
         {"discount": 0.9},
         {"hidden_sizes": (32, 32)},
-        {"practice_learning_rate": 0.01},
+        {"practice_learning_rate": 0.003},
         {"practice_optimizer": "shared_adam"},
-        {"practice_optimizer": "sgd"},
+        {"practice_optimizer": "adam"},
         {"practice_updates": "per_episode"},
         {"practice_baseline": "match_value"},
         {"practice_baseline": "none"},
@@ -101,7 +109,7 @@ def test_practice_as_extra_matches_plays_matches_for_every_method() -> None:
         {"adam_betas": (0.5, 0.9)},
         {"adam_eps": 1e-3},
         {"options": {"match_samples": "previous"}},
-        {"options": {"learning_rate": 0.01}},
+        {"options": {"learning_rate": 0.003}},
         {"options": {"replay_matches": 3}},
     ],
     ids=lambda change: "-".join(f"{k}={v}" for k, v in change.items()),
@@ -119,6 +127,12 @@ def test_bad_settings_are_named() -> None:
         RunConfig(paper_schedule("corridor"), "mystery", 0)
     with pytest.raises(ValueError, match=r"unknown options \['beta'\] for method 'meta_gradient'"):
         RunConfig(paper_schedule("corridor"), "meta_gradient", 0, {"beta": 1})
+    with pytest.raises(ValueError, match=r"unknown learner options \['entropy'\] for learner"):
+        RunConfig(paper_schedule("corridor"), "match_only", 0, learner_options={"entropy": 1})
+    with pytest.raises(ValueError, match="unknown learner 'ppo'; known learners: reinforce, a2c"):
+        RunConfig(paper_schedule("corridor"), "match_only", 0, learner="ppo")
+    with pytest.raises(ValueError, match="discount=2 is not allowed"):
+        RunConfig(paper_schedule("pong"), "match_only", 0, learner_options={"discount": 2})
     with pytest.raises(ValueError, match="match_samples='both' is not allowed"):
         RunConfig(paper_schedule("corridor"), "meta_gradient", 0, {"match_samples": "both"})
     with pytest.raises(ValueError, match="seed=-1 is not allowed"):
@@ -131,9 +145,21 @@ def test_run_config_round_trips_through_its_dict() -> None:
         "meta_gradient",
         4,
         {"match_samples": "previous"},
-        ReinforceConfig(hidden_sizes=(8,)),
+        "reinforce",
+        {"hidden_sizes": [8]},
     )
-    assert RunConfig.from_dict(config.to_dict()).to_dict() == config.to_dict()
+    recorded = json.loads(json.dumps(config.to_dict()))
+    assert RunConfig.from_dict(recorded).to_dict() == config.to_dict()
+    assert recorded["learner"] == "reinforce"
+    assert recorded["learner_options"]["hidden_sizes"] == [8]
+    assert recorded["learner_options"]["entropy_coefficient"] == 0.02  # every setting recorded
+    # A config.json from before A2C ({"learner": {"name": ..., settings}}) still reads.
+    old = {**recorded, "learner": {"name": "reinforce", "hidden_sizes": [8]}}
+    del old["learner_options"]
+    assert RunConfig.from_dict(old).learner_config().hidden_sizes == (8,)
+    # A settings object stands for its learner and settings.
+    same = RunConfig(paper_schedule("corridor", 9), "match_only", 0, {}, ReinforceConfig())
+    assert same.learner == "reinforce" and same.to_dict()["learner_options"]["discount"] == 0.99
 
 
 def test_runs_use_one_torch_thread() -> None:
@@ -143,3 +169,107 @@ def test_runs_use_one_torch_thread() -> None:
         assert torch.get_num_threads() == 1
     finally:
         torch.set_num_threads(before)
+
+
+def test_runs_honour_the_torch_threads_variable(monkeypatch: pytest.MonkeyPatch) -> None:
+    before = torch.get_num_threads()
+    try:
+        monkeypatch.setenv("PRACTICE_BENCH_TORCH_THREADS", "2")
+        next(run(RunConfig(paper_schedule("corridor", 1), "match_only", 0)))
+        assert torch.get_num_threads() == 2
+        monkeypatch.setenv("PRACTICE_BENCH_TORCH_THREADS", "many")
+        with pytest.raises(ValueError, match="PRACTICE_BENCH_TORCH_THREADS='many' must be"):
+            next(run(RunConfig(paper_schedule("corridor", 1), "match_only", 0)))
+    finally:
+        torch.set_num_threads(before)
+
+
+# -- A2C on Pong and PacMan --------------------------------------------------------------------
+
+METHODS = ("match_only", "extra_matches", "random_reward", "reward_prediction", "meta_gradient")
+
+
+def tiny(game: str, matches: int = 5, obs_type: str = "features") -> Schedule:
+    """Seconds-long budgets: short Pong matches, a few practice steps or episodes, 2 copies."""
+    if game == "pong":
+        return Schedule(
+            match_env=EnvConfig("pong", {"obs_type": obs_type, "points_to_win": 1}),
+            practice_env=EnvConfig("pong", {"variant": "practice", "obs_type": obs_type}),
+            matches=matches,
+            practice_after=Budget(12, "steps"),
+        )
+    return Schedule(
+        match_env=EnvConfig("pacman", {"obs_type": obs_type}),
+        practice_env=EnvConfig(
+            "pacman", {"variant": "practice", "obs_type": obs_type, "max_cycles": 6}
+        ),
+        matches=matches,
+        practice_after=Budget(2, "episodes"),
+    )
+
+
+def a2c_records(game: str, method: str, seed: int = 0, **config: object) -> list:  # type: ignore[type-arg]
+    options = {"batch_size": 20} if method == "meta_gradient" else {}
+    learner = {"num_envs": 2, **config}
+    return list(run(RunConfig(tiny(game), method, seed, options, learner_options=learner)))
+
+
+def test_pong_and_pacman_run_a2c_by_default_and_record_it() -> None:
+    config = RunConfig(paper_schedule("pong"), "meta_gradient", 0)
+    recorded = config.to_dict()
+    assert recorded["learner"] == "a2c" and recorded["learner_options"]["num_envs"] == 16
+    assert recorded["learner_options"]["hidden_sizes"] == [64, 64]
+    assert recorded["method_options"] == {
+        "match_samples": "replay",
+        "learning_rate": 7e-4,
+        "replay_matches": 0,
+        "buffer_size": 12_000,
+        "batch_size": 1_000,
+    }
+    pacman = RunConfig(paper_schedule("pacman"), "meta_gradient", 0).to_dict()
+    assert pacman["method_options"]["buffer_size"] == 4_000
+    assert RunConfig(paper_schedule("corridor"), "match_only", 0).to_dict()["learner"] == (
+        "reinforce"
+    )
+    assert RunConfig.from_dict(json.loads(json.dumps(recorded))).to_dict() == recorded
+
+
+@pytest.mark.parametrize("game", ["pong", "pacman"])
+@pytest.mark.parametrize("method", METHODS)
+def test_every_method_runs_on_both_games_in_seconds(game: str, method: str) -> None:
+    rows = a2c_records(game, method)
+    assert [r.match for r in rows] == [0, 1, 2, 3, 4]
+    assert [r.block for r in rows] == [0, 0, 1, 1, 2]  # 2 copies a block, 1 in the last
+    total = 0
+    for r in rows:
+        total += r.match_length + r.practice_env_steps
+        assert r.env_steps == total and r.match_env_steps == r.match_length > 0
+    practice = {"pong": 12, "pacman": 12}[game]  # 12 steps; 2 episodes of 6 steps
+    if method == "match_only":
+        assert all(r.practice_env_steps == 0 and r.extra_matches == 0 for r in rows)
+    elif method == "extra_matches":  # the same env steps, spent on matches
+        assert all(r.practice_env_steps == practice and r.extra_matches >= 1 for r in rows)
+        assert all(math.isnan(r.practice_reward_mean) for r in rows)
+    else:
+        assert all(r.practice_env_steps == practice and r.extra_matches == 0 for r in rows)
+        assert all(-1 <= r.practice_reward_min <= r.practice_reward_max <= 1 for r in rows)
+    again = a2c_records(game, method)
+    assert without_wall_time(again) == without_wall_time(rows)
+
+
+def test_a2c_seeds_differ_and_methods_share_their_first_block() -> None:
+    first = a2c_records("pong", "random_reward")
+    assert without_wall_time(a2c_records("pong", "random_reward", seed=1)) != without_wall_time(
+        first
+    )
+    others = {m: a2c_records("pong", m)[:2] for m in ("match_only", "meta_gradient")}
+    for rows in others.values():  # the first matches come before any practice
+        assert [(r.match_return, r.match_length) for r in rows] == [
+            (r.match_return, r.match_length) for r in first[:2]
+        ]
+
+
+def test_learner_options_change_an_a2c_run() -> None:
+    base = without_wall_time(a2c_records("pacman", "match_only"))
+    assert without_wall_time(a2c_records("pacman", "match_only", num_envs=3)) != base
+    assert without_wall_time(a2c_records("pacman", "match_only", learning_rate=0.05)) != base

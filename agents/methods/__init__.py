@@ -1,4 +1,5 @@
-"""Practice methods, registered by name: match_only, random_reward, meta_gradient.
+"""Practice methods, registered by name: match_only, extra_matches, random_reward,
+reward_prediction, meta_gradient.
 
 See :mod:`.base` for the interface a new method implements.
 """
@@ -16,18 +17,27 @@ from .base import (
     options_to_dict,
     register_method,
 )
+
+# Importing registers; this order is the order `practice-bench list` and errors show: the paper's.
+# isort: off
 from .match_only import MatchOnly
-from .meta_gradient import MetaGradient
+from .extra_matches import ExtraMatches
 from .random_reward import RandomReward
+from .reward_prediction import RewardPrediction
+from .meta_gradient import MetaGradient
+
+# isort: on
 
 __all__ = [
     "METHODS",
+    "ExtraMatches",
     "Learner",
     "MatchOnly",
     "MetaGradient",
     "PracticeMethod",
     "PracticeUpdate",
     "RandomReward",
+    "RewardPrediction",
     "get_method",
     "known_methods",
     "make_options",

@@ -5,23 +5,32 @@ policy and updates it on match data (extrinsic rewards) and on practice data (th
 method returns). A method subclasses :class:`PracticeMethod` and overrides up to three hooks:
 
 ``practice_reward(practice) -> Tensor[T]``
-    The practice reward of every step of a practice rollout (the paper's r^in). Return it
-    differentiable in your parameters if you learn them by meta-gradient.
+    The practice reward of every step of a practice rollout (the paper's r^in), the rollout the
+    learner is about to update on (REINFORCE: a practice period; A2C: each n-step window of all
+    env copies). Return it differentiable in your parameters if you learn them by meta-gradient.
 ``learn_from_practice(practice, update)``
     Called after each practice update. ``update.meta_gradient(match, wrt)`` gives the gradient of
-    the extrinsic loss, at the updated policy θ'', on a match rollout, with respect to the tensors
+    the extrinsic loss, at the updated policy θ'', on match samples, with respect to the tensors
     ``wrt`` your practice rewards depend on (the paper's ∇_η J^ex(θ''), importance weighted by
-    π_θ''/μ for matches that another policy μ played).
+    π_θ''/μ for samples that another policy μ played). ``match`` is a match rollout; A2C also
+    takes replayed samples (agents/replay.py).
 ``learn_from_match(match)``
-    Called after each match episode, before the learner's match update (so ``match`` is exactly what
-    the policy that played it saw). Also called for extra matches (the paper's Question 4).
+    Called with every match rollout the learner learns from, before its update (so ``match`` is
+    exactly what the policy that played it saw): REINFORCE's match episodes, A2C's n-step windows
+    (with ``match.returns``, the learner's return targets). Extra matches (the paper's Question 4)
+    are included.
 
 Class attributes: ``name`` (the registered name), ``practises`` (False skips practice periods:
-match_only), and ``Options``, a frozen dataclass of the method's settings (recorded in results).
+match_only), ``plays_extra_matches`` (True spends the practice budgets on extra matches:
+extra_matches), and ``Options``, a frozen dataclass of the method's settings (recorded in
+results). A method whose defaults depend on the learner or the game fills them in
+``resolve_options`` (meta_gradient does: the paper's Atari agents replay match samples).
 
 The learner a method is given offers ``new_network(out_size, squash=None)``: a network of the
 learner's own architecture and flag handling (``network(obs, practice=True)``), for rewards or
-predictors; and ``discount``. Register a method with :func:`register_method` to run it by name.
+predictors; ``discount``, ``n_actions``, ``name`` ("reinforce", "a2c") and ``progress`` (the
+fraction of the run's blocks already played, for annealing). Register a method with
+:func:`register_method` to run it by name.
 """
 
 from __future__ import annotations
@@ -33,16 +42,13 @@ from typing import Any, ClassVar, Protocol
 
 import torch
 
-from ..networks import FlaggedMLP
 from ..rollout import Rollout
 
 
 class PracticeUpdate(Protocol):
     """What a learner's practice update exposes to methods."""
 
-    def meta_gradient(
-        self, match: Rollout, wrt: Sequence[torch.Tensor]
-    ) -> tuple[torch.Tensor, ...]:
+    def meta_gradient(self, match: Any, wrt: Sequence[torch.Tensor]) -> tuple[torch.Tensor, ...]:
         """∇_wrt of the extrinsic loss at the updated policy θ'' on ``match`` (descend it)."""
         ...
 
@@ -50,9 +56,12 @@ class PracticeUpdate(Protocol):
 class Learner(Protocol):
     """What a learner offers to methods."""
 
+    name: str
     discount: float
+    n_actions: int
+    progress: float
 
-    def new_network(self, out_size: int, squash: str | None = None) -> FlaggedMLP: ...
+    def new_network(self, out_size: int, squash: str | None = None) -> torch.nn.Module: ...
 
 
 class PracticeMethod:
@@ -60,6 +69,7 @@ class PracticeMethod:
 
     name: ClassVar[str] = ""
     practises: ClassVar[bool] = True
+    plays_extra_matches: ClassVar[bool] = False
 
     @dataclass(frozen=True)
     class Options:
@@ -69,6 +79,11 @@ class PracticeMethod:
         self.learner = learner
         self.options = type(self).Options() if options is None else options
 
+    @classmethod
+    def resolve_options(cls, options: Any, learner: str, game: str) -> Any:
+        """The options a run with ``learner`` on ``game`` (an env id) uses; these by default."""
+        return options
+
     def practice_reward(self, practice: Rollout) -> torch.Tensor:
         """[T] practice rewards for a practice rollout."""
         return torch.zeros(practice.steps)
@@ -77,7 +92,7 @@ class PracticeMethod:
         """Learn from a practice rollout and the practice update the learner made with it."""
 
     def learn_from_match(self, match: Rollout) -> None:
-        """Learn from one match episode."""
+        """Learn from one match rollout."""
 
 
 METHODS: dict[str, type[PracticeMethod]] = {}
@@ -108,8 +123,14 @@ def get_method(name: str) -> type[PracticeMethod]:
     return METHODS[name]
 
 
-def make_options(method: type[PracticeMethod], values: Mapping[str, Any]) -> Any:
-    """``method.Options`` from a mapping, with clear errors for unknown names and bad values."""
+def make_options(
+    method: type[PracticeMethod],
+    values: Mapping[str, Any],
+    learner: str | None = None,
+    game: str | None = None,
+) -> Any:
+    """``method.Options`` from a mapping, with clear errors for unknown names and bad values;
+    resolved for ``learner`` and ``game`` (an env id) when both are given."""
     fields = {field.name: field for field in dataclasses.fields(method.Options)}
     unknown = sorted(set(values) - set(fields))
     if unknown:
@@ -117,7 +138,13 @@ def make_options(method: type[PracticeMethod], values: Mapping[str, Any]) -> Any
             f"unknown options {unknown} for method {method.name!r}; its options: "
             f"{sorted(fields) or 'none'}"
         )
-    return method.Options(**values)
+    try:
+        options = method.Options(**values)
+    except TypeError as error:
+        raise ValueError(f"options {dict(values)} for method {method.name!r}: {error}") from None
+    if learner is not None and game is not None:
+        options = method.resolve_options(options, learner, game)
+    return options
 
 
 def options_to_dict(options: Any) -> dict[str, Any]:

@@ -1,73 +1,147 @@
 """meta_gradient: the paper's method; the practice reward r_η is learned by meta-gradient.
 
 After each practice update θ' -> θ'', η descends ∇_η L^ex(θ''), the extrinsic loss of the updated
-policy on match samples, differentiated through the practice update (agents/meta_gradient.py):
+policy on match samples, differentiated through the practice update (agents/meta_gradient.py for
+REINFORCE, agents/a2c_meta_gradient.py for A2C). Which match samples:
 
-* ``match_samples="next"`` (default, the paper's corridor agent): the samples are the *next*
-  match, played by θ'' itself; the η step waits until that match is over.
-* ``match_samples="previous"``: the samples are the match before the practice update, played by an
-  older policy μ, and weighted by the importance ratio π_θ''(a|s) / μ(a|s).
-* ``replay_matches=K`` adds the K matches before those, importance weighted in the same way: more
-  match samples per η step, so a less noisy meta-gradient (the paper's Atari agents use a replay
-  buffer of match samples for the same reason).
+* ``match_samples="next"`` (the corridor's default, the paper's corridor agent): the *next* match,
+  played by θ'' itself; the η step waits until that match is over.
+* ``match_samples="previous"``: the match before the practice update, played by an older policy
+  μ, and weighted by the importance ratio π_θ''(a|s) / μ(a|s). ``replay_matches=K`` adds the K
+  matches before it, weighted in the same way.
+* ``match_samples="replay"`` (A2C's, and its only one: the paper's Atari agents): a batch of
+  ``batch_size`` match samples drawn from the latest ``buffer_size`` (Pong 12,000, PacMan 4,000,
+  batch 1,000), each weighted by π_θ''/μ with μ stored with it; one η step after every practice
+  update (A2C makes hundreds per practice period; waiting for the next match is not possible).
+
+η's optimiser: with next/previous, Adam at β = 0.01 (tuned on the corridor's seeds 100-109,
+with the learner's plain-SGD practice steps); with replay, the
+paper's: RMSProp (decay 0.99, ε 1e-5, TensorFlow's form) at β = 7e-4 annealed linearly to 0 over
+the run (β (1 - progress), progress the fraction of blocks played).
 """
 
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
-from typing import Literal
+from dataclasses import dataclass, replace
+from typing import Any, Literal
 
+import numpy as np
 import torch
 
+from .. import a2c_meta_gradient as amg
 from .. import meta_gradient as mg
+from ..errors import check_finite
+from ..replay import ReplayBuffer
 from ..rollout import Rollout
 from .base import PracticeUpdate, register_method
 from .random_reward import RandomReward
 
+MATCH_SAMPLES = ("next", "previous", "replay")
+ETA_RMSPROP_DECAY, ETA_RMSPROP_EPS = 0.99, 1e-5  # the paper's Appendix
+PONG_BUFFER, OTHER_BUFFER, BATCH = 12_000, 4_000, 1_000  # the paper's Appendix (Pong, PacMan)
+
+
+def _positive_int(name: str, value: Any) -> None:
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
+        raise ValueError(f"{name}={value!r} must be an integer >= 1")
+
 
 @register_method
 class MetaGradient(RandomReward):
-    """A random_reward network whose parameters η learn, by Adam, what practice helps matches."""
+    """A random_reward network whose parameters η learn, by meta-gradient, what practice helps."""
 
     name = "meta_gradient"
 
     @dataclass(frozen=True)
     class Options:
-        match_samples: Literal["next", "previous"] = "next"  # which match evaluates θ''
-        # β, Adam's step size for η; tuned on seeds 100-119 (0.01 saturates the tanh in ~10
-        # matches: Adam's steps do not shrink with the gradient, and tanh's gradient vanishes).
-        learning_rate: float = 3e-4
-        replay_matches: int = 0  # earlier matches added to the outer loss's samples
+        # Which match samples evaluate θ''; None: "next" with REINFORCE, "replay" with A2C.
+        match_samples: Literal["next", "previous", "replay"] | None = None
+        # β; None: 0.01 for next/previous (Adam; tuned on the corridor with SGD practice steps),
+        # 7e-4 for replay (the paper).
+        learning_rate: float | None = None
+        replay_matches: int = 0  # next/previous only: earlier matches added to the samples
+        buffer_size: int | None = None  # replay only; None: 12,000 on Pong, 4,000 elsewhere
+        batch_size: int | None = None  # replay only; None: 1,000
 
         def __post_init__(self) -> None:
-            if self.match_samples not in ("next", "previous"):
+            if self.match_samples not in (None, *MATCH_SAMPLES):
                 raise ValueError(
                     f"match_samples={self.match_samples!r} is not allowed; "
-                    "choose 'next' or 'previous'"
+                    "choose 'next', 'previous' or 'replay'"
                 )
-            if not isinstance(self.learning_rate, int | float) or not self.learning_rate > 0:
-                raise ValueError(f"learning_rate={self.learning_rate!r} must be a number > 0")
+            rate = self.learning_rate
+            if rate is not None and (
+                isinstance(rate, bool) or not isinstance(rate, int | float) or not rate > 0
+            ):
+                raise ValueError(f"learning_rate={rate!r} must be a number > 0")
             replay = self.replay_matches
             if isinstance(replay, bool) or not isinstance(replay, int) or replay < 0:
                 raise ValueError(f"replay_matches={replay!r} must be an integer >= 0")
+            _positive_int("buffer_size", self.buffer_size)
+            _positive_int("batch_size", self.batch_size)
+
+    @classmethod
+    def resolve_options(cls, options: Any, learner: str, game: str) -> Any:
+        """Fill the defaults of ``learner`` and ``game``; refuse settings the mode ignores."""
+        samples = options.match_samples or ("replay" if learner == "a2c" else "next")
+        if learner == "a2c" and samples != "replay":
+            raise ValueError(
+                f"match_samples={samples!r} is not allowed with the a2c learner: it updates η "
+                "after every practice update, on replayed match samples ('replay')"
+            )
+        if samples == "replay":
+            if learner != "a2c":
+                raise ValueError(f"match_samples='replay' needs the a2c learner, not {learner!r}")
+            if options.replay_matches:
+                raise ValueError("replay_matches applies to 'next' and 'previous', not 'replay'")
+            return replace(
+                options,
+                match_samples=samples,
+                learning_rate=options.learning_rate or 7e-4,
+                buffer_size=options.buffer_size
+                or (PONG_BUFFER if game == "pong_v0" else OTHER_BUFFER),
+                batch_size=options.batch_size or BATCH,
+            )
+        for name in ("buffer_size", "batch_size"):
+            if getattr(options, name) is not None:
+                raise ValueError(f"{name} applies to match_samples='replay' (A2C), not {samples!r}")
+        return replace(options, match_samples=samples, learning_rate=options.learning_rate or 0.01)
 
     def __init__(self, learner, options=None) -> None:  # type: ignore[no-untyped-def]
         super().__init__(learner, options)
+        if self.options.match_samples is None or self.options.learning_rate is None:
+            self.options = self.resolve_options(self.options, learner.name, "")
         self.options: MetaGradient.Options
-        self.parameters = list(self.reward_network.parameters())
-        self.adam = mg.AdamState.zeros_like(dict(self.reward_network.named_parameters()))
-        self.pending: list[PracticeUpdate] = []  # practice updates awaiting the next match
-        self.recent_matches: deque[Rollout] = deque(maxlen=self.options.replay_matches + 1)
+        named = dict(self.reward_network.named_parameters())
+        self.parameters = list(named.values())
         self.meta_updates = 0
+        if self.options.match_samples == "replay":
+            assert self.options.buffer_size is not None
+            seed = int(torch.randint(2**62, ()).item())  # drawn under the run's method seed
+            self.buffer = ReplayBuffer(self.options.buffer_size, np.random.default_rng(seed))
+            self.rmsprop = amg.RMSPropState.initial(named)
+        else:
+            self.adam = mg.AdamState.zeros_like(named)
+            self.pending: list[PracticeUpdate] = []  # practice updates awaiting the next match
+            self.recent_matches: deque[Rollout] = deque(maxlen=self.options.replay_matches + 1)
 
     def learn_from_practice(self, practice: Rollout, update: PracticeUpdate) -> None:
-        if self.options.match_samples == "next":
+        samples = self.options.match_samples
+        if samples == "replay":
+            if len(self.buffer):
+                assert self.options.batch_size is not None
+                batch = self.buffer.sample(self.options.batch_size)
+                self._descend([update.meta_gradient(batch, self.parameters)])
+        elif samples == "next":
             self.pending.append(update)
         elif self.recent_matches:
             self._descend([update.meta_gradient(self._match_samples(), self.parameters)])
 
     def learn_from_match(self, match: Rollout) -> None:
+        if self.options.match_samples == "replay":
+            self.buffer.add(match)
+            return
         self.recent_matches.append(match)
         if self.options.match_samples == "next":
             samples = self._match_samples()
@@ -81,15 +155,23 @@ class MetaGradient(RandomReward):
         return Rollout.concatenate(list(self.recent_matches))
 
     def _descend(self, grads: list[tuple[torch.Tensor, ...]]) -> None:
-        """One Adam step on η per gradient, in order."""
+        """One step on η per gradient, in order (Adam, or RMSProp for replay)."""
         named = dict(self.reward_network.named_parameters())
         for grad in grads:
-            new, self.adam, _ = mg.adam_update(
-                {name: p.detach() for name, p in named.items()},
-                dict(zip(named, grad, strict=True)),
-                self.adam,
-                self.options.learning_rate,
-            )
+            for name, g in zip(named, grad, strict=True):
+                check_finite(g, self.name, f"η step {self.meta_updates + 1}", f"gradient of {name}")
+            current = {name: p.detach() for name, p in named.items()}
+            gradient = dict(zip(named, grad, strict=True))
+            assert self.options.learning_rate is not None
+            if self.options.match_samples == "replay":
+                rate = self.options.learning_rate * (1.0 - self.learner.progress)
+                new, self.rmsprop, _ = amg.rmsprop_update(
+                    current, gradient, self.rmsprop, rate, ETA_RMSPROP_DECAY, ETA_RMSPROP_EPS
+                )
+            else:
+                new, self.adam, _ = mg.adam_update(
+                    current, gradient, self.adam, self.options.learning_rate
+                )
             with torch.no_grad():
                 for name, parameter in named.items():
                     parameter.copy_(new[name])

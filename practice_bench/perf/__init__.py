@@ -16,6 +16,8 @@ BENCHMARK_MODULES: tuple[str, ...] = (
     "practice_bench.perf.pong",
     "practice_bench.perf.pacman",
     "practice_bench.perf.corridor",
+    "practice_bench.perf.agents",
+    "practice_bench.perf.harness",
 )
 
 

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import Counter
 
+import numpy as np
 import pytest
 import torch
 
+from practice_bench.agents import NonFiniteLossError
 from practice_bench.agents.methods import (
     METHODS,
     PracticeMethod,
@@ -15,8 +18,9 @@ from practice_bench.agents.methods import (
     make_options,
     register_method,
 )
+from practice_bench.agents.replay import ReplayBuffer
 from practice_bench.agents.rollout import Rollout
-from practice_bench.schedule import paper_schedule
+from practice_bench.schedule import Budget, EnvConfig, Schedule, paper_schedule
 from practice_bench.training import RunConfig, Session, run
 
 
@@ -62,7 +66,7 @@ def registered():  # type: ignore[no-untyped-def]
 
 def play(config: RunConfig) -> tuple[Session, list]:  # type: ignore[type-arg]
     session = Session(config)
-    rows = [session.play_block(i) for i in range(config.schedule.matches)]
+    rows = [row for block in range(session.blocks) for row in session.play_block(block)]
     session.close()
     return session, rows
 
@@ -168,7 +172,9 @@ def test_unknown_methods_and_options_list_the_known_ones() -> None:
     with pytest.raises(ValueError, match="unknown method 'nope'; known methods: match_only, "):
         get_method("nope")
     with pytest.raises(
-        ValueError, match=r"its options: \['learning_rate', 'match_samples', 'replay_matches'\]"
+        ValueError,
+        match=r"its options: \['batch_size', 'buffer_size', 'learning_rate', 'match_samples', "
+        r"'replay_matches'\]",
     ):
         make_options(get_method("meta_gradient"), {"step": 1})
     with pytest.raises(ValueError, match="its options: none"):
@@ -176,6 +182,193 @@ def test_unknown_methods_and_options_list_the_known_ones() -> None:
 
 
 def test_the_registered_methods() -> None:
-    assert {"match_only", "random_reward", "meta_gradient"} <= set(METHODS)
-    assert not get_method("match_only").practises
-    assert get_method("random_reward").practises and get_method("meta_gradient").practises
+    paper = ["match_only", "extra_matches", "random_reward", "reward_prediction", "meta_gradient"]
+    assert list(METHODS)[:5] == paper
+    assert not get_method("match_only").practises and not get_method("extra_matches").practises
+    assert get_method("extra_matches").plays_extra_matches
+    assert all(get_method(name).practises for name in paper[2:])
+    assert not any(
+        get_method(name).plays_extra_matches for name in paper if name != "extra_matches"
+    )
+
+
+# -- the Atari methods -------------------------------------------------------------------------
+
+
+def tiny_pong(matches: int = 4, practice_steps: int = 10) -> Schedule:
+    return Schedule(
+        match_env=EnvConfig("pong", {"obs_type": "features", "points_to_win": 1}),
+        practice_env=EnvConfig("pong", {"variant": "practice", "obs_type": "features"}),
+        matches=matches,
+        practice_after=Budget(practice_steps, "steps"),
+    )
+
+
+def a2c_session(method: str, options=None, matches: int = 4, **learner):  # type: ignore[no-untyped-def]
+    config = RunConfig(
+        tiny_pong(matches), method, 0, options or {}, "a2c", {"num_envs": 2, **learner}
+    )
+    return play(config)
+
+
+def test_meta_gradient_with_a2c_replays_match_samples_and_moves_eta() -> None:
+    session, _ = a2c_session("meta_gradient", {"batch_size": 30, "buffer_size": 50})
+    method = session.method
+    assert method.options.match_samples == "replay" and method.options.learning_rate == 7e-4
+    # 2 blocks x 2 copies x 10 practice steps = 2 x 2 practice windows of 5 steps each.
+    assert method.meta_updates == 4 and len(method.buffer) == 50  # full: the last 50 samples
+    fresh = get_method("meta_gradient")(session.learner, method.options)
+    assert any(
+        not torch.equal(a, b)
+        for a, b in zip(
+            method.reward_network.parameters(), fresh.reward_network.parameters(), strict=True
+        )
+    )
+
+
+def test_meta_gradient_options_follow_the_learner_and_the_game() -> None:
+    resolve = get_method("meta_gradient").resolve_options
+    options = make_options(get_method("meta_gradient"), {})
+    assert resolve(options, "a2c", "pong_v0").buffer_size == 12_000
+    assert resolve(options, "a2c", "pacman_v0").buffer_size == 4_000
+    assert resolve(options, "a2c", "pacman_v0").batch_size == 1_000
+    corridor = resolve(options, "reinforce", "corridor_v0")
+    assert corridor.match_samples == "next" and corridor.learning_rate == 0.01
+    assert corridor.buffer_size is None
+    for values, learner, message in [
+        ({"match_samples": "next"}, "a2c", "match_samples='next' is not allowed with the a2c"),
+        ({"match_samples": "replay"}, "reinforce", "match_samples='replay' needs the a2c"),
+        ({"buffer_size": 10}, "reinforce", "buffer_size applies to match_samples='replay'"),
+        ({"replay_matches": 2}, "a2c", "replay_matches applies to 'next' and 'previous'"),
+        ({"batch_size": 0}, "a2c", "batch_size=0 must be an integer >= 1"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            make_options(get_method("meta_gradient"), values, learner, "pong_v0")
+
+
+def test_the_replay_buffer_keeps_the_latest_samples_and_draws_distinct_ones() -> None:
+    buffer = ReplayBuffer(5, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="the replay buffer is empty"):
+        buffer.sample(1)
+
+    def window(start: int, count: int) -> Rollout:
+        steps = torch.arange(start, start + count, dtype=torch.float32)
+        return Rollout(
+            obs=steps[:, None],
+            actions=torch.zeros(count, dtype=torch.int64),
+            rewards=torch.zeros(count),
+            next_obs=steps[:, None],
+            episode_ends=torch.ones(count, dtype=torch.bool),
+            terminals=torch.zeros(count, dtype=torch.bool),
+            behaviour_log_probs=-steps,
+            practice=False,
+            episode_returns=(0.0,) * count,
+            episode_lengths=(1,) * count,
+            returns=steps * 10,
+        )
+
+    buffer.add(window(0, 3))
+    buffer.add(window(3, 4))  # 7 samples into 5 places: 0 and 1 are overwritten
+    batch = buffer.sample(10)
+    assert sorted(batch.obs[:, 0].tolist()) == [2.0, 3.0, 4.0, 5.0, 6.0]
+    assert torch.equal(batch.returns_t, batch.obs[:, 0] * 10)  # each sample keeps its return
+    assert torch.equal(batch.behaviour_log_pi_t, -batch.obs[:, 0])  # and its log μ
+    assert len(set(buffer.sample(3).obs[:, 0].tolist())) == 3
+    with pytest.raises(ValueError, match="need their returns"):
+        buffer.add(dataclasses.replace(window(0, 1), returns=None))
+
+
+def test_reward_prediction_learns_the_match_reward_and_rewards_practice_with_it() -> None:
+    # PacMan's rewards depend on the move: predict them from (s, a) on a match, after training.
+    schedule = Schedule(
+        match_env=EnvConfig("pacman", {"obs_type": "features"}),
+        practice_env=EnvConfig("pacman", {"variant": "practice", "obs_type": "features"}),
+        matches=16,
+        practice_after=Budget(1, "steps"),
+    )
+    config = RunConfig(schedule, "reward_prediction", 0, {"learning_rate": 0.01}, "a2c")
+    session = Session(config)
+    seen: list[Rollout] = []
+    learn = session.method.learn_from_match
+
+    def spy(match: Rollout) -> None:
+        seen.append(match)
+        learn(match)
+
+    session.method.learn_from_match = spy  # type: ignore[method-assign]
+    session.play_block(0)
+    first, last = seen[0], seen[-1]
+    predictor = session.method
+
+    def error(rollout: Rollout) -> float:
+        with torch.no_grad():
+            return float(((predictor._predict(rollout) - rollout.rewards.clamp(-1, 1)) ** 2).mean())
+
+    assert error(last) < error(first) * 0.8 or error(first) < 0.05
+    practice_reward = predictor.practice_reward(first)
+    assert practice_reward.shape == (first.steps,) and (practice_reward.abs() <= 1).all()
+    session.close()
+
+
+def test_extra_matches_spend_the_practice_steps_on_matches() -> None:
+    _, practising = a2c_session("random_reward")
+    _, extra = a2c_session("extra_matches")
+    assert [r.practice_env_steps for r in extra] == [r.practice_env_steps for r in practising]
+    assert all(r.extra_matches >= 1 for r in extra)
+    # An episode budget counts at the practice env's full length (PacMan: 100 steps a practice
+    # episode; here max_cycles=6), so the same env steps go to matches.
+    schedule = Schedule(
+        match_env=EnvConfig("pacman", {"obs_type": "features"}),
+        practice_env=EnvConfig(
+            "pacman", {"variant": "practice", "obs_type": "features", "max_cycles": 6}
+        ),
+        matches=2,
+        practice_after=Budget(2, "episodes"),
+    )
+    rows = list(run(RunConfig(schedule, "extra_matches", 0, learner_options={"num_envs": 2})))
+    assert [r.practice_env_steps for r in rows] == [12, 12]
+    practised = list(run(RunConfig(schedule, "random_reward", 0, learner_options={"num_envs": 2})))
+    assert [r.practice_env_steps for r in practised] == [12, 12]
+
+
+def test_non_finite_losses_stop_every_learner_naming_method_update_and_quantity() -> None:
+    config = RunConfig(tiny_pong(6), "meta_gradient", 0, {"batch_size": 30}, "a2c", {"num_envs": 2})
+    session = Session(config)
+    session.play_block(0)
+    session.method.buffer._returns[:] = float("inf")  # replayed samples whose returns overflowed
+    with pytest.raises(
+        NonFiniteLossError,
+        match=r"meta_gradient: meta-gradient of practice update 3: the extrinsic loss at θ'' is",
+    ):
+        session.play_block(1)
+    session.close()
+    session = Session(RunConfig(paper_schedule("corridor", 2), "random_reward", 0))
+    with torch.no_grad():
+        next(session.learner.policy.parameters()).fill_(float("nan"))
+    with pytest.raises(
+        NonFiniteLossError,
+        match="random_reward: practice update 1 of the reinforce learner: the policy loss is nan",
+    ):
+        session.play_block(0)  # the corridor practises before its first match
+    session.close()
+
+
+@pytest.mark.parametrize(
+    ("method", "change"),
+    [
+        ("meta_gradient", {"batch_size": 7}),
+        ("meta_gradient", {"buffer_size": 25}),
+        ("meta_gradient", {"learning_rate": 0.01}),
+        ("reward_prediction", {"learning_rate": 0.05}),
+    ],
+    ids=lambda value: str(value),
+)
+def test_every_atari_method_option_changes_what_it_learns(method: str, change: dict) -> None:
+    def learned(options: dict) -> torch.Tensor:
+        session, _ = a2c_session(
+            method, {"batch_size": 30, **options} if method == "meta_gradient" else options
+        )
+        network = getattr(session.method, "reward_network", None) or session.method.predictor
+        return torch.cat([p.detach().flatten() for p in network.parameters()])
+
+    assert not torch.equal(learned({}), learned(change))

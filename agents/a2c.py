@@ -1,0 +1,480 @@
+"""A2C, the paper's Atari learner (OpenAI baselines' A2C and defaults), practising through a method.
+
+Read top to bottom: the settings; the learner's network and how it acts; ``play`` (a match or a
+practice period played by every env copy at once); one n-step window of play; the match update;
+the practice update, and the object it hands the method so that the method can differentiate the
+match loss through it (agents/a2c_meta_gradient.py holds the maths).
+
+One network π_θ(a | s, flag), V_θ(s, flag) (agents/networks.py: the paper's conv trunk for pixels,
+an MLP trunk for features, the practice/match flag embedded and added to the trunk's output) is
+updated every ``n_steps`` steps of all copies, on the A2C loss of those samples::
+
+    R_t = r_t + γ r_{t+1} + ... + γ^k V(s_{t+k+1})       (n-step returns, bootstrapped where cut)
+    L = -(1/B) Σ (R_t - V(s_t)) log π(a_t|s_t) + c_v (1/B) Σ (V(s_t) - R_t)² - c_e (1/B) Σ H(π(s_t))
+
+by TensorFlow's RMSProp after clipping the gradient's global norm, as baselines does. In a match r
+is the env's reward clipped to [-1, 1] (the paper's Appendix); in practice it is the method's
+practice reward, and the same loss with the practice flag trains the same network (the flag's
+embedding lets its policy and value differ between the two). An episode cut by truncation, by a
+budget or by the window bootstraps from V of the observation that followed; only termination
+does not.
+
+The schedule's budgets are per copy: in a block every copy plays the practice before, one match
+and the practice after; a copy whose budget is spent sits out until the others finish theirs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import gymnasium
+import numpy as np
+import torch
+
+from practice_bench.schedule import Budget
+
+from . import a2c_meta_gradient as amg
+from .env_copies import EnvCopies
+from .errors import check_finite
+from .meta_gradient import Params, discounted_returns
+from .methods.base import PracticeMethod
+from .networks import ActorCritic, FlaggedNetwork, MLPTrunk, NumpyActorCritic
+from .rollout import Played, Rollout
+
+LR_SCHEDULES = ("linear", "constant")
+NUMPY_MAX_INPUTS = 512  # observation sizes acted on in numpy (Pong's 6 features, not PacMan's)
+
+
+@dataclass(frozen=True)
+class A2CConfig:
+    """The learner's settings; defaults are OpenAI baselines' A2C, which the paper used."""
+
+    num_envs: int = 16  # env copies played at once
+    n_steps: int = 5  # steps of every copy between two updates (the returns' horizon)
+    learning_rate: float = 7e-4  # RMSProp's step size at the start of the run
+    lr_schedule: str = "linear"  # "linear": to 0 over the run's blocks (block b of B: 1 - b/B)
+    rmsprop_alpha: float = 0.99  # decay of the average of squared gradients
+    rmsprop_eps: float = 1e-5  # inside the square root, as TensorFlow's RMSProp
+    entropy_coefficient: float = 0.01  # c_e
+    value_coefficient: float = 0.5  # c_v
+    max_grad_norm: float = 0.5  # the gradient's global norm is clipped to this
+    discount: float = 0.99  # γ
+    hidden_sizes: tuple[int, ...] = (64, 64)  # the MLP trunk of feature observations
+    clip_rewards: bool = True  # match rewards clipped to [-1, 1] (the paper's Appendix)
+    frame_stack: int = 4  # frames per pixel observation (Mnih et al.); features are not stacked
+
+    def __post_init__(self) -> None:
+        for name in ("num_envs", "n_steps", "frame_stack"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}={value!r} is not allowed; it must be an integer >= 1")
+        for name in ("learning_rate", "rmsprop_eps", "max_grad_norm"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+                raise ValueError(f"{name}={value!r} is not allowed; it must be a number > 0")
+        for name in ("entropy_coefficient", "value_coefficient"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
+                raise ValueError(f"{name}={value!r} is not allowed; it must be a number >= 0")
+        for name in ("rmsprop_alpha", "discount"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value <= 1:
+                raise ValueError(f"{name}={value!r} is not allowed; it must be in [0, 1]")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ValueError(
+                f"lr_schedule={self.lr_schedule!r} is not allowed; choose {LR_SCHEDULES}"
+            )
+        if not isinstance(self.clip_rewards, bool):
+            raise ValueError(f"clip_rewards={self.clip_rewards!r} must be true or false")
+        sizes = self.hidden_sizes
+        if (
+            isinstance(sizes, str | bytes)
+            or not sizes
+            or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in sizes)
+        ):
+            raise ValueError(f"hidden_sizes={sizes!r} must be a list of positive integer widths")
+        object.__setattr__(self, "hidden_sizes", tuple(sizes))
+
+
+class A2C:
+    """The learner: acts in every env copy, plays matches and practice, owns every update.
+
+    Args:
+        observation_space: what the learner sees (stacked frames for pixels; EnvCopies gives it).
+        n_actions: number of discrete actions.
+        config: settings.
+    """
+
+    name = "a2c"
+
+    def __init__(
+        self, observation_space: gymnasium.spaces.Box, n_actions: int, config: A2CConfig
+    ) -> None:
+        self.config = config
+        self.discount = config.discount
+        self.observation_space = observation_space
+        self.n_actions = n_actions
+        self.copies = config.num_envs
+        self.network = ActorCritic(observation_space, n_actions, config.hidden_sizes)
+        self.params = dict(self.network.named_parameters())
+        self.rmsprop = amg.RMSPropState.initial(self.params)
+        self.coefficients = amg.LossCoefficients(
+            config.value_coefficient, config.entropy_coefficient
+        )
+        self.progress = 0.0  # the fraction of the run's blocks played (the session sets it)
+        self.updates = {"match": 0, "practice": 0}  # counted for error messages
+        self._method_name = ""
+        # Small feature networks act through a numpy view of θ (updates are made in place).
+        # Larger products go to torch (one thread): numpy's OpenBLAS spreads them over threads,
+        # which on a shared machine made PacMan's 1,540 features 100 times slower.
+        self._numpy: NumpyActorCritic | None = None
+        trunk = self.network.body.trunk
+        if isinstance(trunk, MLPTrunk) and np.prod(trunk.obs_shape) <= NUMPY_MAX_INPUTS:
+            self._numpy = NumpyActorCritic(self.network)
+
+    def new_network(self, out_size: int, squash: str | None = None) -> FlaggedNetwork:
+        """A network of this learner's trunk and flag handling (for methods' rewards too)."""
+        return FlaggedNetwork(self.observation_space, out_size, self.config.hidden_sizes, squash)
+
+    @property
+    def learning_rate(self) -> float:
+        if self.config.lr_schedule == "linear":
+            return self.config.learning_rate * (1.0 - self.progress)
+        return self.config.learning_rate
+
+    def forward(
+        self, params: Params, obs: torch.Tensor, practice: bool
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """(logits, values) of the network with its parameters replaced by ``params``."""
+        return self.network.functional(params, obs, practice)
+
+    # -- acting ----------------------------------------------------------------------------------
+
+    def evaluate(self, obs: np.ndarray, practice: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(log π(·|obs, flag) [C, A], V(obs, flag) [C]) at the current θ, without gradients."""
+        if self._numpy is not None:
+            logits, values = self._numpy(obs, practice)
+            shifted = logits - logits.max(1, keepdims=True)
+            return shifted - np.log(np.exp(shifted).sum(1, keepdims=True)), values
+        with torch.inference_mode():
+            logits, values = self.network.functional(self.params, torch.from_numpy(obs), practice)
+            return torch.log_softmax(logits, 1).numpy(), values.numpy()
+
+    def act(
+        self, obs: np.ndarray, practice: bool, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sample a ~ π(·|obs, flag) for a batch [C, ...]; return the actions and log π(a)."""
+        log_probs, _ = self.evaluate(obs, practice)
+        cumulative = np.exp(log_probs).cumsum(1)
+        draws = rng.random(len(obs))[:, None] * cumulative[:, -1:]
+        actions = np.minimum((cumulative <= draws).sum(1), self.n_actions - 1)
+        return actions, log_probs[np.arange(len(obs)), actions]
+
+    # -- a match or a practice period ------------------------------------------------------------
+
+    def play(
+        self,
+        env: EnvCopies,
+        budget: Budget,
+        practice: bool,
+        method: PracticeMethod,
+        rng: np.random.Generator,
+        seed: int | None = None,
+        copies: int | None = None,
+    ) -> Played:
+        """Play ``budget`` in each of the first ``copies`` env copies, learning every n steps.
+
+        Every copy starts a fresh episode. In a match the method sees every window's samples (with
+        their returns) before the learner's update; in practice the method rewards the window, the
+        learner updates on those rewards, and the method learns from the update.
+        """
+        copies = self.copies if copies is None else copies
+        if not 1 <= copies <= env.copies:
+            raise ValueError(f"copies={copies!r}: this learner has {env.copies} env copies")
+        self._method_name = method.name
+        if budget.amount == 0:
+            return Played.nothing(copies)
+        obs = env.start(copies, seed)
+        ledger = _Ledger(copies, budget)
+        active = np.arange(copies)
+        practice_rewards = []
+        while active.size:
+            window, active = self._play_window(env, obs, active, ledger, practice, rng)
+            if practice:
+                practice_rewards.append(self._practise_on(window, method))
+            else:
+                self.match_update(window, method)
+        return Played(ledger.closed_returns(), ledger.closed_lengths(), tuple(practice_rewards))
+
+    def _play_window(
+        self,
+        env: EnvCopies,
+        obs: np.ndarray,
+        active: np.ndarray,
+        ledger: _Ledger,
+        practice: bool,
+        rng: np.random.Generator,
+    ) -> tuple[Rollout, np.ndarray]:
+        """Up to n_steps steps of the ``active`` copies (``obs`` is updated in place); returns
+        the window as a rollout, one piece per copy after another, and the copies still active."""
+        steps: list[_Step] = []
+        live = active
+        for t in range(self.config.n_steps):
+            if not live.size:
+                break
+            actions, log_mu = self.act(obs[live], practice, rng)
+            next_obs, rewards, terminated, truncated, final = env.step(live, actions)
+            ended = terminated | truncated
+            spent = ledger.record(live, rewards, ended)
+            step_next = next_obs.copy()
+            step_next[ended] = final[ended]
+            steps.append(
+                _Step(
+                    live,
+                    np.full(live.size, t),
+                    obs[live],
+                    actions,
+                    rewards,
+                    step_next,
+                    terminated,
+                    ended | spent,
+                    log_mu,
+                )
+            )
+            obs[live] = next_obs
+            live = live[~spent]
+        return _window_rollout(steps, practice), live
+
+    # -- the match update ------------------------------------------------------------------------
+
+    def _returns(
+        self, rollout: Rollout, rewards: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """n-step returns of ``rewards``, bootstrapped by V(next_obs) where a piece was cut;
+        with the discounts, continuations and bootstrap values they were computed from."""
+        terminals, ends = rollout.terminals.numpy(), rollout.episode_ends.numpy()
+        cut = ends & ~terminals
+        bootstrap = np.zeros(rollout.steps, dtype=np.float32)
+        if cut.any():
+            bootstrap[cut] = self.evaluate(rollout.next_obs.numpy()[cut], rollout.practice)[1]
+        dtype = rewards.dtype
+        discount_t = torch.from_numpy(np.where(terminals, 0.0, self.discount)).to(dtype)
+        continues_t = torch.from_numpy(~ends).to(dtype)
+        bootstrap_t = torch.from_numpy(bootstrap).to(dtype)
+        returns = discounted_returns(rewards, discount_t, continues_t, bootstrap_t)
+        return returns, discount_t, continues_t, bootstrap_t
+
+    def match_update(self, rollout: Rollout, method: PracticeMethod) -> None:
+        """One A2C step on a match window; the method sees the window (with returns) first."""
+        self.updates["match"] += 1
+        rewards = rollout.rewards.clamp(-1, 1) if self.config.clip_rewards else rollout.rewards
+        returns, *_ = self._returns(rollout, rewards)
+        method.learn_from_match(dataclasses.replace(rollout, returns=returns))
+        self._step(rollout, returns)
+
+    def _loss_gradient(
+        self, kind: str, rollout: Rollout, returns: torch.Tensor
+    ) -> tuple[torch.Tensor, ...]:
+        """∇_θ of the A2C loss of ``rollout``; a non-finite loss is named."""
+        logits, values = self.network.functional(self.params, rollout.obs, rollout.practice)
+        loss = amg.a2c_loss(logits, values, rollout.actions, returns, self.coefficients)
+        if not bool(torch.isfinite(loss.total.detach())):
+            where = f"{kind} update {self.updates[kind]} of the a2c learner"
+            for quantity, value in loss.parts().items():
+                check_finite(value.detach(), self._method_name, where, quantity)
+        return torch.autograd.grad(loss.total, list(self.params.values()))
+
+    def _step(self, rollout: Rollout, returns: torch.Tensor) -> None:
+        """Clipped RMSProp on the A2C loss of a match window, in place."""
+        config = self.config
+        grads = self._loss_gradient("match", rollout, returns)
+        with torch.no_grad():
+            amg.clipped_rmsprop_step_(
+                list(self.params.values()),
+                list(grads),
+                list(self.rmsprop.square_average.values()),
+                self.learning_rate,
+                config.rmsprop_alpha,
+                config.rmsprop_eps,
+                config.max_grad_norm,
+            )
+
+    # -- the practice update ---------------------------------------------------------------------
+
+    def _practise_on(self, rollout: Rollout, method: PracticeMethod) -> torch.Tensor:
+        rewards = method.practice_reward(rollout)
+        if rewards.shape != (rollout.steps,):
+            raise ValueError(
+                f"{type(method).__name__}.practice_reward returned shape {list(rewards.shape)}; "
+                f"expected [{rollout.steps}]"
+            )
+        where = f"practice update {self.updates['practice'] + 1} of the a2c learner"
+        check_finite(rewards.detach(), method.name, where, "practice reward")
+        update = self.practice_update(rollout, rewards)
+        method.learn_from_practice(rollout, update)
+        return rewards.detach()
+
+    def practice_update(self, rollout: Rollout, rewards: torch.Tensor) -> A2CPracticeUpdate:
+        """θ' -> θ'' by one A2C step on the practice rewards; what a method needs to
+        differentiate through it (``rewards`` may carry a graph to the method's parameters)."""
+        self.updates["practice"] += 1
+        state_before, learning_rate = self.rmsprop, self.learning_rate
+        returns, discount_t, continues_t, bootstrap_t = self._returns(rollout, rewards.detach())
+        grads = self._loss_gradient("practice", rollout, returns)
+        config = self.config
+        step, self.rmsprop = amg.clipped_rmsprop_step(
+            self.params,
+            dict(zip(self.params, grads, strict=True)),
+            self.rmsprop,
+            learning_rate,
+            config.rmsprop_alpha,
+            config.rmsprop_eps,
+            config.max_grad_norm,
+        )
+        with torch.no_grad():
+            for name, param in self.params.items():
+                param.copy_(step.params_after[name])
+        batch = amg.PracticeBatch(
+            rollout.obs, rollout.actions, rewards, discount_t, continues_t, bootstrap_t
+        )
+        return A2CPracticeUpdate(self, step, batch, state_before, learning_rate)
+
+
+@dataclass(frozen=True)
+class A2CPracticeUpdate:
+    """One practice update θ' -> θ'', kept so that a method can differentiate through it."""
+
+    learner: A2C
+    step: amg.InnerStep
+    samples: amg.PracticeBatch
+    rmsprop_before: amg.RMSPropState  # the optimiser's state before the step
+    learning_rate: float  # the step size it was taken with
+
+    def meta_gradient(
+        self, match: Rollout | amg.ReplaySamples, wrt: Sequence[torch.Tensor]
+    ) -> tuple[torch.Tensor, ...]:
+        """∇_wrt L^ex(θ'') on ``match`` (replayed samples, or a match rollout with returns),
+        importance weighted by π_θ''/μ; the fast form (agents/a2c_meta_gradient.py)."""
+        learner = self.learner
+        grads, loss = amg.a2c_meta_gradient(
+            learner.forward,
+            self.step,
+            self.samples,
+            self._match(match),
+            learner.coefficients,
+            wrt,
+            learner.network.functional_jvp,
+        )
+        where = f"meta-gradient of practice update {learner.updates['practice']}"
+        check_finite(loss.total.detach(), learner._method_name, where, "extrinsic loss at θ''")
+        return grads
+
+    def reference_meta_gradient(
+        self, match: Rollout | amg.ReplaySamples, wrt: Sequence[torch.Tensor]
+    ) -> tuple[torch.Tensor, ...]:
+        """The same gradient by double backward (for tests and the perf check)."""
+        learner, config = self.learner, self.learner.config
+        return amg.reference_a2c_meta_gradient(
+            learner.forward,
+            self.step.params_before,
+            self.rmsprop_before,
+            self.learning_rate,
+            config.rmsprop_alpha,
+            config.rmsprop_eps,
+            config.max_grad_norm,
+            self.samples,
+            self._match(match),
+            learner.coefficients,
+            wrt,
+        )
+
+    @staticmethod
+    def _match(match: Rollout | amg.ReplaySamples) -> amg.ReplaySamples:
+        if isinstance(match, amg.ReplaySamples):
+            return match
+        if match.practice:
+            raise ValueError("meta_gradient needs match samples, got a practice rollout")
+        if match.returns is None:
+            raise ValueError(
+                "A2C's meta_gradient needs match samples with their returns: the rollouts "
+                "learn_from_match receives carry them (Rollout.returns)"
+            )
+        return amg.ReplaySamples(match.obs, match.actions, match.behaviour_log_probs, match.returns)
+
+
+class _Ledger:
+    """Each copy's budget left, and the episodes it played (returns, lengths; cut ones too)."""
+
+    def __init__(self, copies: int, budget: Budget) -> None:
+        self.left = np.full(copies, budget.amount, dtype=np.int64)
+        self.per_step = budget.unit == "steps"
+        self.running_return = np.zeros(copies)
+        self.running_length = np.zeros(copies, dtype=np.int64)
+        self.returns: list[list[float]] = [[] for _ in range(copies)]
+        self.lengths: list[list[int]] = [[] for _ in range(copies)]
+
+    def record(self, which: np.ndarray, rewards: np.ndarray, ended: np.ndarray) -> np.ndarray:
+        """Count one step of copies ``which``; return which of them have spent their budget."""
+        self.running_return[which] += rewards
+        self.running_length[which] += 1
+        self.left[which] -= 1 if self.per_step else ended
+        spent = self.left[which] == 0
+        for i in which[ended | spent].tolist():
+            self.returns[i].append(float(self.running_return[i]))
+            self.lengths[i].append(int(self.running_length[i]))
+            self.running_return[i], self.running_length[i] = 0.0, 0
+        return spent
+
+    def closed_returns(self) -> tuple[tuple[float, ...], ...]:
+        return tuple(tuple(r) for r in self.returns)
+
+    def closed_lengths(self) -> tuple[tuple[int, ...], ...]:
+        return tuple(tuple(n) for n in self.lengths)
+
+
+class _Step(NamedTuple):
+    """One step of the live copies of a window (arrays over those copies)."""
+
+    copy: np.ndarray  # which copies stepped
+    t: np.ndarray  # the step's index in the window
+    obs: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    next_obs: np.ndarray  # the final observation where an episode ended
+    terminals: np.ndarray
+    ends: np.ndarray  # the episode ended or the copy's budget ran out
+    log_mu: np.ndarray
+
+
+def _window_rollout(steps: list[_Step], practice: bool) -> Rollout:
+    """A window's steps as one rollout ordered copy by copy, each copy's last step ending its
+    piece."""
+    copy, t, obs, actions, rewards, next_obs, terminals, ends, log_mu = (
+        np.concatenate(column) for column in zip(*steps, strict=True)
+    )
+    order = np.lexsort((t, copy))
+    copy, ends, rewards = copy[order], ends[order], rewards[order]
+    ends[:-1] |= copy[1:] != copy[:-1]
+    ends[-1] = True
+    starts = np.flatnonzero(np.concatenate(([True], ends[:-1])))
+    return Rollout(
+        obs=torch.from_numpy(obs[order]),
+        actions=torch.from_numpy(actions[order].astype(np.int64)),
+        rewards=torch.from_numpy(rewards.astype(np.float32)),
+        next_obs=torch.from_numpy(next_obs[order]),
+        episode_ends=torch.from_numpy(ends),
+        terminals=torch.from_numpy(terminals[order]),
+        behaviour_log_probs=torch.from_numpy(log_mu[order].astype(np.float32)),
+        practice=practice,
+        episode_returns=tuple(np.add.reduceat(rewards, starts).tolist()),
+        episode_lengths=tuple(np.diff(np.append(starts, len(ends))).tolist()),
+    )
+
+
+def a2c_from_env(env: EnvCopies, config: A2CConfig) -> A2C:
+    """The learner for ``env``'s observations and actions."""
+    space: Any = env.observation_space
+    return A2C(space, int(env.action_space.n), config)

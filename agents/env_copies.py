@@ -1,0 +1,104 @@
+"""Copies of one learner env stepped together, each under a budget of its own (A2C's batch).
+
+A2C plays ``num_envs`` copies of the match (or practice) env at once. The schedule gives every copy
+its own budget (one match; n practice steps or episodes), and a copy whose budget is spent must sit
+out while the others finish theirs. Gymnasium's vector envs, and ``learner_vector_env``, step every
+copy every time and reset it as its episode ends, which would begin (and waste) episodes past the
+budget; :class:`EnvCopies` steps the copies it is told to, with the same same-step reset.
+
+Pixel observations are stacked here (the games give single frames): the last ``frame_stack``
+frames, oldest first, as Mnih et al. (2015) pre-process Atari and the paper follows; a fresh episode
+starts from zeros with its first frame last, as OpenAI baselines' frame stack does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from practice_bench.games import learner_env
+
+
+class EnvCopies:
+    """``copies`` learner envs of one game; see the module docstring.
+
+    Args:
+        game: a registered game ("pong", "pong_v0").
+        kwargs: the env's keyword arguments (variant, obs_type, ...).
+        copies: how many copies, >= 1.
+        frame_stack: frames per pixel observation (uint8 2-D frames); feature observations are
+            passed on as they are.
+    """
+
+    def __init__(
+        self, game: str, kwargs: Mapping[str, Any], copies: int, frame_stack: int = 4
+    ) -> None:
+        if isinstance(copies, bool) or not isinstance(copies, int) or copies < 1:
+            raise ValueError(f"copies={copies!r} is not allowed; it must be an integer >= 1")
+        self.envs = [learner_env(game, **kwargs) for _ in range(copies)]
+        self.copies = copies
+        space = self.envs[0].observation_space
+        if not isinstance(space, gymnasium.spaces.Box):
+            raise ValueError(f"{game}: A2C needs Box observations, got {space}")
+        self.stacks = space.dtype == np.uint8 and len(space.shape) == 2
+        if self.stacks:
+            self.observation_space = gymnasium.spaces.Box(
+                0, 255, (frame_stack, *space.shape), np.uint8
+            )
+        else:
+            self.observation_space = space
+        self.action_space = self.envs[0].action_space
+        self._obs = np.zeros((copies, *self.observation_space.shape), self.observation_space.dtype)
+
+    def start(self, copies: int, seed: int | None = None) -> np.ndarray:
+        """Fresh episodes in copies 0 .. copies-1 (copy i seeded ``seed + i`` when given)."""
+        for i in range(copies):
+            first, _ = self.envs[i].reset(seed=None if seed is None else seed + i)
+            self._begin(i, first)
+        return self._obs[:copies].copy()
+
+    def step(
+        self, which: np.ndarray, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Step copies ``which`` (indices) with ``actions``; a copy whose episode ends is reset.
+
+        Returns, for those copies: the next observations (a fresh episode's first where one
+        ended), rewards, terminated, truncated, and the final observations (zeros where no episode
+        ended).
+        """
+        count = len(which)
+        rewards = np.zeros(count, dtype=np.float64)
+        terminated = np.zeros(count, dtype=np.bool_)
+        truncated = np.zeros(count, dtype=np.bool_)
+        final = np.zeros((count, *self._obs.shape[1:]), self._obs.dtype)
+        for row, (i, action) in enumerate(zip(which.tolist(), actions.tolist(), strict=True)):
+            obs, reward, term, trunc, _ = self.envs[i].step(action)
+            rewards[row] = reward
+            self._push(i, obs)
+            if term or trunc:
+                terminated[row], truncated[row] = term, trunc
+                final[row] = self._obs[i]
+                first, _ = self.envs[i].reset()
+                self._begin(i, first)
+        return self._obs[which], rewards, terminated, truncated, final
+
+    def _begin(self, i: int, frame: np.ndarray) -> None:
+        if self.stacks:
+            self._obs[i] = 0
+            self._obs[i, -1] = frame
+        else:
+            self._obs[i] = frame
+
+    def _push(self, i: int, frame: np.ndarray) -> None:
+        if self.stacks:
+            self._obs[i, :-1] = self._obs[i, 1:]
+            self._obs[i, -1] = frame
+        else:
+            self._obs[i] = frame
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()

@@ -1,0 +1,65 @@
+"""reward_prediction: practise on a network trained in matches to predict the extrinsic reward."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from .. import meta_gradient as mg
+from ..errors import check_finite
+from ..rollout import Rollout
+from .base import PracticeMethod, register_method
+
+
+@register_method
+class RewardPrediction(PracticeMethod):
+    """Practice reward r̂(s_t, a_t): a network trained in matches to predict the match reward.
+
+    The paper's baseline for Question 3. The network (the learner's architecture, one tanh output
+    per action) is trained on every match rollout, by Adam on the squared error of r̂(s_t, a_t)
+    against the extrinsic reward r_t clipped to [-1, 1] (what A2C learns from; the corridor's
+    rewards are 0 or 1 already). In practice it rewards each step with its prediction for the step
+    taken. It reads the state and the action because a reward is earned by a move (PacMan's
+    pellet, Pong's point) and is not always visible in the state it leads to. The network is
+    evaluated with the *match* flag in practice too: it only ever learned what a step would earn
+    in a match, which is what it is asked for.
+    """
+
+    name = "reward_prediction"
+
+    @dataclass(frozen=True)
+    class Options:
+        learning_rate: float = 1e-3  # Adam's step size for the predictor
+
+        def __post_init__(self) -> None:
+            rate = self.learning_rate
+            if isinstance(rate, bool) or not isinstance(rate, int | float) or not rate > 0:
+                raise ValueError(f"learning_rate={rate!r} must be a number > 0")
+
+    def __init__(self, learner, options=None) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(learner, options)
+        self.options: RewardPrediction.Options
+        self.predictor = learner.new_network(learner.n_actions, squash="tanh")
+        self.adam = mg.AdamState.zeros_like(dict(self.predictor.named_parameters()))
+        self.updates = 0
+
+    def _predict(self, rollout: Rollout) -> torch.Tensor:
+        predictions = self.predictor(rollout.obs, practice=False)
+        return predictions.gather(1, rollout.actions[:, None]).squeeze(1)
+
+    def practice_reward(self, practice: Rollout) -> torch.Tensor:
+        with torch.no_grad():
+            return self._predict(practice)
+
+    def learn_from_match(self, match: Rollout) -> None:
+        self.updates += 1
+        loss = ((self._predict(match) - match.rewards.clamp(-1, 1)) ** 2).mean()
+        check_finite(loss.detach(), self.name, f"predictor update {self.updates}", "squared error")
+        named = dict(self.predictor.named_parameters())
+        grads = dict(zip(named, torch.autograd.grad(loss, list(named.values())), strict=True))
+        current = {name: p.detach() for name, p in named.items()}
+        new, self.adam, _ = mg.adam_update(current, grads, self.adam, self.options.learning_rate)
+        with torch.no_grad():
+            for name, parameter in named.items():
+                parameter.copy_(new[name])

@@ -1,0 +1,66 @@
+"""A replay buffer of match samples, for an outer loss evaluated off-policy (the Atari agents).
+
+"We use a replay buffer to store samples from matches. After each practice phase, we evaluate the
+meta-objective (A2C loss function) using the updated policy parameters on a batch of match samples
+from the replay buffer" (the paper's Appendix). Each sample keeps what that loss needs: s, a, the
+behaviour probability log μ(a|s) of the policy that played it (for the ratio π_θ''/μ) and the return
+target the learner computed when it was played. Frames stay uint8, so the paper's 12,000 stacked
+84x84 Pong frames take 340 MB.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from .a2c_meta_gradient import ReplaySamples
+from .rollout import Rollout
+
+
+class ReplayBuffer:
+    """The latest ``capacity`` match samples; ``sample(n)`` draws n of them without replacement."""
+
+    def __init__(self, capacity: int, rng: np.random.Generator) -> None:
+        if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 1:
+            raise ValueError(f"capacity={capacity!r} is not allowed; it must be an integer >= 1")
+        self.capacity = capacity
+        self.rng = rng
+        self.size = 0
+        self._next = 0  # where the next sample goes (the oldest is overwritten first)
+        self._obs: np.ndarray | None = None
+        self._actions = np.zeros(capacity, dtype=np.int64)
+        self._log_mu = np.zeros(capacity, dtype=np.float32)
+        self._returns = np.zeros(capacity, dtype=np.float32)
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(self, match: Rollout) -> None:
+        """Store every step of a match rollout that carries its returns."""
+        if match.practice:
+            raise ValueError("the replay buffer holds match samples, got a practice rollout")
+        if match.returns is None:
+            raise ValueError("replayed samples need their returns: the rollout has none")
+        obs = match.obs.numpy()
+        if self._obs is None:
+            self._obs = np.zeros((self.capacity, *obs.shape[1:]), dtype=obs.dtype)
+        count = min(match.steps, self.capacity)
+        rows = (self._next + np.arange(count)) % self.capacity
+        self._obs[rows] = obs[-count:]
+        self._actions[rows] = match.actions.numpy()[-count:]
+        self._log_mu[rows] = match.behaviour_log_probs.numpy()[-count:]
+        self._returns[rows] = match.returns.numpy()[-count:]
+        self._next = int((self._next + count) % self.capacity)
+        self.size = min(self.size + count, self.capacity)
+
+    def sample(self, count: int) -> ReplaySamples:
+        """``min(count, len(self))`` distinct stored samples, drawn uniformly."""
+        if self.size == 0 or self._obs is None:
+            raise ValueError("the replay buffer is empty")
+        rows = np.sort(self.rng.choice(self.size, size=min(count, self.size), replace=False))
+        return ReplaySamples(
+            obs=torch.from_numpy(self._obs[rows]),
+            actions=torch.from_numpy(self._actions[rows]),
+            behaviour_log_pi_t=torch.from_numpy(self._log_mu[rows]),
+            returns_t=torch.from_numpy(self._returns[rows]),
+        )

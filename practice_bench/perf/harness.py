@@ -1,0 +1,164 @@
+"""Harness speed: what workers buy, and what Ray costs, on the same sweep.
+
+* harness_workers_speedup: the wall time of a sweep with ``--workers 1`` divided by its wall time
+  with ``--workers 2`` (target >= 1.8 on 2 cores).
+* harness_ray_overhead: the Ray backend's wall time on the same sweep, 2 workers, over the local
+  backend's, minus 1 (target <= 5 %).
+
+One-off start-up costs are measured apart, before the sweeps compared: the local Ray instance's
+start (harness_ray_start_s; a cluster starts once, not per sweep), and a first tiny sweep on each
+backend, which starts the local fork server or Ray's worker processes (harness_*_warm_up_s).
+
+Every wall time is the whole sweep as `practice-bench run` makes it (planning, worker start-up,
+the runs, writing results). By default the sweep is the quick suite's corridor runs of every
+registered method, 4 seeds, with as many matches as keep it to a few seconds per item; from a
+shell, the same measurement on any suite::
+
+    python -m practice_bench.perf.harness --suite quick --games corridor --rounds 3
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from . import Figure, at_least, at_most, benchmark
+
+SPEEDUP_TARGET = 1.8
+RAY_OVERHEAD_TARGET = 0.05
+MATCHES_PER_SECOND = 30  # matches per run per measuring second: ~10 s sweeps at the default 2 s
+
+
+def _sweep_seconds(plan_args: dict, backend: object) -> float:
+    from practice_bench.runner import plan_sweep, run_sweep
+
+    with tempfile.TemporaryDirectory(prefix="practice-bench-perf-") as out:
+        start = time.perf_counter()
+        plan = plan_sweep(out=Path(out), **plan_args)
+        summary = run_sweep(plan, backend)  # type: ignore[arg-type]
+        seconds = time.perf_counter() - start
+    if summary.failed:
+        raise RuntimeError(f"the perf sweep had failed runs: {summary.failed}")
+    return seconds
+
+
+def measure(
+    suite_name: str = "quick",
+    games: Sequence[str] = ("corridor",),
+    seeds: Sequence[int] = (0, 1, 2, 3),
+    matches: int | None = None,
+    rounds: int = 1,
+) -> dict[str, float]:
+    """Median sweep wall times (s) on local x1, local x2 and Ray x2, the medians of the rounds'
+    ratios (speedup: x1 / x2; ray_ratio: Ray x2 / local x2), and the start-up times."""
+    import ray
+
+    from practice_bench.agents.methods import METHODS
+    from practice_bench.backends import LocalBackend, RayBackend
+    from practice_bench.suites import get_suite
+
+    suite = get_suite(suite_name).with_overrides(matches=matches)
+    methods = [method for method in suite.methods if method in METHODS]
+    plan_args = {"suite": suite, "games": list(games), "methods": methods, "seeds": list(seeds)}
+    samples: dict[str, list[float]] = {"local_1": [], "local_2": [], "ray_2": []}
+    start = time.perf_counter()
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    ray_start = time.perf_counter() - start
+    # One tiny sweep on each backend first: the fork server's and Ray's worker start-up happen
+    # once per command, not per run, and are reported apart from the sweeps compared.
+    warm_up = {**plan_args, "suite": suite.with_overrides(matches=1), "seeds": list(seeds)[:1]}
+    try:
+        local_warm_up = _sweep_seconds(warm_up, LocalBackend(2))
+        ray_warm_up = _sweep_seconds(warm_up, RayBackend(workers=2))
+        # Each round measures the sweeps compared back to back, so that a ratio within a round
+        # sees the same load from the rest of the machine; the figures are the rounds' medians.
+        for _ in range(rounds):
+            samples["local_2"].append(_sweep_seconds(plan_args, LocalBackend(2)))
+            samples["ray_2"].append(_sweep_seconds(plan_args, RayBackend(workers=2)))
+            samples["local_1"].append(_sweep_seconds(plan_args, LocalBackend(1)))
+    finally:
+        ray.shutdown()
+    pairs = {"speedup": ("local_1", "local_2"), "ray_ratio": ("ray_2", "local_2")}
+    ratios = {
+        name: [a / b for a, b in zip(samples[top], samples[bottom], strict=True)]
+        for name, (top, bottom) in pairs.items()
+    }
+    return {
+        **{name: statistics.median(values) for name, values in samples.items()},
+        **{name: statistics.median(values) for name, values in ratios.items()},
+        "ray_start": ray_start,
+        "local_warm_up": local_warm_up,
+        "ray_warm_up": ray_warm_up,
+        "runs": len(games) * len(methods) * len(seeds),
+    }
+
+
+def figures(seconds: dict[str, float], note: str) -> list[Figure]:
+    """The figures of a ``measure`` result."""
+    return [
+        at_least(
+            "harness_workers_speedup",
+            seconds["speedup"],
+            SPEEDUP_TARGET,
+            "ratio",
+            "x: workers 1 / workers 2 wall time",
+        ),
+        at_most(
+            "harness_ray_overhead",
+            seconds["ray_ratio"] - 1,
+            RAY_OVERHEAD_TARGET,
+            "fraction",
+            "ray / local - 1, 2 workers",
+        ),
+        Figure("harness_sweep_local_1_s", seconds["local_1"], "s", note=note),
+        Figure("harness_sweep_local_2_s", seconds["local_2"], "s", note=note),
+        Figure("harness_sweep_ray_2_s", seconds["ray_2"], "s", note=note),
+        Figure("harness_ray_start_s", seconds["ray_start"], "s", note="ray.init, local instance"),
+        Figure(
+            "harness_local_warm_up_s",
+            seconds["local_warm_up"],
+            "s",
+            note="first sweep: fork server start + 1-match runs",
+        ),
+        Figure(
+            "harness_ray_warm_up_s",
+            seconds["ray_warm_up"],
+            "s",
+            note="first sweep: Ray worker start + 1-match runs",
+        ),
+    ]
+
+
+@benchmark("harness")
+def harness(seconds: float) -> list[Figure]:
+    matches = max(10, round(MATCHES_PER_SECOND * seconds))
+    measured = measure(matches=matches)
+    note = f"quick suite's corridor, {int(measured['runs'])} runs x {matches} matches"
+    return figures(measured, note)
+
+
+def main(
+    suite: str = "quick",
+    games: str = "corridor",
+    seeds: str = "0-3",
+    matches: int | None = None,
+    rounds: int = 1,
+) -> None:
+    """Print the harness figures for a sweep of SUITE (default: the quick suite's corridor)."""
+    from practice_bench.runner import parse_names, parse_seeds
+
+    measured = measure(suite, parse_names(games, "games"), parse_seeds(seeds), matches, rounds)
+    note = f"{suite} suite, {games}, {int(measured['runs'])} runs, {rounds} round(s)"
+    for figure in figures(measured, note):
+        value = f"{figure.value:.4g}" if figure.value is not None else "n/a"
+        met = {True: "met", False: "NOT met", None: ""}[figure.met]
+        print(f"{figure.key:28s} {value:>10s} {figure.unit:9s} {figure.target} {met} {figure.note}")
+
+
+if __name__ == "__main__":
+    import typer
+
+    typer.run(main)

@@ -1,0 +1,189 @@
+"""The benchmark report: per game x method scores over seeds, with confidence intervals.
+
+Each run (one seed) gets two scores from its match returns:
+
+* **final score**: the mean match return over the last 10 % of the run's matches (at least one);
+* **AUC**: the area under the learning curve by matches, divided by the number of matches, i.e.
+  the mean match return over the whole run, so that it reads on the return's scale and rewards
+  learning early as well as well.
+
+Over seeds, each score is summarised by its mean and its interquartile mean (IQM), each with a
+95 % stratified-bootstrap confidence interval, and each method by its probability of improvement
+over match_only on the final score, P(X > match_only), with its interval (practice_bench.stats:
+Agarwal et al., NeurIPS 2021). Rows with game "all" pool the games as strata: the probability of
+improvement averaged over games (the mean and IQM are left out there, the games' returns having
+different scales).
+
+``report_table(results)`` is the table; ``format_report`` writes it as Markdown, CSV or JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from practice_bench import stats
+from practice_bench.plots import method_order
+
+BASELINE = "match_only"
+FINAL_FRACTION = 0.1
+FORMATS = ("md", "csv", "json")
+SCORES = ("final", "auc")
+
+
+def final_window(matches: int) -> int:
+    """How many of a run's last matches its final score averages: 10 %, at least one."""
+    return max(1, math.ceil(FINAL_FRACTION * matches))
+
+
+def run_scores(results: pd.DataFrame) -> pd.DataFrame:
+    """One row per run: game, method, seed, matches, final (score) and auc."""
+    missing = {"game", "method", "seed", "match", "match_return"} - set(results)
+    if missing:
+        raise ValueError(f"results lack the columns {sorted(missing)}; pass load_results(DIR)")
+    rows = []
+    for (game, method, seed), run in results.groupby(["game", "method", "seed"], sort=True):
+        returns = run.sort_values("match")["match_return"].to_numpy(dtype=float)
+        rows.append(
+            {
+                "game": game,
+                "method": method,
+                "seed": int(seed),
+                "matches": len(returns),
+                "final": float(returns[-final_window(len(returns)) :].mean()),
+                "auc": float(returns.mean()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def report_table(
+    results: pd.DataFrame,
+    baseline: str = BASELINE,
+    confidence: float = 0.95,
+    replicates: int = 2000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Per game x method (and per method over all games): scores with bootstrap intervals.
+
+    Columns: game, method, seeds, then for each score in final, auc and each statistic in mean,
+    iqm the point estimate ``<score>_<stat>`` and ``_low`` / ``_high``, then
+    ``poi`` (P(method > baseline) on the final score), ``poi_low``, ``poi_high`` (NaN for the
+    baseline itself and where it did not run).
+    """
+    scores = run_scores(results)
+    bootstrap: dict[str, Any] = {"replicates": replicates, "confidence": confidence, "seed": seed}
+    statistics = {"mean": stats.batched_mean, "iqm": stats.batched_iqm}
+    games = sorted(scores["game"].unique())
+    rows = []
+    for game in games:
+        mine = scores[scores["game"] == game]
+        for method in method_order(list(mine["method"].unique())):
+            values = mine[mine["method"] == method]
+            row: dict[str, object] = {"game": game, "method": method, "seeds": len(values)}
+            for score in SCORES:
+                for name, statistic in statistics.items():
+                    estimate = stats.stratified_bootstrap(
+                        [values[score].to_numpy()], statistic, **bootstrap
+                    )
+                    row[f"{score}_{name}"] = estimate.value
+                    row[f"{score}_{name}_low"] = estimate.low
+                    row[f"{score}_{name}_high"] = estimate.high
+            row.update(
+                _improvement(
+                    [values], [mine[mine["method"] == baseline]], method, baseline, **bootstrap
+                )
+            )
+            rows.append(row)
+    if len(games) > 1:
+        for method in method_order(list(scores["method"].unique())):
+            if method == baseline:
+                continue
+            mine = [scores[(scores.game == g) & (scores.method == method)] for g in games]
+            theirs = [scores[(scores.game == g) & (scores.method == baseline)] for g in games]
+            if any(frame.empty for frame in mine):
+                continue  # the method did not run on every game
+            row = {"game": "all", "method": method, "seeds": sum(len(frame) for frame in mine)}
+            row.update(_improvement(mine, theirs, method, baseline, **bootstrap))
+            rows.append(row)
+    columns = ["game", "method", "seeds"]
+    for score in SCORES:
+        for name in statistics:
+            columns += [f"{score}_{name}", f"{score}_{name}_low", f"{score}_{name}_high"]
+    columns += ["poi", "poi_low", "poi_high"]
+    return pd.DataFrame(rows).reindex(columns=columns)
+
+
+def _improvement(
+    mine: list[pd.DataFrame],
+    theirs: list[pd.DataFrame],
+    method: str,
+    baseline: str,
+    **bootstrap: Any,
+) -> dict[str, float]:
+    if method == baseline or any(frame.empty for frame in theirs):
+        return {"poi": math.nan, "poi_low": math.nan, "poi_high": math.nan}
+    estimate = stats.probability_of_improvement(
+        [frame["final"].to_numpy() for frame in mine],
+        [frame["final"].to_numpy() for frame in theirs],
+        **bootstrap,
+    )
+    return {"poi": estimate.value, "poi_low": estimate.low, "poi_high": estimate.high}
+
+
+def _number(value: float) -> str:
+    """Three significant digits, without an exponent for scores in the thousands (PacMan)."""
+    return f"{value:,.0f}" if abs(value) >= 1000 else f"{value:.3g}"
+
+
+def _interval(row: pd.Series, key: str) -> str:
+    value = row[key]
+    if pd.isna(value):
+        return "—"
+    return f"{_number(value)} [{_number(row[key + '_low'])}, {_number(row[key + '_high'])}]"
+
+
+def format_report(table: pd.DataFrame, form: str, baseline: str = BASELINE) -> str:
+    """The table as Markdown (one table per game), CSV or JSON (a list of row objects)."""
+    if form not in FORMATS:
+        raise ValueError(f"format {form!r} is not allowed; choose one of {', '.join(FORMATS)}")
+    if form == "csv":
+        return table.to_csv(index=False)
+    if form == "json":
+        records = table.replace({np.nan: None}).to_dict(orient="records")
+        return json.dumps(records, indent=2)
+    lines = [
+        "Scores over seeds: point estimate [95 % stratified-bootstrap CI]. Final: mean match "
+        f"return over the last {FINAL_FRACTION:.0%} of matches; AUC: mean match return over all "
+        f"matches; P(> {baseline}): probability of improvement on the final score.",
+    ]
+    columns = ("final (mean)", "final (IQM)", "AUC (mean)", "AUC (IQM)", f"P(> {baseline})")
+    header = "| method | seeds | " + " | ".join(columns) + " |"
+    for game, rows in table.groupby("game", sort=False):
+        if game == "all":
+            continue
+        lines += ["", f"### {game}", "", header, "|" + " --- |" * 7]
+        for _, row in rows.iterrows():
+            cells = [
+                row["method"],
+                str(int(row["seeds"])),
+                *(_interval(row, f"{s}_{n}") for s in SCORES for n in ("mean", "iqm")),
+                _interval(row, "poi"),
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+    pooled = table[table["game"] == "all"]
+    if not pooled.empty:
+        lines += [
+            "",
+            f"### all games: P(> {baseline}) on the final score, games as strata",
+            "",
+            f"| method | runs | P(> {baseline}) |",
+            "| --- | --- | --- |",
+        ]
+        for _, row in pooled.iterrows():
+            lines.append(f"| {row['method']} | {int(row['seeds'])} | {_interval(row, 'poi')} |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,497 @@
+"""Suites: frozen, versioned, JSON-serialisable benchmark specs (smoke, quick, paper).
+
+A :class:`Suite` fixes everything a sweep depends on but the seed: for each game its schedule
+(match and practice envs with their kwargs, the budgets), the learner and its options, and each
+method's options; plus the methods and the seeds a plain ``practice-bench run --suite NAME`` runs.
+
+=========  =====================================================================================
+suite      what it is for
+=========  =====================================================================================
+smoke      seconds per run, for tests: a few matches of every game, A2C on 2 envs
+quick      a CPU: features observations, budgets for the whole suite (3 games x 5 methods x
+           5 seeds) to finish within an hour on 2 cores with ``--workers 2`` (``make bench``)
+paper      the paper's setting: pixels, its schedules and replay buffers, 10 seeds (a GPU or a
+           cluster)
+=========  =====================================================================================
+
+**Versions.** A suite's *content* (games, methods, seeds; not its description) has a digest, the
+first 16 hex digits of the SHA-256 of its canonical JSON. :data:`RELEASED` records the digest of
+each suite's current version, and tests/harness/test_suites.py fails when the content changes
+without a version bump. Results record the suite's name, version and digest (and the env ids,
+versioned, in every schedule), and a results directory refuses a sweep of another suite or
+version.
+
+**Overrides.** ``practice-bench run --matches N --method-option ... --learner-option ...`` runs a
+suite with overrides: :meth:`Suite.with_overrides` returns a copy whose content, and so digest,
+differs, and which records the overrides, so such results are never mixed with the plain suite's.
+
+A suite can also be read from a JSON file (``--suite my_suite.json``) in the format of
+``Suite.to_json()`` (``practice-bench list --suite quick`` prints one).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from practice_bench.games.registry import get_game
+from practice_bench.schedule import Budget, EnvConfig, Schedule, paper_schedule
+
+# The five methods every suite compares (issue 5 registers the last three next to the first two).
+ALL_METHODS = ("match_only", "extra_matches", "random_reward", "reward_prediction", "meta_gradient")
+
+
+class SuiteError(ValueError):
+    """A suite name, file or content that is not allowed."""
+
+
+def _frozen(mapping: Mapping[str, Any], what: str) -> Mapping[str, Any]:
+    if not isinstance(mapping, Mapping) or not all(isinstance(key, str) for key in mapping):
+        raise SuiteError(f"{what} must be a mapping with string keys, not {mapping!r}")
+    try:
+        json.dumps(dict(mapping))
+    except (TypeError, ValueError):
+        raise SuiteError(f"{what} must hold JSON values only, not {dict(mapping)!r}") from None
+    return MappingProxyType(dict(mapping))
+
+
+@dataclass(frozen=True)
+class GameEntry:
+    """One game of a suite: its schedule, learner and per-method options."""
+
+    schedule: Schedule
+    learner: str | None = None  # a registered learner; None: the game's default
+    learner_options: Mapping[str, Any] = field(default_factory=dict)
+    method_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.schedule, Schedule):
+            raise SuiteError(f"schedule must be a Schedule, not {self.schedule!r}")
+        if self.learner is not None and not isinstance(self.learner, str):
+            raise SuiteError(f"learner must be a learner name or None, not {self.learner!r}")
+        object.__setattr__(
+            self, "learner_options", _frozen(self.learner_options, "learner_options")
+        )
+        options = _frozen(self.method_options, "method_options")
+        object.__setattr__(
+            self,
+            "method_options",
+            MappingProxyType(
+                {
+                    method: _frozen(values, f"method_options[{method!r}]")
+                    for method, values in options.items()
+                }
+            ),
+        )
+
+    @property
+    def game(self) -> str:
+        """The short game name, e.g. "pong"."""
+        return get_game(self.schedule.match_env.game).name
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "schedule": self.schedule.to_dict(),
+            "learner": self.learner,
+            "learner_options": _plain(self.learner_options),
+            "method_options": {
+                method: _plain(values) for method, values in self.method_options.items()
+            },
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> GameEntry:
+        _check_keys(data, {"schedule"}, {"learner", "learner_options", "method_options"}, "game")
+        return cls(
+            schedule=Schedule.from_dict(data["schedule"]),
+            learner=data.get("learner"),
+            learner_options=data.get("learner_options", {}),
+            method_options=data.get("method_options", {}),
+        )
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A named, versioned benchmark spec; see the module docstring."""
+
+    name: str
+    version: int  # bumped whenever the content (games, methods, seeds) changes
+    description: str
+    games: Mapping[str, GameEntry]  # keyed by the short game name
+    methods: tuple[str, ...]
+    seeds: tuple[int, ...]
+    overrides: Mapping[str, Any] = field(default_factory=dict)  # what with_overrides changed
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise SuiteError(f"suite name {self.name!r} must be a non-empty string")
+        version = self.version
+        if isinstance(version, bool) or not isinstance(version, int) or version < 1:
+            raise SuiteError(f"suite version={version!r} must be an integer >= 1")
+        games = dict(self.games)
+        if not games:
+            raise SuiteError(f"suite {self.name!r} has no games")
+        for key, entry in games.items():
+            if not isinstance(entry, GameEntry):
+                raise SuiteError(f"suite {self.name!r}: game {key!r} must be a GameEntry")
+            if key != entry.game:
+                raise SuiteError(
+                    f"suite {self.name!r}: the entry {key!r} schedules {entry.game!r}; key it so"
+                )
+        methods = tuple(self.methods)
+        if not methods or len(set(methods)) != len(methods):
+            raise SuiteError(f"suite {self.name!r}: methods {methods} must be distinct, >= 1")
+        seeds = tuple(self.seeds)
+        if not seeds or any(
+            isinstance(seed, bool) or not isinstance(seed, int) or seed < 0 for seed in seeds
+        ):
+            raise SuiteError(f"suite {self.name!r}: seeds {seeds} must be integers >= 0, >= 1")
+        if len(set(seeds)) != len(seeds):
+            raise SuiteError(f"suite {self.name!r}: seeds {seeds} repeat")
+        object.__setattr__(self, "games", MappingProxyType(games))
+        object.__setattr__(self, "methods", methods)
+        object.__setattr__(self, "seeds", seeds)
+        object.__setattr__(self, "overrides", _frozen(self.overrides, "overrides"))
+
+    def content(self) -> dict[str, Any]:
+        """What runs depend on: the part the digest covers."""
+        return {
+            "games": {name: entry.to_dict() for name, entry in self.games.items()},
+            "methods": list(self.methods),
+            "seeds": list(self.seeds),
+        }
+
+    @property
+    def digest(self) -> str:
+        canonical = json.dumps(self.content(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(canonical.encode()).hexdigest()[:16]
+
+    def identity(self) -> dict[str, Any]:
+        """What results record of the suite, and what a results directory must match."""
+        return {
+            "name": self.name,
+            "version": self.version,
+            "digest": self.digest,
+            "overrides": _plain(self.overrides),
+        }
+
+    def describe(self) -> str:
+        extra = f" with overrides {json.dumps(_plain(self.overrides))}" if self.overrides else ""
+        return f"suite {self.name!r} v{self.version} (digest {self.digest}){extra}"
+
+    def entry(self, game: str) -> GameEntry:
+        """The entry of ``game`` (short name or env id); errors name the suite's games."""
+        name = get_game(game).name  # raises, naming the registered games
+        if name not in self.games:
+            raise SuiteError(
+                f"suite {self.name!r} has no game {name!r}; its games: {', '.join(self.games)}"
+            )
+        return self.games[name]
+
+    def with_overrides(
+        self,
+        matches: int | None = None,
+        method_options: Mapping[str, Mapping[str, Any]] | None = None,
+        learner_options: Mapping[str, Any] | None = None,
+    ) -> Suite:
+        """A copy with every game's matches, some method options or learner options changed."""
+        overrides: dict[str, Any] = {}
+        if matches is not None:
+            overrides["matches"] = matches
+        if method_options:
+            overrides["method_options"] = {m: dict(v) for m, v in method_options.items()}
+        if learner_options:
+            overrides["learner_options"] = dict(learner_options)
+        if not overrides:
+            return self
+        games = {}
+        for name, entry in self.games.items():
+            methods = {m: dict(v) for m, v in entry.method_options.items()}
+            for method, values in (method_options or {}).items():
+                methods[method] = {**methods.get(method, {}), **values}
+            games[name] = GameEntry(
+                entry.schedule if matches is None else entry.schedule.replace(matches=matches),
+                entry.learner,
+                {**entry.learner_options, **(learner_options or {})},
+                methods,
+            )
+        return Suite(
+            self.name,
+            self.version,
+            self.description,
+            games,
+            self.methods,
+            self.seeds,
+            {**self.overrides, **overrides},
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "version": self.version,
+            "description": self.description,
+            **self.content(),
+            "overrides": _plain(self.overrides),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Suite:
+        _check_keys(
+            data,
+            {"name", "version", "games", "methods", "seeds"},
+            {"description", "overrides"},
+            "suite",
+        )
+        if not isinstance(data["games"], Mapping):
+            raise SuiteError(f"suite games must be an object keyed by game, not {data['games']!r}")
+        return cls(
+            name=data["name"],
+            version=data["version"],
+            description=data.get("description", ""),
+            games={name: GameEntry.from_dict(entry) for name, entry in data["games"].items()},
+            methods=tuple(data["methods"]),
+            seeds=tuple(data["seeds"]),
+            overrides=data.get("overrides", {}),
+        )
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2, sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> Suite:
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as error:
+            raise SuiteError(f"a suite file must be JSON: {error}") from None
+        if not isinstance(data, Mapping):
+            raise SuiteError("a suite file must hold one JSON object")
+        return cls.from_dict(data)
+
+
+def _plain(value: Any) -> Any:
+    """Mappings and tuples as the plain dicts and lists JSON gives back."""
+    return json.loads(json.dumps(value, default=dict))
+
+
+def _check_keys(data: Any, required: set[str], optional: set[str], what: str) -> None:
+    if not isinstance(data, Mapping):
+        raise SuiteError(f"a {what} must be a JSON object, not {data!r}")
+    unknown, missing = sorted(set(data) - required - optional), sorted(required - set(data))
+    if unknown or missing:
+        raise SuiteError(
+            f"{what} keys: unknown {unknown}, missing {missing}; "
+            f"expected {sorted(required | optional)}"
+        )
+
+
+# --- the shipped suites ------------------------------------------------------------------------
+# Each builder is the one place its suite's numbers live. Changing one changes the digest: bump
+# the version and record the new digest in RELEASED (the test says which).
+
+
+def _corridor(matches: int, **env: Any) -> GameEntry:
+    """The paper's corridor schedule: 3 practice episodes before every match, REINFORCE."""
+    return GameEntry(
+        Schedule(
+            match_env=EnvConfig("corridor", {"variant": "match", **env}),
+            practice_env=EnvConfig("corridor", {"variant": "practice", **env}),
+            matches=matches,
+            practice_before=Budget(3, "episodes"),
+        ),
+        learner="reinforce",
+    )
+
+
+def _smoke() -> Suite:
+    """Tiny budgets so that a run takes seconds: for tests of the harness and of every method."""
+    a2c = {"num_envs": 2, "n_steps": 5}
+    small_buffer = {"buffer_size": 64, "batch_size": 16}
+    return Suite(
+        name="smoke",
+        version=1,
+        description="seconds per run, for tests: every game and method on tiny budgets",
+        games={
+            "corridor": _corridor(6),
+            "pong": GameEntry(
+                Schedule(
+                    match_env=EnvConfig(
+                        "pong", {"variant": "match", "obs_type": "features", "points_to_win": 1}
+                    ),
+                    practice_env=EnvConfig(
+                        "pong", {"variant": "practice", "obs_type": "features", "max_cycles": 40}
+                    ),
+                    matches=3,
+                    practice_after=Budget(40, "steps"),
+                ),
+                learner="a2c",
+                learner_options=a2c,
+                method_options={"meta_gradient": small_buffer},
+            ),
+            "pacman": GameEntry(
+                Schedule(
+                    match_env=EnvConfig(
+                        "pacman",
+                        {
+                            "variant": "match",
+                            "obs_type": "features",
+                            "layout": "small",
+                            "max_cycles": 30,
+                        },
+                    ),
+                    practice_env=EnvConfig(
+                        "pacman",
+                        {
+                            "variant": "practice",
+                            "obs_type": "features",
+                            "layout": "small",
+                            "max_cycles": 20,
+                        },
+                    ),
+                    matches=3,
+                    practice_after=Budget(1, "episodes"),
+                ),
+                learner="a2c",
+                learner_options=a2c,
+                method_options={"meta_gradient": small_buffer},
+            ),
+        },
+        methods=ALL_METHODS,
+        seeds=(0, 1),
+    )
+
+
+# The quick suite's budgets, in one place because they are calibrated on the 2-core machine (the
+# README's "Calibrating the quick suite"): the whole suite must finish within 60 minutes with
+# --workers 2, and match_only must clearly learn in every game. First estimates, from A2C
+# match_only on features with baselines' defaults (16 envs): Pong (21 points) rises from -19 to
+# about +5 in 640 matches, PacMan (medium maze) from -476 to about -440 by 5,000 matches and
+# little more in the next 5,000.
+QUICK_BUDGETS: Mapping[str, Mapping[str, int]] = MappingProxyType(
+    {
+        "corridor": {"matches": 200},  # the paper's corridor run: seconds per run
+        "pong": {"matches": 640, "practice_steps": 1000},  # the paper: 3,000 steps per match
+        "pacman": {"matches": 5000, "practice_episodes": 1},  # the paper: 3 episodes of 100
+    }
+)
+
+
+def _features(schedule: Schedule, **budgets: Any) -> Schedule:
+    """``schedule`` on features observations, with some budgets changed."""
+    return schedule.replace(
+        match_env=EnvConfig(
+            schedule.match_env.game, {**schedule.match_env.kwargs, "obs_type": "features"}
+        ),
+        practice_env=EnvConfig(
+            schedule.practice_env.game, {**schedule.practice_env.kwargs, "obs_type": "features"}
+        ),
+        **budgets,
+    )
+
+
+def _quick() -> Suite:
+    """The paper's schedules on features, with shorter runs and less practice per match."""
+    pong, pacman = QUICK_BUDGETS["pong"], QUICK_BUDGETS["pacman"]
+    return Suite(
+        name="quick",
+        version=1,
+        description=(
+            "a CPU: features, the whole suite within 60 minutes on 2 cores with --workers 2 "
+            "(make bench)"
+        ),
+        games={
+            "corridor": _corridor(QUICK_BUDGETS["corridor"]["matches"]),
+            "pong": GameEntry(
+                _features(
+                    paper_schedule("pong"),
+                    matches=pong["matches"],
+                    practice_after=Budget(pong["practice_steps"], "steps"),
+                ),
+                learner="a2c",
+            ),
+            "pacman": GameEntry(
+                _features(
+                    paper_schedule("pacman"),
+                    matches=pacman["matches"],
+                    practice_after=Budget(pacman["practice_episodes"], "episodes"),
+                ),
+                learner="a2c",
+            ),
+        },
+        methods=ALL_METHODS,
+        seeds=(0, 1, 2, 3, 4),
+    )
+
+
+def _paper() -> Suite:
+    """The paper's setting: its schedules (schedule.paper_schedule: pixels, 3,000 practice steps
+    after every Pong match, 3 practice episodes of 100 steps after every PacMan match), A2C with
+    baselines' defaults, the Appendix's replay buffers for the meta-gradient, 10 seeds."""
+    return Suite(
+        name="paper",
+        version=1,
+        description="the paper's setting: pixels, its schedules and buffers, 10 seeds (a GPU)",
+        games={
+            "corridor": GameEntry(paper_schedule("corridor"), learner="reinforce"),
+            "pong": GameEntry(
+                paper_schedule("pong"),
+                learner="a2c",
+                method_options={"meta_gradient": {"buffer_size": 12000, "batch_size": 1000}},
+            ),
+            "pacman": GameEntry(
+                paper_schedule("pacman"),
+                learner="a2c",
+                method_options={"meta_gradient": {"buffer_size": 4000, "batch_size": 1000}},
+            ),
+        },
+        methods=ALL_METHODS,
+        seeds=tuple(range(10)),
+    )
+
+
+_BUILDERS: dict[str, Callable[[], Suite]] = {"smoke": _smoke, "quick": _quick, "paper": _paper}
+# The digest of each shipped suite's current version (tests fail when content and digest differ).
+RELEASED: Mapping[str, tuple[int, str]] = MappingProxyType(
+    {
+        "smoke": (1, "ab6f9863cbb28202"),
+        "quick": (1, "8421aaef6e0c4b29"),
+        "paper": (1, "f65f564cd5a8e98b"),
+    }
+)
+DEFAULT_SUITE = "paper"  # what `practice-bench run` runs without --suite
+
+
+def known_suites() -> tuple[str, ...]:
+    return tuple(_BUILDERS)
+
+
+@functools.cache
+def _shipped(name: str) -> Suite:
+    return _BUILDERS[name]()
+
+
+def get_suite(name: str | Path) -> Suite:
+    """A shipped suite by name, or a suite from a JSON file (a path ending in .json)."""
+    text = str(name)
+    if text in _BUILDERS:
+        return _shipped(text)
+    if text.endswith(".json"):
+        path = Path(text)
+        try:
+            return Suite.from_json(path.read_text())
+        except OSError as error:
+            raise SuiteError(f"cannot read suite file {text!r}: {error.strerror}") from None
+        except ValueError as error:  # SuiteError, or a ScheduleError from a schedule in it
+            raise SuiteError(f"suite file {text!r}: {error}") from None
+    raise SuiteError(
+        f"unknown suite {text!r}; known suites: {', '.join(known_suites())} (or a .json file)"
+    )
+
+
+def shipped_suites() -> Iterable[Suite]:
+    return (get_suite(name) for name in known_suites())

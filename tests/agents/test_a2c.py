@@ -1,0 +1,272 @@
+"""A2C: env copies under per-copy budgets, frame stacks, windows, every setting, its errors."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from practice_bench.agents import NonFiniteLossError
+from practice_bench.agents import a2c_meta_gradient as amg
+from practice_bench.agents.a2c import A2C, A2CConfig, a2c_from_env
+from practice_bench.agents.env_copies import EnvCopies
+from practice_bench.agents.methods import PracticeMethod, get_method, make_options
+from practice_bench.agents.networks import ActorCritic, NumpyActorCritic
+from practice_bench.agents.rollout import Rollout
+from practice_bench.schedule import Budget
+
+PONG = {"variant": "match", "obs_type": "features", "points_to_win": 1}
+
+
+class Recorder(PracticeMethod):
+    """Sees what the learner hands methods, and rewards practice with a constant 0.5."""
+
+    name = "recorder_test"
+
+    def __init__(self, learner, options=None) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(learner, options)
+        self.matches: list[tuple[Rollout, torch.Tensor]] = []
+        self.practised: list[Rollout] = []
+
+    def practice_reward(self, practice: Rollout) -> torch.Tensor:
+        return torch.full((practice.steps,), 0.5)
+
+    def learn_from_practice(self, practice, update) -> None:  # type: ignore[no-untyped-def]
+        self.practised.append(practice)
+
+    def learn_from_match(self, match: Rollout) -> None:
+        learner = self.learner
+        self.matches.append((match, learner.network.policy_head.weight.detach().clone()))
+
+
+def learner_and_env(game: str = "pong", kwargs=None, **config):  # type: ignore[no-untyped-def]
+    config = A2CConfig(**{"num_envs": 3, **config})
+    env = EnvCopies(game, PONG if kwargs is None else kwargs, config.num_envs, config.frame_stack)
+    torch.manual_seed(0)
+    return a2c_from_env(env, config), env
+
+
+def test_frames_are_stacked_oldest_first_from_zeros_and_the_final_stack_is_kept() -> None:
+    env = EnvCopies("pong", {"variant": "match", "obs_type": "pixels", "points_to_win": 1}, 2, 3)
+    assert env.observation_space.shape == (3, 84, 84)
+    first = env.start(2, seed=5)
+    assert (first[:, :2] == 0).all() and first[:, 2].any()
+    frames = [first[0, 2].copy()]
+    ended = False
+    for _ in range(400):
+        obs, _, terminated, truncated, final = env.step(np.array([0]), np.array([2]))
+        if terminated[0] or truncated[0]:
+            ended = True
+            assert np.array_equal(final[0, :2], np.stack(frames[-2:]))  # the two frames before
+            assert (obs[0, :2] == 0).all()  # the next episode starts from zeros
+            break
+        frames.append(obs[0, 2].copy())
+        assert np.array_equal(obs[0, 0], frames[-3] if len(frames) >= 3 else 0 * frames[0])
+    assert ended
+    stepped_once = env._obs[1].copy()  # copy 1 was never stepped
+    assert np.array_equal(stepped_once, first[1])
+    again = EnvCopies("pong", {"variant": "match", "obs_type": "pixels"}, 2, 3).start(2, seed=5)
+    assert np.array_equal(again, first)  # copy i is seeded seed + i
+    with pytest.raises(ValueError, match="copies=0 is not allowed"):
+        EnvCopies("pong", PONG, 0)
+
+
+def test_features_are_not_stacked() -> None:
+    env = EnvCopies("pong", PONG, 2, frame_stack=4)
+    assert env.observation_space.shape == (6,) and env.start(2).shape == (2, 6)
+
+
+def test_each_copy_plays_its_own_budget_and_windows_are_copy_by_copy() -> None:
+    practice = {"variant": "practice", "obs_type": "features", "max_cycles": 7}
+    learner, env = learner_and_env(kwargs=practice)
+    method = Recorder(learner)
+    rng = np.random.default_rng(0)
+    played = learner.play(env, Budget(12, "steps"), True, method, rng, seed=0)
+    assert played.episode_lengths == ((7, 5),) * 3  # each copy: a whole episode, then 5 steps
+    windows = method.practised
+    assert [w.steps for w in windows] == [15, 15, 6]  # 5-step windows of 3 copies, then 2 steps
+    assert [w.episode_lengths for w in windows] == [(5,) * 3, (2, 3) * 3, (2,) * 3]
+    assert not any(w.terminals.any() for w in windows)  # truncated and cut: all bootstrapped
+    # Within a piece next_obs is the following step's obs (the copies' steps are consecutive).
+    w = windows[0]
+    inside = ~w.episode_ends
+    assert torch.equal(w.next_obs[:-1][inside[:-1]], w.obs[1:][inside[:-1]])
+    assert len(played.practice_rewards) == 3 and (played.practice_rewards[0] == 0.5).all()
+    # Two copies of three, two episodes each: the third copy is not stepped.
+    played = learner.play(env, Budget(2, "episodes"), True, method, rng, copies=2)
+    assert played.episode_lengths == ((7, 7), (7, 7))
+    assert [w.steps for w in method.practised[3:]] == [10, 10, 8]  # 14 steps: 5, 5, 4 a copy
+    with pytest.raises(ValueError, match="copies=4: this learner has 3 env copies"):
+        learner.play(env, Budget(1, "steps"), True, method, rng, copies=4)
+
+
+def test_a_match_is_one_episode_per_copy_and_the_method_sees_returns_before_the_update() -> None:
+    learner, env = learner_and_env()
+    method = Recorder(learner)
+    initial = learner.network.policy_head.weight.detach().clone()
+    played = learner.play(env, Budget(1, "episodes"), False, method, np.random.default_rng(1))
+    assert [len(r) for r in played.episode_returns] == [1, 1, 1]
+    assert all(r[0] in (-2.0, -1.0, 0.0, 1.0, 2.0) for r in played.episode_returns)
+    assert sum(sum(n) for n in played.episode_lengths) == sum(w.steps for w, _ in method.matches)
+    last_window, _ = method.matches[-1]
+    assert last_window.returns is not None and last_window.returns.shape == (last_window.steps,)
+    # The method sees a window before the learner's update on it: the first, with θ untouched.
+    assert torch.equal(method.matches[0][1], initial)
+    assert not torch.equal(method.matches[1][1], initial)
+    # Every copy's match ended by termination (2 points) in its last window.
+    ends = sum(int(w.terminals.sum()) for w, _ in method.matches)
+    assert ends == 3
+
+
+def parameters_after(game: str = "pong", kwargs=None, **config) -> torch.Tensor:  # type: ignore[no-untyped-def]
+    """θ after a match and a practice period: the learner's whole state, to compare settings."""
+    learner, env = learner_and_env(game, kwargs, **config)
+    method = Recorder(learner)
+    rng = np.random.default_rng(0)
+    practice_kwargs = {"variant": "practice", "obs_type": (kwargs or PONG)["obs_type"]}
+    practice = EnvCopies(game, practice_kwargs, learner.copies, learner.config.frame_stack)
+    learner.play(env, Budget(1, "episodes"), False, method, rng, seed=0)
+    learner.progress = 0.5
+    learner.play(practice, Budget(20, "steps"), True, method, rng, seed=1)
+    return torch.cat([p.detach().flatten() for p in learner.network.parameters()])
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"num_envs": 2},
+        {"n_steps": 3},
+        {"learning_rate": 1e-3},
+        {"lr_schedule": "constant"},
+        {"rmsprop_alpha": 0.9},
+        {"rmsprop_eps": 1e-3},
+        {"entropy_coefficient": 0.1},
+        {"value_coefficient": 1.0},
+        {"max_grad_norm": 0.05},
+        {"discount": 0.9},
+        {"hidden_sizes": (32, 64)},
+    ],
+    ids=lambda change: "-".join(f"{k}={v}" for k, v in change.items()),
+)
+def test_every_setting_changes_what_the_learner_learns(change: dict) -> None:
+    base, changed = parameters_after(), parameters_after(**change)
+    assert base.shape != changed.shape or not torch.allclose(base, changed)
+
+
+def test_reward_clipping_and_frame_stacking_change_what_the_learner_learns() -> None:
+    pacman = {"variant": "match", "obs_type": "features"}  # rewards of -500 .. +500
+    assert not torch.allclose(
+        parameters_after("pacman", pacman), parameters_after("pacman", pacman, clip_rewards=False)
+    )
+    pixels = {"variant": "match", "obs_type": "pixels"}
+    four, two = (
+        parameters_after("pacman", pixels),
+        parameters_after("pacman", pixels, frame_stack=2),
+    )
+    assert four.shape != two.shape  # the first conv layer sees 4 frames, or 2
+
+
+def test_bad_settings_are_named() -> None:
+    for change, message in [
+        ({"num_envs": 0}, "num_envs=0 is not allowed"),
+        ({"learning_rate": -1.0}, "learning_rate=-1.0 is not allowed"),
+        ({"lr_schedule": "cosine"}, "lr_schedule='cosine' is not allowed"),
+        ({"discount": 1.5}, "discount=1.5 is not allowed"),
+        ({"hidden_sizes": ()}, r"hidden_sizes=\(\) must be"),
+        ({"clip_rewards": "yes"}, "clip_rewards='yes' must be true or false"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            A2CConfig(**change)
+
+
+def test_the_numpy_view_computes_the_network_and_follows_in_place_updates() -> None:
+    learner, env = learner_and_env()
+    obs = env.start(3, seed=0)
+    view = NumpyActorCritic(learner.network)
+    for practice in (False, True):
+        logits, values = learner.network(torch.from_numpy(obs), practice)
+        mine = view(obs, practice)
+        assert np.allclose(mine[0], logits.detach().numpy(), atol=1e-6)
+        assert np.allclose(mine[1], values.detach().numpy(), atol=1e-6)
+    with torch.no_grad():
+        for p in learner.network.parameters():
+            p.add_(0.1)
+    logits, _ = learner.network(torch.from_numpy(obs), False)
+    assert np.allclose(view(obs, False)[0], logits.detach().numpy(), atol=1e-5)
+    with pytest.raises(TypeError, match="float32"):
+        NumpyActorCritic(ActorCritic(env.observation_space, 3, (8,)).double())
+
+
+@pytest.mark.parametrize("obs_type", ["features", "pixels"])
+def test_the_learners_practice_update_gives_the_reference_meta_gradient(obs_type: str) -> None:
+    """What A2C hands a method: its own step, differentiated fast and by double backward."""
+    kwargs = {"variant": "match", "obs_type": obs_type}
+    learner, env = learner_and_env("pacman", kwargs, num_envs=2)
+    learner.network.double()  # float64, so that the two can agree closely
+    learner.rmsprop = amg.RMSPropState.initial(learner.params)
+    learner._numpy = None  # the numpy view reads float32; act through torch
+    rng = np.random.default_rng(0)
+    seen: list = []
+
+    class Keep(Recorder):
+        def learn_from_practice(self, practice, update) -> None:  # type: ignore[no-untyped-def]
+            seen.append((practice, update))
+
+    method = Keep(learner)
+    learner.play(env, Budget(1, "episodes"), False, method, rng, seed=0)
+    match = Rollout.concatenate([w for w, _ in method.matches])
+    reward = learner.new_network(1, squash="tanh").double()
+    practice_env = EnvCopies("pacman", {"variant": "practice", "obs_type": obs_type}, 2)
+
+    class Rewarded(Keep):
+        def practice_reward(self, practice: Rollout) -> torch.Tensor:
+            return reward(practice.next_obs, practice=True).squeeze(1)
+
+    learner.play(practice_env, Budget(4, "steps"), True, Rewarded(learner), rng, seed=1)
+    _, update = seen[-1]
+    eta = list(reward.parameters())
+    fast = update.meta_gradient(match, eta)
+    reference = update.reference_meta_gradient(match, eta)
+    scale = max(r.abs().max().item() for r in reference)
+    assert scale > 0
+    error = max((f - r).abs().max().item() for f, r in zip(fast, reference, strict=True))
+    assert error < 1e-5 * scale
+    with pytest.raises(ValueError, match="needs match samples with their returns"):
+        update.meta_gradient(dataclasses.replace(match, returns=None), eta)
+
+
+def test_a_non_finite_loss_names_the_method_the_update_and_the_quantity() -> None:
+    learner, env = learner_and_env()
+    with torch.no_grad():
+        learner.network.value_head.bias.fill_(float("inf"))
+    method = get_method("match_only")(learner, make_options(get_method("match_only"), {}))
+    with pytest.raises(NonFiniteLossError, match=r"match_only: match update 1 of the a2c learner"):
+        learner.play(env, Budget(1, "episodes"), False, method, np.random.default_rng(0))
+
+    class NaNReward(Recorder):
+        name = "nan_reward_test"
+
+        def practice_reward(self, practice: Rollout) -> torch.Tensor:
+            return torch.full((practice.steps,), float("nan"))
+
+    learner, env = learner_and_env(kwargs={"variant": "practice", "obs_type": "features"})
+    with pytest.raises(
+        NonFiniteLossError,
+        match="nan_reward_test: practice update 1 of the a2c learner: the practice reward is nan",
+    ):
+        learner.play(env, Budget(5, "steps"), True, NaNReward(learner), np.random.default_rng(0))
+
+
+def test_the_learner_offers_methods_what_the_interface_promises() -> None:
+    learner, _ = learner_and_env()
+    assert isinstance(learner, A2C) and learner.name == "a2c" and learner.n_actions == 3
+    assert learner.discount == 0.99 and learner.progress == 0.0
+    network = learner.new_network(2, squash="tanh")
+    obs = torch.rand(4, 6) * 2 - 1
+    out = network(obs, practice=True)
+    assert out.shape == (4, 2) and (out.abs() < 1).all()
+    assert not torch.allclose(out, network(obs, practice=False))  # the flag's embedding
+    learner.progress = 0.25
+    assert learner.learning_rate == pytest.approx(7e-4 * 0.75)

@@ -1,0 +1,191 @@
+"""A2C's loss, its clipped RMSProp step and the meta-gradient through it: fast vs reference."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from types import SimpleNamespace
+
+import gymnasium
+import numpy as np
+import pytest
+import torch
+from torch.func import functional_call
+
+from practice_bench.agents import a2c_meta_gradient as amg
+from practice_bench.agents.meta_gradient import discounted_returns
+from practice_bench.agents.networks import ActorCritic, FlaggedNetwork
+
+COEFFICIENTS = amg.LossCoefficients(value=0.5, entropy=0.01)
+LR, ALPHA, EPS = 0.05, 0.99, 1e-5
+
+
+def tensor(values: list[float]) -> torch.Tensor:
+    return torch.tensor(values, dtype=torch.float64)
+
+
+def test_a2c_loss_by_hand() -> None:
+    logits = torch.log(tensor([[0.25, 0.75], [0.5, 0.5]]))
+    values, returns, actions = tensor([1.0, -1.0]), tensor([2.0, 0.0]), torch.tensor([1, 0])
+    loss = amg.a2c_loss(logits, values, actions, returns, COEFFICIENTS)
+    policy = -((2 - 1) * math.log(0.75) + (0 + 1) * math.log(0.5)) / 2
+    value = ((1 - 2) ** 2 + (-1 - 0) ** 2) / 2
+    entropy = (-(0.25 * math.log(0.25) + 0.75 * math.log(0.75)) + math.log(2)) / 2
+    assert loss.policy.item() == pytest.approx(policy)
+    assert loss.value.item() == pytest.approx(value)
+    assert loss.entropy.item() == pytest.approx(entropy)
+    assert loss.total.item() == pytest.approx(policy + 0.5 * value - 0.01 * entropy)
+    behaviour = torch.log(tensor([0.5, 0.25]))  # ratios 0.75/0.5 and 0.5/0.25
+    weighted = amg.a2c_loss(logits, values, actions, returns, COEFFICIENTS, behaviour)
+    assert weighted.policy.item() == pytest.approx(-(1.5 * 1 + 2.0 * 1) / 2)
+
+
+def test_rmsprop_is_tensorflows_and_the_clip_is_tf_clip_by_global_norm() -> None:
+    """v starts at ones, ε sits inside the square root; clipping scales by m / max(‖g‖, m)."""
+    params = {"w": tensor([1.0, 2.0])}
+    grads = {"w": tensor([3.0, 4.0])}  # norm 5
+    step, state = amg.clipped_rmsprop_step(
+        params, grads, amg.RMSPropState.initial(params), 0.1, 0.9, 1e-5, 1.0
+    )
+    clipped = [0.6, 0.8]
+    v = [0.9 + 0.1 * c**2 for c in clipped]
+    expected = [
+        p - 0.1 * c / math.sqrt(s + 1e-5) for p, c, s in zip([1, 2], clipped, v, strict=True)
+    ]
+    assert step.params_after["w"].tolist() == pytest.approx(expected)
+    assert state.square_average["w"].tolist() == pytest.approx(v)
+    assert step.clip_scale == pytest.approx(0.2) and step.grad_norm == pytest.approx(5.0)
+    assert params["w"].tolist() == [1.0, 2.0] and step.params_before["w"].tolist() == [1.0, 2.0]
+    unclipped, _ = amg.clipped_rmsprop_step(params, grads, state, 0.1, 0.9, 1e-5, 10.0)
+    assert unclipped.clip_scale == 1.0
+    g = tensor([3.0, 4.0]).requires_grad_(True)
+    new, _, jacobian = amg.rmsprop_update(params, {"w": g}, state, 0.1, 0.9, 1e-5)
+    (derivative,) = torch.autograd.grad(new["w"].sum(), g)  # v is held constant
+    assert torch.allclose(derivative, jacobian["w"]) and (jacobian["w"] < 0).all()
+
+
+SPACES = {
+    "features": gymnasium.spaces.Box(-1.0, 1.0, (5,), np.float32),
+    "pixels": gymnasium.spaces.Box(0, 255, (2, 36, 36), np.uint8),
+}
+
+
+def _observations(kind: str, count: int, generator: torch.Generator) -> torch.Tensor:
+    if kind == "pixels":
+        return torch.randint(0, 256, (count, 2, 36, 36), generator=generator, dtype=torch.uint8)
+    return torch.rand(count, 5, generator=generator, dtype=torch.float64) * 2 - 1
+
+
+def _problem(kind: str, seed: int, max_grad_norm: float):  # type: ignore[no-untyped-def]
+    """Random networks (float64), a practice window of 3 pieces (one terminated, two cut), a
+    practice step from an RMSProp state of earlier updates, and replayed match samples."""
+    torch.manual_seed(seed)
+    space = SPACES[kind]
+    network = ActorCritic(space, 4, (16, 16)).double()
+    reward = FlaggedNetwork(space, 1, (8,), squash="tanh").double()
+
+    def forward(params, obs, practice):  # type: ignore[no-untyped-def]
+        """The reference's forward: the module itself, its parameters swapped by functional_call."""
+        return functional_call(network, dict(params), (obs, practice))
+
+    generator = torch.Generator().manual_seed(seed)
+    n, m = 13, 29
+    obs, next_obs = _observations(kind, n, generator), _observations(kind, n, generator)
+    actions = torch.randint(0, 4, (n,), generator=generator)
+    continues = torch.ones(n, dtype=torch.float64)
+    continues[[4, 9, n - 1]] = 0
+    discount = torch.full((n,), 0.99, dtype=torch.float64)
+    discount[4] = 0.0  # the first piece terminated
+    bootstrap = torch.randn(n, generator=generator, dtype=torch.float64)
+    r_t = reward(next_obs, practice=True).squeeze(1)
+    practice = amg.PracticeBatch(obs, actions, r_t, discount, continues, bootstrap)
+    params = {name: p.detach() for name, p in network.named_parameters()}
+    state = amg.RMSPropState(
+        {
+            name: torch.rand(p.shape, generator=generator, dtype=torch.float64) * 1e-3
+            for name, p in params.items()
+        }
+    )
+    # The learner's own practice step, as A2C.practice_update takes it.
+    returns = discounted_returns(r_t.detach(), discount, continues, bootstrap)
+    leaves = {name: p.clone().requires_grad_(True) for name, p in params.items()}
+    logits, values = forward(leaves, obs, True)
+    loss = amg.a2c_loss(logits, values, actions, returns, COEFFICIENTS)
+    grads = dict(zip(leaves, torch.autograd.grad(loss.total, list(leaves.values())), strict=True))
+    step, _ = amg.clipped_rmsprop_step(params, grads, state, LR, ALPHA, EPS, max_grad_norm)
+    match_obs = _observations(kind, m, generator)
+    match_actions = torch.randint(0, 4, (m,), generator=generator)
+    behaviour = torch.log(torch.rand(m, generator=generator, dtype=torch.float64) * 0.5 + 0.2)
+    match = amg.ReplaySamples(
+        match_obs,
+        match_actions,
+        behaviour,
+        torch.randn(m, generator=generator, dtype=torch.float64),
+    )
+    # The fast form runs on the network's own pure function and JVP (what A2C gives it).
+    fast = SimpleNamespace(forward=network.functional, jvp=network.functional_jvp)
+    return forward, fast, params, state, step, practice, match, list(reward.parameters())
+
+
+def relative_error(fast, reference) -> float:  # type: ignore[no-untyped-def]
+    """The largest difference over the parameters, relative to the reference's largest entry."""
+    scale = max(r.abs().max().item() for r in reference)
+    return max((f - r).abs().max().item() for f, r in zip(fast, reference, strict=True)) / scale
+
+
+@pytest.mark.parametrize("kind", ["features", "pixels"])
+@pytest.mark.parametrize("clipped", [True, False], ids=["clipped", "unclipped"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_fast_meta_gradient_agrees_with_double_backward(
+    kind: str, clipped: bool, seed: int
+) -> None:
+    forward, fast, params, state, step, practice, match, eta = _problem(
+        kind, seed, 1e-3 if clipped else 1e6
+    )
+    assert (step.grad_norm > step.max_grad_norm) == clipped
+    reference = amg.reference_a2c_meta_gradient(
+        forward, params, state, LR, ALPHA, EPS, step.max_grad_norm, practice, match,
+        COEFFICIENTS, eta,
+    )  # fmt: skip
+    assert max(r.abs().max().item() for r in reference) > 1e-8  # the check is not vacuous
+    for jvp in (fast.jvp, None):  # the network's JVP, and torch's forward-mode AD
+        grads, loss = amg.a2c_meta_gradient(
+            fast.forward, step, practice, match, COEFFICIENTS, eta, jvp
+        )
+        assert relative_error(grads, reference) < 1e-5
+        assert torch.isfinite(loss.total)
+
+
+@pytest.mark.parametrize("kind", ["features", "pixels"])
+def test_the_networks_jvp_is_forward_mode_ad(kind: str) -> None:
+    _, fast, params, _, _, practice, _, _ = _problem(kind, 3, 1.0)
+    generator = torch.Generator().manual_seed(3)
+    tangents = {
+        name: torch.randn(p.shape, generator=generator, dtype=torch.float64)
+        for name, p in params.items()
+    }
+    for flag in (True, False):
+        mine = fast.jvp(params, tangents, practice.obs, flag)
+        torchs = amg.forward_mode_jvp(fast.forward)(params, tangents, practice.obs, flag)
+        for a, b in zip(mine, torchs, strict=True):
+            assert torch.allclose(a, b, rtol=1e-10, atol=1e-12)
+
+
+def test_holding_the_clip_factor_constant_would_be_caught() -> None:
+    """With the clip factor held constant the gradient differs: the check above is sensitive to
+    the clip's derivative (the rank-one term), which the fast form includes."""
+    forward, fast, params, state, step, practice, match, eta = _problem("features", 0, 1e-3)
+    reference = amg.reference_a2c_meta_gradient(
+        forward, params, state, LR, ALPHA, EPS, step.max_grad_norm, practice, match,
+        COEFFICIENTS, eta,
+    )  # fmt: skip
+    scale = step.clip_scale
+    constant_clip = dataclasses.replace(
+        step,
+        max_grad_norm=math.inf,
+        step_jacobian={k: scale * d for k, d in step.step_jacobian.items()},
+    )
+    held, _ = amg.a2c_meta_gradient(
+        fast.forward, constant_clip, practice, match, COEFFICIENTS, eta, fast.jvp
+    )
+    assert relative_error(held, reference) > 1e-3

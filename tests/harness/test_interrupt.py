@@ -1,0 +1,62 @@
+"""Stopping a sweep (SIGTERM, as Ctrl-C): workers stop with it, and the same command resumes."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from practice_bench.results import load_results, load_status
+
+
+def descendants(pid: int) -> set[int]:
+    """Every process below ``pid`` (from /proc's parent links)."""
+    parents: dict[int, int] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents[int(stat.parent.name)] = int(fields[1])
+    found, frontier = set(), {pid}
+    while frontier:
+        frontier = {child for child, parent in parents.items() if parent in frontier} - found
+        found |= frontier
+    return found
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def test_a_stopped_sweep_stops_its_workers_and_resumes(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    command = [sys.executable, "-c", "from practice_bench.cli import app; app()", "run"]
+    command += ["--suite", "smoke", "--games", "corridor", "--methods", "meta_gradient"]
+    command += ["--seeds", "0-1", "--matches", "100", "--workers", "2", "--out", str(out)]
+    sweep = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + 60
+    while len(descendants(sweep.pid)) < 3 and time.monotonic() < deadline:
+        time.sleep(0.1)  # until the fork server and both workers are up
+    time.sleep(0.5)  # the workers have started their runs
+    workers = descendants(sweep.pid)
+    assert len(workers) >= 3, "the sweep runs in worker processes"
+    sweep.send_signal(signal.SIGTERM)
+    output, _ = sweep.communicate(timeout=60)
+    assert sweep.returncode == 130, output
+    assert "interrupted: 0 of 2 runs finished" in " ".join(output.split())
+    assert "Traceback" not in output
+    time.sleep(0.5)
+    assert not [pid for pid in workers if alive(pid)], "no worker outlives the sweep"
+    assert set(load_status(out)["status"]) == {"unfinished"}
+    again = subprocess.run(command, capture_output=True, text=True, timeout=300, env=os.environ)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert "2 runs written" in again.stdout
+    assert load_results(out).groupby("seed").size().to_dict() == {0: 100, 1: 100}

@@ -1,0 +1,30 @@
+"""The analysis notebook runs, through nbmake, on a results directory named by an env var."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+NOTEBOOK = Path(__file__).resolve().parents[2] / "notebooks" / "analysis.ipynb"
+
+
+def test_the_analysis_notebook_runs_on_a_results_directory(smoke_results: Path) -> None:
+    environment = {**os.environ, "PRACTICE_BENCH_RESULTS": str(smoke_results)}
+    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
+    result = subprocess.run(
+        [*command, str(NOTEBOOK)], env=environment, capture_output=True, text=True, timeout=300
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "1 passed" in result.stdout
+
+
+def test_the_notebook_fails_without_results(tmp_path: Path) -> None:
+    environment = {**os.environ, "PRACTICE_BENCH_RESULTS": str(tmp_path / "none")}
+    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
+    result = subprocess.run(
+        [*command, str(NOTEBOOK)], env=environment, capture_output=True, text=True, timeout=300
+    )
+    assert result.returncode != 0
+    assert "does not exist" in result.stdout

@@ -1,0 +1,200 @@
+"""The report: scores per run, the table with its intervals, its formats, the command and plots."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from io import StringIO
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from practice_bench import stats
+from practice_bench.cli import app
+from practice_bench.plots import default_window, method_order, plot_game
+from practice_bench.report import final_window, format_report, report_table, run_scores
+from practice_bench.results import load_results
+
+runner = CliRunner()
+
+
+def results_of(returns: dict[tuple[str, str, int], list[float]]) -> pd.DataFrame:
+    """A load_results-shaped frame from {(game, method, seed): match returns}."""
+    rows = []
+    for (game, method, seed), values in returns.items():
+        steps = 0
+        for match, value in enumerate(values):
+            steps += 10
+            rows.append(
+                {
+                    "game": game,
+                    "env_id": f"{game}_v0",
+                    "method": method,
+                    "seed": seed,
+                    "match": match,
+                    "match_return": value,
+                    "env_steps": steps * (2 if method != "match_only" else 1),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_final_window_is_a_tenth_at_least_one() -> None:
+    assert [final_window(n) for n in (1, 9, 10, 11, 200)] == [1, 1, 1, 2, 20]
+
+
+def test_run_scores_by_hand() -> None:
+    returns = list(range(20))  # 20 matches: the final score averages matches 18 and 19
+    scores = run_scores(results_of({("g", "match_only", 0): returns}))
+    assert scores.to_dict("records") == [
+        {"game": "g", "method": "match_only", "seed": 0, "matches": 20, "final": 18.5, "auc": 9.5}
+    ]
+
+
+def test_report_table_by_hand() -> None:
+    results = results_of(
+        {
+            **{("g", "match_only", s): [0.0, float(s)] for s in range(4)},  # finals 0, 1, 2, 3
+            **{("g", "meta_gradient", s): [1.0, 10.0 + s] for s in range(4)},  # all beat them
+            **{("h", "match_only", s): [0.0, 5.0] for s in range(4)},
+            **{("h", "meta_gradient", s): [0.0, 5.0] for s in range(4)},  # ties everywhere
+        }
+    )
+    table = report_table(results, replicates=500).set_index(["game", "method"])
+    mine = table.loc[("g", "match_only")]
+    assert mine["seeds"] == 4 and mine["final_mean"] == pytest.approx(1.5)
+    assert mine["final_iqm"] == pytest.approx(1.5)  # the middle half of 0, 1, 2, 3
+    assert mine["auc_mean"] == pytest.approx(0.75)  # (0 + s) / 2 averaged over s
+    assert mine["final_mean_low"] <= 1.5 <= mine["final_mean_high"]
+    assert math.isnan(mine["poi"])
+    theirs = table.loc[("g", "meta_gradient")]
+    assert (theirs["poi"], theirs["poi_low"], theirs["poi_high"]) == (1.0, 1.0, 1.0)
+    assert table.loc[("h", "meta_gradient")]["poi"] == 0.5
+    pooled = table.loc[("all", "meta_gradient")]  # games as strata: (1 + 0.5) / 2
+    assert pooled["poi"] == pytest.approx(0.75) and pooled["seeds"] == 8
+    assert math.isnan(pooled["final_mean"])
+    expected = stats.stratified_bootstrap(
+        [np.array([0.0, 1.0, 2.0, 3.0])], stats.batched_mean, replicates=500
+    )
+    assert (mine["final_mean_low"], mine["final_mean_high"]) == (expected.low, expected.high)
+
+
+def test_report_arguments_change_the_intervals() -> None:
+    results = results_of({("g", "match_only", s): [float(s), float(s * s)] for s in range(6)})
+    wide = report_table(results, replicates=500, confidence=0.99).iloc[0]
+    narrow = report_table(results, replicates=500, confidence=0.5).iloc[0]
+    assert wide["final_mean_low"] < narrow["final_mean_low"] <= narrow["final_mean_high"]
+    assert narrow["final_mean_high"] < wide["final_mean_high"]
+    other = report_table(results, replicates=500, confidence=0.5, seed=1).iloc[0]
+    assert other["final_mean_low"] != narrow["final_mean_low"] or (
+        other["final_mean_high"] != narrow["final_mean_high"]
+    )
+    with pytest.raises(ValueError, match="lack the columns"):
+        run_scores(results.drop(columns="match_return"))
+
+
+def test_formats() -> None:
+    results = results_of(
+        {
+            **{("g", "match_only", s): [0.0, float(s)] for s in range(3)},
+            **{("g", "random_reward", s): [0.0, 1.0 + s] for s in range(3)},
+        }
+    )
+    table = report_table(results, replicates=200)
+    markdown = format_report(table, "md")
+    assert "### g" in markdown and "| match_only | 3 | 1 [0, 2]" in markdown
+    assert "| random_reward | 3 |" in markdown and "P(> match_only)" in markdown
+    csv = pd.read_csv(StringIO(format_report(table, "csv")))
+    assert csv["method"].tolist() == ["match_only", "random_reward"]
+    assert csv.loc[1, "poi"] == pytest.approx(table.loc[1, "poi"])
+    rows = json.loads(format_report(table, "json"))
+    assert rows[0]["poi"] is None and rows[1]["final_mean"] == pytest.approx(2.0)
+    with pytest.raises(ValueError, match="format 'xml' is not allowed"):
+        format_report(table, "xml")
+    big = results_of({("p", "match_only", s): [1500.4, 1500.4] for s in range(2)})
+    assert "| match_only | 2 | 1,500 [1,500, 1,500]" in format_report(report_table(big), "md")
+
+
+def test_methods_are_drawn_in_the_papers_order() -> None:
+    assert method_order(["meta_gradient", "mine", "match_only", "random_reward"]) == [
+        "match_only",
+        "random_reward",
+        "meta_gradient",
+        "mine",
+    ]
+
+
+def test_the_report_command(smoke_results: Path, tmp_path: Path) -> None:
+    result = runner.invoke(app, ["report", str(smoke_results), "--plots", str(tmp_path / "p")])
+    assert result.exit_code == 0, result.output
+    assert "### corridor" in result.stdout and "| meta_gradient | 3 |" in result.stdout
+    for suffix in ("png", "svg"):
+        assert f"wrote {tmp_path / 'p' / ('corridor.' + suffix)}" in result.stderr
+    assert (tmp_path / "p/corridor.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "p/corridor.svg").read_text().lstrip().startswith("<?xml")
+    csv = runner.invoke(app, ["report", str(smoke_results), "--format", "csv"])
+    table = pd.read_csv(StringIO(csv.stdout))
+    assert table["method"].tolist() == ["match_only", "random_reward", "meta_gradient"]
+    expected = report_table(load_results(smoke_results), replicates=300)
+    fewer = runner.invoke(
+        app, ["report", str(smoke_results), "--format", "json", "--replicates", "300"]
+    )
+    assert json.loads(fewer.stdout)[2]["final_mean_low"] == pytest.approx(
+        expected.loc[2, "final_mean_low"]
+    )
+
+
+def test_the_window_smooths_the_figures(smoke_results: Path, tmp_path: Path) -> None:
+    results = load_results(smoke_results)
+    assert default_window(results) == 2  # 20 matches
+    for window in (1, 5):
+        plots = ["--plots", str(tmp_path / str(window)), "--window", str(window)]
+        result = runner.invoke(app, ["report", str(smoke_results), *plots])
+        assert result.exit_code == 0, result.output
+    first = (tmp_path / "1/corridor.svg").read_text()
+    assert first != (tmp_path / "5/corridor.svg").read_text()
+    paths = plot_game(results, "corridor", [tmp_path / "x.png"], window=5, methods=["match_only"])
+    assert paths == [tmp_path / "x.png"]
+    with pytest.raises(ValueError, match="no results for game 'pong'"):
+        plot_game(results, "pong", [tmp_path / "y.png"])
+
+
+def test_failed_runs_are_noted_and_left_out(smoke_results: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "copy"
+    shutil.copytree(smoke_results, copy)
+    run = copy / "corridor/random_reward/seed_2"
+    for name in ("complete.json", "metrics.parquet"):
+        (run / name).unlink()
+    (run / "failed.json").write_text(json.dumps({"error": "NonFiniteLossError: loss is nan"}))
+    result = runner.invoke(app, ["report", str(copy)])
+    assert result.exit_code == 0, result.output
+    assert "| random_reward | 2 |" in result.stdout
+    assert "note: corridor/random_reward/seed_2 is failed: NonFiniteLossError" in result.stderr
+
+
+@pytest.mark.parametrize("damage", ["truncate", "replace", "missing_dir", "format"])
+def test_bad_input_is_a_clear_error(smoke_results: Path, tmp_path: Path, damage: str) -> None:
+    copy = tmp_path / "copy"
+    shutil.copytree(smoke_results, copy)
+    path = copy / "corridor/match_only/seed_0/metrics.parquet"
+    args = ["report", str(copy), "--plots", str(tmp_path / "plots")]
+    message = "metrics.parquet is damaged"
+    if damage == "truncate":
+        path.write_bytes(path.read_bytes()[:100])
+    elif damage == "replace":  # a valid Parquet file, but not the one the run wrote
+        shutil.copy(copy / "corridor/match_only/seed_1/metrics.parquet", path)
+    elif damage == "missing_dir":
+        args[1], message = str(tmp_path / "nothing"), "does not exist"
+    else:
+        args += ["--format", "xml"]
+        message = "--format 'xml' is not allowed; choose one of md, csv, json"
+    before = path.read_bytes()
+    result = runner.invoke(app, args)
+    assert result.exit_code == 2
+    assert message in " ".join(result.output.split())
+    assert "Traceback" not in result.output
+    assert not (tmp_path / "plots").exists() and path.read_bytes() == before

@@ -1,0 +1,262 @@
+"""Sweeps on both backends: identical metrics, per-match progress, resuming, failures recorded."""
+
+from __future__ import annotations
+
+import json
+import re
+from collections import defaultdict
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from practice_bench.backends import BackendError, LocalBackend, RayBackend, make_backend
+from practice_bench.results import (
+    COMPLETE_FILE,
+    FAILED_FILE,
+    METRICS_FILE,
+    ResultsError,
+    load_results,
+    load_status,
+)
+from practice_bench.runner import Plan, plan_sweep, run_sweep, source_digest
+from practice_bench.suites import get_suite
+from practice_bench.training import RunConfig, run
+
+from .stand_ins import dies_on_seed_1, raises_on_seed_1
+
+METHODS = ["match_only", "random_reward", "meta_gradient"]
+GAMES = ["corridor", "pong", "pacman"]  # REINFORCE, and A2C on its env copies
+
+
+def corridor_plan(out: Path, methods: list[str] = METHODS, seeds: list[int] | None = None) -> Plan:
+    return plan_sweep(get_suite("smoke"), out, ["corridor"], methods, seeds or [0, 1])
+
+
+def metrics(out: Path) -> pd.DataFrame:
+    return load_results(out).drop(columns="wall_time")
+
+
+@pytest.fixture(scope="module")
+def sweeps(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, dict]]:
+    """The same sweep on one local worker, two local workers and a local Ray instance."""
+    done = {}
+    for name, backend in (
+        ("local_1", LocalBackend(1, progress_interval=0.0)),
+        ("local_2", LocalBackend(2)),
+        ("ray", RayBackend(workers=2, progress_interval=0.0)),
+    ):
+        out = tmp_path_factory.mktemp(name)
+        events: dict[str, list[tuple[int, int]]] = defaultdict(list)
+        plan = plan_sweep(get_suite("smoke"), out, GAMES, METHODS, [0, 1])
+        summary = run_sweep(plan, backend, lambda run_id, d, m, e=events: e[run_id].append((d, m)))
+        assert summary.failed == [] and len(summary.completed) == 18, summary
+        done[name] = (out, dict(events))
+    return done
+
+
+def test_same_metrics_whichever_backend_and_worker_count(sweeps: dict) -> None:
+    first = metrics(sweeps["local_1"][0])
+    assert len(first) == 6 * 6 + 2 * 6 * 3  # corridor: 6 matches a run; pong, pacman: 3
+    pd.testing.assert_frame_equal(first, metrics(sweeps["local_2"][0]))
+    pd.testing.assert_frame_equal(first, metrics(sweeps["ray"][0]))
+    # ... and the same as the run in this process.
+    config = RunConfig.from_dict(
+        json.loads((sweeps["ray"][0] / "corridor/meta_gradient/seed_1/config.json").read_text())
+    )
+    here = pd.DataFrame([record.__dict__ for record in run(config)]).drop(columns="wall_time")
+    mine = first[(first.game == "corridor") & (first.method == "meta_gradient") & (first.seed == 1)]
+    assert mine["match_return"].tolist() == here["match_return"].tolist()
+    assert mine["practice_reward_mean"].tolist() == here["practice_reward_mean"].tolist()
+    # Seeds matter: the same method on another seed plays other matches.
+    other = first[(first.game == "pong") & (first.method == "match_only")]
+    assert (
+        other[other.seed == 0]["match_length"].tolist()
+        != other[other.seed == 1]["match_length"].tolist()
+    )
+
+
+def test_workers_report_every_match(sweeps: dict) -> None:
+    for name in ("local_1", "ray"):
+        events = sweeps[name][1]
+        assert set(events) == {f"{g}/{m}/seed_{s}" for g in GAMES for m in METHODS for s in (0, 1)}
+        for run_id, reports in events.items():
+            matches = 6 if run_id.startswith("corridor") else 3
+            assert reports == [(done, matches) for done in range(matches + 1)], (name, run_id)
+    # The default interval reports the start and the end at least.
+    for run_id, reports in sweeps["local_2"][1].items():
+        matches = 6 if run_id.startswith("corridor") else 3
+        assert reports[0] == (0, matches) and reports[-1] == (matches, matches)
+
+
+def test_each_run_records_its_backend_and_worker(sweeps: dict) -> None:
+    for name, words in (("local_2", "local, 2 workers"), ("ray", "ray on a local instance")):
+        marker = json.loads(
+            (sweeps[name][0] / "corridor/match_only/seed_0" / COMPLETE_FILE).read_text()
+        )
+        assert marker["backend"].startswith(words)
+        assert marker["worker"]["threads"] == 1 and marker["rows"] == marker["matches"] == 6
+        assert 0 < marker["worker"]["cpu_seconds"] <= marker["seconds"] + 0.1
+
+
+def test_resuming_runs_only_what_is_missing(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    run_sweep(corridor_plan(out, ["match_only"]), LocalBackend(2))
+    kept = (out / "corridor/match_only/seed_0" / METRICS_FILE).read_bytes()
+    unfinished = out / "corridor/match_only/seed_1"
+    (unfinished / COMPLETE_FILE).unlink()  # as if the sweep had stopped before the marker
+    plan = corridor_plan(out, ["match_only", "random_reward"], [0, 1])
+    assert plan.complete == ("corridor/match_only/seed_0",)
+    assert plan.retried == ("corridor/match_only/seed_1",)
+    assert [job.run_id for job in plan.jobs] == [  # the longest (practising) first
+        "corridor/random_reward/seed_0",
+        "corridor/random_reward/seed_1",
+        "corridor/match_only/seed_1",
+    ]
+    summary = run_sweep(plan, LocalBackend(2))
+    assert summary.skipped == 1 and len(summary.completed) == 3
+    assert (out / "corridor/match_only/seed_0" / METRICS_FILE).read_bytes() == kept
+    assert load_results(out).groupby(["method", "seed"]).size().eq(6).all()
+    again = corridor_plan(out, ["match_only", "random_reward"], [0, 1])
+    assert again.jobs == () and len(again.complete) == 4
+
+
+def test_a_run_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
+    summary = run_sweep(
+        corridor_plan(tmp_path, ["match_only", "random_reward"]),
+        LocalBackend(2, task=raises_on_seed_1),
+    )
+    assert sorted(summary.completed) == [
+        "corridor/match_only/seed_0",
+        "corridor/random_reward/seed_0",
+    ]
+    assert sorted(run_id for run_id, _ in summary.failed) == [
+        "corridor/match_only/seed_1",
+        "corridor/random_reward/seed_1",
+    ]
+    failure = json.loads((tmp_path / "corridor/match_only/seed_1" / FAILED_FILE).read_text())
+    assert failure["error"] == "RuntimeError: boom after match 2"
+    assert "Traceback" in failure["traceback"] and failure["matches_done"] == 2
+    assert not (tmp_path / "corridor/match_only/seed_1" / METRICS_FILE).exists()
+    status = load_status(tmp_path).set_index(["method", "seed"])["status"]
+    assert status.to_dict() == {
+        ("match_only", 0): "complete",
+        ("match_only", 1): "failed",
+        ("random_reward", 0): "complete",
+        ("random_reward", 1): "failed",
+    }
+    assert set(load_results(tmp_path)["seed"]) == {0}  # failed runs are not results
+    assert (load_status(tmp_path)["seconds"] >= 0).all()
+    # Rerunning retries the failed runs (here with the real task, so they complete).
+    retry = corridor_plan(tmp_path, ["match_only", "random_reward"])
+    assert sorted(retry.retried) == ["corridor/match_only/seed_1", "corridor/random_reward/seed_1"]
+    run_sweep(retry, LocalBackend(1))
+    assert not list(tmp_path.rglob(FAILED_FILE))
+
+
+def test_a_worker_that_dies_fails_its_run_only(tmp_path: Path) -> None:
+    summary = run_sweep(
+        corridor_plan(tmp_path, ["match_only", "random_reward"]),
+        LocalBackend(2, task=dies_on_seed_1),
+    )
+    assert sorted(summary.completed) == [
+        "corridor/match_only/seed_0",
+        "corridor/random_reward/seed_0",
+    ]
+    assert all(error.startswith("WorkerDied: the worker process") for _, error in summary.failed)
+    assert sorted(run_id for run_id, _ in summary.failed) == [
+        "corridor/match_only/seed_1",
+        "corridor/random_reward/seed_1",
+    ]
+
+
+def test_results_of_another_suite_or_config_are_refused(tmp_path: Path) -> None:
+    run_sweep(corridor_plan(tmp_path, ["match_only"], [0]), LocalBackend(1))
+    with pytest.raises(
+        ResultsError, match=r"holds results of suite 'smoke' v1 .*this sweep is suite 'quick'"
+    ):
+        plan_sweep(get_suite("quick"), tmp_path, ["corridor"], ["match_only"], [0])
+    changed = get_suite("smoke").with_overrides(matches=3)
+    with pytest.raises(ResultsError, match="with overrides"):
+        plan_sweep(changed, tmp_path, ["corridor"], ["match_only"], [0])
+    config_path = tmp_path / "corridor/match_only/seed_0/config.json"
+    config = json.loads(config_path.read_text())
+    config["schedule"]["practice_before"]["amount"] = 2
+    config_path.write_text(json.dumps(config))
+    with pytest.raises(
+        ResultsError, match=r"different config \(schedule.practice_before.amount: 2 -> 3\)"
+    ):
+        corridor_plan(tmp_path, ["match_only"], [0])
+
+
+def test_damaged_metrics_are_refused_and_kept(tmp_path: Path) -> None:
+    run_sweep(corridor_plan(tmp_path, ["match_only"], [0]), LocalBackend(1))
+    path = tmp_path / "corridor/match_only/seed_0" / METRICS_FILE
+    damaged = path.read_bytes()[:-40]
+    path.write_bytes(damaged)
+    with pytest.raises(ResultsError, match=r"metrics\.parquet is damaged"):
+        corridor_plan(tmp_path, ["match_only"], [0])
+    with pytest.raises(ResultsError, match=r"metrics\.parquet is damaged"):
+        load_results(tmp_path)
+    assert path.read_bytes() == damaged
+
+
+def test_a_directory_without_a_suite_record_is_refused(tmp_path: Path) -> None:
+    (tmp_path / "corridor/match_only/seed_0").mkdir(parents=True)
+    (tmp_path / "corridor/match_only/seed_0/config.json").write_text("{}")
+    with pytest.raises(ResultsError, match=r"holds runs without a suite\.json"):
+        corridor_plan(tmp_path, ["match_only"], [0])
+    (tmp_path / "file").write_text("")
+    with pytest.raises(ResultsError, match="is a file, not a results directory"):
+        corridor_plan(tmp_path / "file", ["match_only"], [0])
+
+
+def test_backend_settings_are_checked() -> None:
+    with pytest.raises(BackendError, match="--workers 0 is not allowed"):
+        LocalBackend(0)
+    with pytest.raises(BackendError, match="unknown backend 'slurm'; known backends: local, ray"):
+        make_backend("slurm", None, None)
+    with pytest.raises(BackendError, match="--address is for --backend ray"):
+        make_backend("local", 2, "auto")
+    with pytest.raises(BackendError, match="must be auto or HOST:PORT"):
+        RayBackend("nowhere")
+    with pytest.raises(
+        BackendError, match=re.escape("cannot reach a Ray cluster at --address '127.0.0.1:9'")
+    ):
+        RayBackend("127.0.0.1:9")
+    assert make_backend("local", None, None).workers >= 1
+    assert make_backend("local", 3, None).workers == 3
+
+
+def test_torch_threads_per_worker_come_from_the_environment(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv("PRACTICE_BENCH_TORCH_THREADS", "2")
+    assert LocalBackend(1).threads == 2
+    assert "2 torch threads" in LocalBackend(1).describe()
+    monkeypatch.setenv("PRACTICE_BENCH_TORCH_THREADS", "zero")
+    with pytest.raises(BackendError, match="PRACTICE_BENCH_TORCH_THREADS='zero'"):
+        LocalBackend(1)
+
+
+def test_runs_made_by_other_code_are_kept_and_named(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from practice_bench.cli import app
+
+    run_sweep(corridor_plan(tmp_path, ["match_only"], [0]), LocalBackend(1))
+    path = tmp_path / "corridor/match_only/seed_0/config.json"
+    config = json.loads(path.read_text())
+    assert config["versions"]["source_digest"] == source_digest()
+    config["versions"]["source_digest"] = "0123456789abcdef"
+    path.write_text(json.dumps(config))
+    plan = corridor_plan(tmp_path, ["match_only"], [0])
+    assert plan.jobs == () and plan.drifted == (
+        ("corridor/match_only/seed_0", f"source_digest: '0123456789abcdef' -> '{source_digest()}'"),
+    )
+    args = ["run", "--suite", "smoke", "--games", "corridor", "--methods", "match_only"]
+    result = CliRunner().invoke(app, [*args, "--seeds", "0", "--out", str(tmp_path)])
+    assert result.exit_code == 0
+    assert "note: 1 complete runs were made with other code or libraries" in " ".join(
+        result.output.split()
+    )
