@@ -40,7 +40,7 @@ from . import a2c_meta_gradient as amg
 from .env_copies import EnvCopies
 from .errors import check_finite
 from .meta_gradient import Params, discounted_returns
-from .methods.base import PracticeMethod
+from .methods.base import PracticeMethod, practise
 from .networks import ActorCritic, FlaggedNetwork, MLPTrunk, NumpyActorCritic
 from .rollout import Played, Rollout
 
@@ -204,7 +204,7 @@ class A2C:
         while active.size:
             window, active = self._play_window(env, obs, active, ledger, practice, rng)
             if practice:
-                practice_rewards.append(self._practise_on(window, method))
+                practice_rewards.append(practise(self, window, method))
             else:
                 self.match_update(window, method)
         return Played(ledger.closed_returns(), ledger.closed_lengths(), tuple(practice_rewards))
@@ -303,19 +303,6 @@ class A2C:
             )
 
     # -- the practice update ---------------------------------------------------------------------
-
-    def _practise_on(self, rollout: Rollout, method: PracticeMethod) -> torch.Tensor:
-        rewards = method.practice_reward(rollout)
-        if rewards.shape != (rollout.steps,):
-            raise ValueError(
-                f"{type(method).__name__}.practice_reward returned shape {list(rewards.shape)}; "
-                f"expected [{rollout.steps}]"
-            )
-        where = f"practice update {self.updates['practice'] + 1} of the a2c learner"
-        check_finite(rewards.detach(), method.name, where, "practice reward")
-        update = self.practice_update(rollout, rewards)
-        method.learn_from_practice(rollout, update)
-        return rewards.detach()
 
     def practice_update(self, rollout: Rollout, rewards: torch.Tensor) -> A2CPracticeUpdate:
         """θ' -> θ'' by one A2C step on the practice rewards; what a method needs to

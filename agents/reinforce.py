@@ -25,7 +25,7 @@ from practice_bench.schedule import Budget
 
 from . import meta_gradient as mg
 from .errors import check_finite
-from .methods.base import PracticeMethod
+from .methods.base import PracticeMethod, practise
 from .networks import FlaggedMLP, NumpyMLP
 from .rollout import Played, Rollout, play_episodes
 
@@ -192,28 +192,15 @@ class Reinforce:
             for episode in play_episodes(env, act, budget, True, seed):
                 episodes.append(episode)
                 if per_episode:
-                    practice_rewards.append(self._practise_on(episode, method))
+                    practice_rewards.append(practise(self, episode, method))
             if not per_episode and episodes:
                 period = Rollout.concatenate(episodes)
-                practice_rewards.append(self._practise_on(period, method))
+                practice_rewards.append(practise(self, period, method))
         return Played(
             (tuple(e.episode_returns[0] for e in episodes),),
             (tuple(e.steps for e in episodes),),
             tuple(practice_rewards),
         )
-
-    def _practise_on(self, rollout: Rollout, method: PracticeMethod) -> torch.Tensor:
-        rewards = method.practice_reward(rollout)
-        if rewards.shape != (rollout.steps,):
-            raise ValueError(
-                f"{type(method).__name__}.practice_reward returned shape {list(rewards.shape)}; "
-                f"expected [{rollout.steps}]"
-            )
-        update_name = f"practice update {self.updates['practice'] + 1} of the reinforce learner"
-        check_finite(rewards.detach(), method.name, update_name, "practice reward")
-        update = self.practice_update(rollout, rewards)
-        method.learn_from_practice(rollout, update)
-        return rewards.detach()
 
     # -- the match update ------------------------------------------------------------------------
 

@@ -125,6 +125,9 @@ class LocalBackend:
     def describe(self) -> str:
         return f"local, {self.workers} workers x {self.threads} torch threads"
 
+    def prepare(self) -> None:
+        """Nothing to connect to: worker processes start with the first runs."""
+
     def execute(self, jobs: Sequence[Job], on_progress: ProgressFn) -> Iterator[Outcome]:
         context = multiprocessing.get_context("forkserver")
         # Workers fork from a server that has imported torch once, so a pool (and a pool rebuilt
@@ -309,6 +312,7 @@ class RayBackend:
             ) from None
         # Resolved and checked now, so that a bad address fails before anything is written.
         self.resolved = None if address is None else address
+        self._owns_ray: bool | None = None  # set by prepare(): whether we must shut Ray down
         if address == "auto":
             self.resolved = _resolve_auto()
         if self.resolved not in (None, "auto"):
@@ -317,6 +321,12 @@ class RayBackend:
     def describe(self) -> str:
         where = "a local instance" if self.address is None else f"the cluster at {self.resolved}"
         return f"ray on {where}, {self.threads} torch threads per task"
+
+    def prepare(self) -> None:
+        """Connect (or start a local instance) now: a cluster that is not there fails the sweep
+        before it writes anything."""
+        if self._owns_ray is None:
+            self._owns_ray = self._connect()
 
     def _connect(self) -> bool:
         """Connect (or start a local instance); whether this backend must shut Ray down."""
@@ -345,7 +355,8 @@ class RayBackend:
     def execute(self, jobs: Sequence[Job], on_progress: ProgressFn) -> Iterator[Outcome]:
         import ray
 
-        owns = self._connect()
+        self.prepare()
+        owns, self._owns_ray = bool(self._owns_ray), None
         in_flight: dict[Any, Job] = {}
         finished = False
         try:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -95,6 +96,25 @@ def learning_curves(
     return pd.concat(rows, ignore_index=True)
 
 
+def _draw_curves(
+    axis: Any, curves: pd.DataFrame, x: str, methods: Sequence[str], window: int
+) -> None:
+    """One panel: each method's mean curve over seeds, shaded ± one standard error."""
+    for method in methods:
+        curve = curves[curves["method"] == method]
+        if curve.empty:
+            continue
+        colour = METHOD_COLOURS.get(method)
+        seeds = int(curve["seeds"].iloc[0])
+        axis.plot(curve[x], curve["mean"], color=colour, label=f"{method} ({seeds} seeds)")
+        low, high = curve["mean"] - curve["sem"], curve["mean"] + curve["sem"]
+        axis.fill_between(curve[x], low, high, color=colour, alpha=0.2, linewidth=0)
+    axis.set_xlabel({"match": "matches", "env_steps": "time steps (practice + match)"}[x])
+    smoothing = f", mean of the last {window} matches" if window > 1 else ""
+    axis.set_ylabel(f"match return{smoothing}")
+    axis.grid(alpha=0.3)
+
+
 def plot_learning_curves(
     results: pd.DataFrame,
     path: str | Path,
@@ -123,20 +143,8 @@ def plot_learning_curves(
     games = sorted(curves["game"].unique())
     figure, axes = plt.subplots(1, len(games), figsize=(6.4 * len(games), 4.2), squeeze=False)
     for axis, game in zip(axes[0], games, strict=True):
-        for method in chosen:
-            curve = curves[(curves["game"] == game) & (curves["method"] == method)]
-            if curve.empty:
-                continue
-            colour = METHOD_COLOURS.get(method)
-            seeds = int(curve["seeds"].iloc[0])
-            axis.plot(curve[x], curve["mean"], color=colour, label=f"{method} ({seeds} seeds)")
-            low, high = curve["mean"] - curve["sem"], curve["mean"] + curve["sem"]
-            axis.fill_between(curve[x], low, high, color=colour, alpha=0.2, linewidth=0)
-        axis.set_xlabel({"match": "matches", "env_steps": "env steps (practice + match)"}[x])
-        smoothing = f", mean of last {window} matches" if window > 1 else ""
-        axis.set_ylabel(f"match return{smoothing}")
+        _draw_curves(axis, curves[curves["game"] == game], x, chosen, window)
         axis.set_title(title or game)
-        axis.grid(alpha=0.3)
         axis.legend(loc="lower right")
     figure.tight_layout()
     path = Path(path)
@@ -181,20 +189,7 @@ def plot_game(
     order = list(methods) if methods is not None else method_order(list(mine["method"].unique()))
     figure, axes = plt.subplots(1, 2, figsize=(12.8, 4.4), squeeze=False)
     for axis, x in zip(axes[0], X_AXES, strict=True):
-        curves = learning_curves(mine, x=x, window=window)
-        for method in order:
-            curve = curves[curves["method"] == method]
-            if curve.empty:
-                continue
-            colour = METHOD_COLOURS.get(method)
-            seeds = int(curve["seeds"].iloc[0])
-            axis.plot(curve[x], curve["mean"], color=colour, label=f"{method} ({seeds} seeds)")
-            low, high = curve["mean"] - curve["sem"], curve["mean"] + curve["sem"]
-            axis.fill_between(curve[x], low, high, color=colour, alpha=0.2, linewidth=0)
-        axis.set_xlabel({"match": "matches", "env_steps": "time steps (practice + match)"}[x])
-        smoothing = f", mean of the last {window} matches" if window > 1 else ""
-        axis.set_ylabel(f"match return{smoothing}")
-        axis.grid(alpha=0.3)
+        _draw_curves(axis, learning_curves(mine, x=x, window=window), x, order, window)
     axes[0][0].legend(loc="best", fontsize="small")
     env_id = mine["env_id"].iloc[0] if "env_id" in mine else game
     figure.suptitle(f"{env_id}: mean over seeds ± standard error")

@@ -8,7 +8,7 @@ same seed) for that many matches, pauses its policy (the value baselines keep le
 playing the schedule's blocks so that η keeps learning, and reads r_η over the 16 states once the
 map stops changing. Run it as::
 
-    python -m practice_bench.reward_maps --out DIR --seeds 0-2 --learning-rate 0.003
+    python -m practice_bench.reward_maps --out DIR --seeds 0-2 --learning-rate 0.0003
 
 It writes DIR/corridor_reward_maps.png (a heatmap per seed and point: top row carrying trash,
 bottom row not, X = 0 .. 7; black lowest, white highest) and DIR/corridor_reward_maps.json (the

@@ -482,6 +482,9 @@ class Backend(Protocol):
 
     def describe(self) -> str: ...
 
+    def prepare(self) -> None:
+        """Connect to whatever runs the jobs; raise BackendError when it cannot be reached."""
+
     def execute(self, jobs: Sequence[Job], on_progress: ProgressFn) -> Iterator[Outcome]: ...
 
 
@@ -509,6 +512,7 @@ def run_sweep(
     summary = SweepSummary(plan.total, len(plan.complete))
     if not plan.jobs:
         return summary
+    backend.prepare()  # an unreachable cluster fails here, before anything is written
     if read_suite_record(plan.out) is None:
         write_suite_record(
             plan.out,

@@ -42,6 +42,7 @@ from typing import Any, ClassVar, Protocol
 
 import torch
 
+from ..errors import check_finite
 from ..rollout import Rollout
 
 
@@ -93,6 +94,26 @@ class PracticeMethod:
 
     def learn_from_match(self, match: Rollout) -> None:
         """Learn from one match rollout."""
+
+
+def practise(learner: Any, rollout: Rollout, method: PracticeMethod) -> torch.Tensor:
+    """One practice update of ``learner`` on ``rollout`` with ``method``'s practice rewards, then
+    the method's ``learn_from_practice``; returns the rewards, detached.
+
+    The rewards are checked first (shape [T], finite), so that a faulty method fails naming
+    itself, not deep inside the update.
+    """
+    rewards = method.practice_reward(rollout)
+    if rewards.shape != (rollout.steps,):
+        raise ValueError(
+            f"{type(method).__name__}.practice_reward returned shape {list(rewards.shape)}; "
+            f"expected [{rollout.steps}]"
+        )
+    where = f"practice update {learner.updates['practice'] + 1} of the {learner.name} learner"
+    check_finite(rewards.detach(), method.name, where, "practice reward")
+    update = learner.practice_update(rollout, rewards)
+    method.learn_from_practice(rollout, update)
+    return rewards.detach()
 
 
 METHODS: dict[str, type[PracticeMethod]] = {}

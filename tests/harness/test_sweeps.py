@@ -228,6 +228,21 @@ def test_backend_settings_are_checked() -> None:
     assert make_backend("local", 3, None).workers == 3
 
 
+class UnreachableBackend(LocalBackend):
+    """A backend whose cluster answers the port but refuses to be joined, like a wrong address."""
+
+    def prepare(self) -> None:
+        raise BackendError("cannot join the Ray cluster at '10.0.0.5:6379': refused")
+
+
+def test_a_backend_that_cannot_connect_writes_nothing(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    refused = re.escape("cannot join the Ray cluster at '10.0.0.5:6379'")
+    with pytest.raises(BackendError, match=refused):
+        run_sweep(corridor_plan(out, ["match_only"], [0]), UnreachableBackend(1))
+    assert not out.exists()
+
+
 def test_torch_threads_per_worker_come_from_the_environment(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
