@@ -367,7 +367,9 @@ class RayBackend:
                 .remote()
             )
             task = ray.remote(num_cpus=1, max_retries=0)(_ray_task)
-            limit = len(jobs) if self.address is None or self.workers is None else self.workers
+            # No more runs in flight than there are CPUs: Ray does not keep submission order, and
+            # the plan's longest-first order is what keeps the workers busy until the end.
+            limit = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
             waiting = list(jobs)
             poll: list[Any] = []  # the board's take() in flight, never waited for while runs go on
 

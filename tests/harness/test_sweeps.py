@@ -99,6 +99,33 @@ def test_each_run_records_its_backend_and_worker(sweeps: dict) -> None:
         assert 0 < marker["worker"]["cpu_seconds"] <= marker["seconds"] + 0.1
 
 
+def test_ray_runs_at_most_workers_at_once_in_the_plans_order(tmp_path: Path) -> None:
+    """On a 2-CPU instance with workers=1 the runs go one by one, longest first as planned."""
+    import ray
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        plan = corridor_plan(tmp_path, ["match_only", "meta_gradient"], [0])
+        events: list[tuple[str, str]] = []
+
+        def started(run_id: str, done: int, matches: int) -> None:
+            if done == 0:
+                events.append(("start", run_id))
+
+        summary = run_sweep(
+            plan,
+            RayBackend(workers=1, progress_interval=0.0),
+            started,
+            lambda outcome: events.append(("end", outcome.run_id)),
+        )
+    finally:
+        ray.shutdown()
+    assert not summary.failed
+    order = [job.run_id for job in plan.jobs]
+    assert order[0].startswith("corridor/meta_gradient")  # it practises: the longer run
+    assert events == [(kind, run_id) for run_id in order for kind in ("start", "end")]
+
+
 def test_resuming_runs_only_what_is_missing(tmp_path: Path) -> None:
     out = tmp_path / "out"
     run_sweep(corridor_plan(out, ["match_only"]), LocalBackend(2))
