@@ -103,29 +103,51 @@ def _pixel_tables(layout: Layout) -> tuple[_Shapes, np.ndarray]:
     return shapes, start
 
 
-class PixelDrawer:
-    """Draws the 42 x 75 grayscale observation of a state."""
+class _EatenLayer:
+    """The maze as drawn at the start with every eaten pellet erased, kept up to date per state.
 
-    def __init__(self, layout: Layout) -> None:
-        self._shapes, self._start = _pixel_tables(layout)
-        self._ghost_grays = ghost_grays(len(layout.ghost_starts))
-        self._scared_grays = scared_grays(len(layout.ghost_starts))
+    A state's ``eaten`` list only grows within an episode, so each draw erases just the cells
+    eaten since the last one; a new state (a reset) starts again from the start image.
+    """
+
+    def __init__(self, start: np.ndarray) -> None:
+        self._start = start
         self._state: PacmanState | None = None
-        self._layer = self._start.copy()
+        self._layer = start.copy()
         self._erased = 0
 
-    def draw(self, state: PacmanState) -> np.ndarray:
-        """A new (42, 75) uint8 array."""
-        shapes = self._shapes
+    def _erase(self, layer: np.ndarray, cell: int) -> None:
+        raise NotImplementedError
+
+    def _current_layer(self, state: PacmanState) -> np.ndarray:
+        """A copy of the layer for ``state``, to draw the moving agents on."""
         if state is not self._state or len(state.eaten) < self._erased:
             self._state = state
             self._layer = self._start.copy()
             self._erased = 0
         layer = self._layer
         for cell in state.eaten[self._erased :]:
-            layer[shapes.wall[cell]] = FLOOR_GRAY
+            self._erase(layer, cell)
         self._erased = len(state.eaten)
-        frame = layer.copy()
+        return layer.copy()
+
+
+class PixelDrawer(_EatenLayer):
+    """Draws the 42 x 75 grayscale observation of a state."""
+
+    def __init__(self, layout: Layout) -> None:
+        self._shapes, start = _pixel_tables(layout)
+        self._ghost_grays = ghost_grays(len(layout.ghost_starts))
+        self._scared_grays = scared_grays(len(layout.ghost_starts))
+        super().__init__(start)
+
+    def _erase(self, layer: np.ndarray, cell: int) -> None:
+        layer[self._shapes.wall[cell]] = FLOOR_GRAY
+
+    def draw(self, state: PacmanState) -> np.ndarray:
+        """A new (42, 75) uint8 array."""
+        shapes = self._shapes
+        frame = self._current_layer(state)
         ghost_shapes = shapes.ghost
         for index, cell in enumerate(state.ghosts):
             gray = self._scared_grays[index] if state.scared[index] else self._ghost_grays[index]
@@ -134,7 +156,7 @@ class PixelDrawer:
         return frame.reshape(PIXEL_SHAPE)
 
 
-class FeatureDrawer:
+class FeatureDrawer(_EatenLayer):
     """Encodes a state as the (5 + G, rows, columns) float32 feature grid."""
 
     def __init__(self, layout: Layout) -> None:
@@ -144,25 +166,17 @@ class FeatureDrawer:
         start[0] = layout.walls
         start[1].flat[list(layout.pellets)] = 1.0
         start[2].flat[list(layout.power_pellets)] = 1.0
-        self._start = start.ravel()
         self._scared_channel = (4 + len(layout.ghost_starts)) * layout.cells
-        self._state: PacmanState | None = None
-        self._layer = self._start.copy()
-        self._erased = 0
+        super().__init__(start.ravel())
+
+    def _erase(self, layer: np.ndarray, cell: int) -> None:
+        layer[self._cells + cell] = 0.0  # a pellet
+        layer[2 * self._cells + cell] = 0.0  # or a power pellet
 
     def draw(self, state: PacmanState) -> np.ndarray:
         """A new float32 array of ``self.shape``."""
         cells = self._cells
-        if state is not self._state or len(state.eaten) < self._erased:
-            self._state = state
-            self._layer = self._start.copy()
-            self._erased = 0
-        layer = self._layer
-        for cell in state.eaten[self._erased :]:
-            layer[cells + cell] = 0.0  # a pellet
-            layer[2 * cells + cell] = 0.0  # or a power pellet
-        self._erased = len(state.eaten)
-        frame = layer.copy()
+        frame = self._current_layer(state)
         frame[3 * cells + state.pacman] = 1.0
         scared_channel = self._scared_channel
         for index, cell in enumerate(state.ghosts):
