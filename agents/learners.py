@@ -26,6 +26,7 @@ from practice_bench.games import get_game, learner_env
 from .a2c import A2C, A2CConfig, a2c_from_env
 from .env_copies import EnvCopies
 from .reinforce import Reinforce, ReinforceConfig
+from .settings import settings_from_mapping
 
 
 @dataclass(frozen=True)
@@ -42,23 +43,9 @@ class LearnerSpec:
 
     def make_config(self, options: Mapping[str, Any] | None = None) -> Any:
         """The settings with ``options`` changed; unknown names and bad values raise ValueError."""
-        options = dict(options or {})
-        fields = {field.name: field for field in dataclasses.fields(self.config)}
-        unknown = sorted(set(options) - set(fields))
-        if unknown:
-            raise ValueError(
-                f"unknown learner options {unknown} for learner {self.name!r}; its options: "
-                f"{sorted(fields)}"
-            )
-        defaults = self.config()
-        for name, value in options.items():
-            # JSON has no tuples: a list given for a tuple setting is read as one.
-            if isinstance(getattr(defaults, name), tuple) and isinstance(value, list):
-                options[name] = tuple(value)
-        try:
-            return self.config(**options)
-        except TypeError as error:
-            raise ValueError(f"learner options {options} for {self.name!r}: {error}") from None
+        return settings_from_mapping(
+            self.config, options or {}, "learner options", f"learner {self.name!r}"
+        )
 
     def config_to_dict(self, config: Any) -> dict[str, Any]:
         """Every setting, JSON-ready (tuples as lists)."""

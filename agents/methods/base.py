@@ -44,6 +44,7 @@ import torch
 
 from ..errors import check_finite
 from ..rollout import Rollout
+from ..settings import settings_from_mapping
 
 
 class PracticeUpdate(Protocol):
@@ -152,17 +153,7 @@ def make_options(
 ) -> Any:
     """``method.Options`` from a mapping, with clear errors for unknown names and bad values;
     resolved for ``learner`` and ``game`` (an env id) when both are given."""
-    fields = {field.name: field for field in dataclasses.fields(method.Options)}
-    unknown = sorted(set(values) - set(fields))
-    if unknown:
-        raise ValueError(
-            f"unknown options {unknown} for method {method.name!r}; its options: "
-            f"{sorted(fields) or 'none'}"
-        )
-    try:
-        options = method.Options(**values)
-    except TypeError as error:
-        raise ValueError(f"options {dict(values)} for method {method.name!r}: {error}") from None
+    options = settings_from_mapping(method.Options, values, "options", f"method {method.name!r}")
     if learner is not None and game is not None:
         options = method.resolve_options(options, learner, game)
     return options
