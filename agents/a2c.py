@@ -39,9 +39,9 @@ from practice_bench.schedule import Budget
 from . import a2c_meta_gradient as amg
 from .env_copies import EnvCopies
 from .errors import check_finite
-from .meta_gradient import Params, discounted_returns
+from .meta_gradient import Params, discounted_returns, through_rewards
 from .methods.base import PracticeMethod, practise
-from .networks import ActorCritic, FlaggedNetwork, MLPTrunk, NumpyActorCritic
+from .networks import ActorCritic, FlaggedNetwork, MLPTrunk, NumpyActorCritic, SavedPass
 from .rollout import Played, Rollout
 
 LR_SCHEDULES = ("linear", "constant")
@@ -121,6 +121,7 @@ class A2C:
         self.network = ActorCritic(observation_space, n_actions, config.hidden_sizes)
         self.params = dict(self.network.named_parameters())
         self.rmsprop = amg.RMSPropState.initial(self.params)
+        self.tangent_buffer = amg.FlatBuffer(self.params)  # the meta-gradient's, reused
         self.coefficients = amg.LossCoefficients(
             config.value_coefficient, config.entropy_coefficient
         )
@@ -277,20 +278,23 @@ class A2C:
 
     def _loss_gradient(
         self, kind: str, rollout: Rollout, returns: torch.Tensor
-    ) -> tuple[torch.Tensor, ...]:
-        """∇_θ of the A2C loss of ``rollout``; a non-finite loss is named."""
-        logits, values = self.network.functional(self.params, rollout.obs, rollout.practice)
+    ) -> tuple[tuple[torch.Tensor, ...], SavedPass]:
+        """∇_θ of the A2C loss of ``rollout`` and the forward pass it was taken on (detached);
+        a non-finite loss is named."""
+        logits, values, saved = self.network.functional_saving(
+            self.params, rollout.obs, rollout.practice
+        )
         loss = amg.a2c_loss(logits, values, rollout.actions, returns, self.coefficients)
         if not bool(torch.isfinite(loss.total.detach())):
             where = f"{kind} update {self.updates[kind]} of the a2c learner"
             for quantity, value in loss.parts().items():
                 check_finite(value.detach(), self._method_name, where, quantity)
-        return torch.autograd.grad(loss.total, list(self.params.values()))
+        return torch.autograd.grad(loss.total, list(self.params.values())), saved.detached()
 
     def _step(self, rollout: Rollout, returns: torch.Tensor) -> None:
         """Clipped RMSProp on the A2C loss of a match window, in place."""
         config = self.config
-        grads = self._loss_gradient("match", rollout, returns)
+        grads, _ = self._loss_gradient("match", rollout, returns)
         with torch.no_grad():
             amg.clipped_rmsprop_step_(
                 list(self.params.values()),
@@ -304,13 +308,18 @@ class A2C:
 
     # -- the practice update ---------------------------------------------------------------------
 
+    def _tangent_buffer(self) -> amg.FlatBuffer:
+        if not self.tangent_buffer.fits(self.params):
+            self.tangent_buffer = amg.FlatBuffer(self.params)
+        return self.tangent_buffer
+
     def practice_update(self, rollout: Rollout, rewards: torch.Tensor) -> A2CPracticeUpdate:
         """θ' -> θ'' by one A2C step on the practice rewards; what a method needs to
         differentiate through it (``rewards`` may carry a graph to the method's parameters)."""
         self.updates["practice"] += 1
         state_before, learning_rate = self.rmsprop, self.learning_rate
         returns, discount_t, continues_t, bootstrap_t = self._returns(rollout, rewards.detach())
-        grads = self._loss_gradient("practice", rollout, returns)
+        grads, saved = self._loss_gradient("practice", rollout, returns)
         config = self.config
         step, self.rmsprop = amg.clipped_rmsprop_step(
             self.params,
@@ -320,12 +329,13 @@ class A2C:
             config.rmsprop_alpha,
             config.rmsprop_eps,
             config.max_grad_norm,
+            self._tangent_buffer(),
         )
         with torch.no_grad():
             for name, param in self.params.items():
                 param.copy_(step.params_after[name])
         batch = amg.PracticeBatch(
-            rollout.obs, rollout.actions, rewards, discount_t, continues_t, bootstrap_t
+            rollout.obs, rollout.actions, rewards, discount_t, continues_t, bootstrap_t, saved
         )
         return A2CPracticeUpdate(self, step, batch, state_before, learning_rate)
 
@@ -340,24 +350,29 @@ class A2CPracticeUpdate:
     rmsprop_before: amg.RMSPropState  # the optimiser's state before the step
     learning_rate: float  # the step size it was taken with
 
-    def meta_gradient(
-        self, match: Rollout | amg.ReplaySamples, wrt: Sequence[torch.Tensor]
-    ) -> tuple[torch.Tensor, ...]:
-        """∇_wrt L^ex(θ'') on ``match`` (replayed samples, or a match rollout with returns),
-        importance weighted by π_θ''/μ; the fast form (agents/a2c_meta_gradient.py)."""
+    def reward_gradient(self, match: Rollout | amg.ReplaySamples) -> torch.Tensor:
+        """[T] ∂L^ex(θ'')/∂r_t on ``match`` (replayed samples, or a match rollout with returns),
+        importance weighted by π_θ''/μ, for each practice reward r_t the update learned from;
+        the fast form (agents/a2c_meta_gradient.py)."""
         learner = self.learner
-        grads, loss = amg.a2c_meta_gradient(
+        reward_weights_t, loss = amg.a2c_reward_gradient(
             learner.forward,
             self.step,
             self.samples,
             self._match(match),
             learner.coefficients,
-            wrt,
             learner.network.functional_jvp,
         )
         where = f"meta-gradient of practice update {learner.updates['practice']}"
         check_finite(loss.total.detach(), learner._method_name, where, "extrinsic loss at θ''")
-        return grads
+        return reward_weights_t
+
+    def meta_gradient(
+        self, match: Rollout | amg.ReplaySamples, wrt: Sequence[torch.Tensor]
+    ) -> tuple[torch.Tensor, ...]:
+        """∇_wrt L^ex(θ'') on ``match``: :meth:`reward_gradient` carried back through the
+        practice rewards' autograd graph to ``wrt``."""
+        return through_rewards(self.reward_gradient(match), self.samples.r_t, wrt)
 
     def reference_meta_gradient(
         self, match: Rollout | amg.ReplaySamples, wrt: Sequence[torch.Tensor]

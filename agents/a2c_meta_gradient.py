@@ -35,30 +35,41 @@ D = -lr / sqrt(v + ε) (so θ'' = θ' + D ⊙ (c g)), the chain rule gives::
     ∇_η L^ex = Σ_i W_i ∇_η r^in_η(i),   W = returns_vjp(w)
 
 u · ∇_θ log π and u · ∇_θ V for all t are one forward-mode Jacobian-vector product at θ' on the
-N practice samples (the actor-critic's own, written out layer by layer in agents/networks.py, or
-torch's forward-mode AD), and the last line one backward through the reward network on them. So the
-whole η-gradient costs the floor (one forward and backward of L^ex on the M match samples) plus
-work on the N practice samples only. :func:`a2c_meta_gradient` computes it;
+N practice samples (the actor-critic's own, written out layer by layer in agents/networks.py from
+the forward pass the practice update made anyway, or torch's forward-mode AD), and the last line
+one backward through the reward network on them. So the whole η-gradient costs the floor (one
+forward and backward of L^ex on the M match samples) plus work on the N practice samples only.
+:func:`a2c_reward_gradient` computes W = ∂L^ex/∂r^in (all a method needs that differentiates its
+rewards itself), :func:`a2c_meta_gradient` goes on through r_η's autograd graph;
 :func:`reference_a2c_meta_gradient` differentiates the same update by double backward
 (``create_graph=True`` through ``torch.func.functional_call``); the tests hold them together.
 """
 
 from __future__ import annotations
 
-import warnings
-from collections.abc import Callable, Mapping, Sequence
+import functools
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 from torch.autograd import forward_ad
 
-from .meta_gradient import Params, discounted_returns, returns_vjp
+from .meta_gradient import (
+    Params,
+    discounted_returns,
+    forward_mode,
+    grad_or_zeros,
+    returns_vjp,
+    through_rewards,
+)
 
 # forward(params, obs, practice) -> (logits [B, A], values [B]) of the actor-critic at params.
 ActorCriticFn = Callable[[Params, torch.Tensor, bool], tuple[torch.Tensor, torch.Tensor]]
-# jvp(params, tangents, obs, practice) -> (logits, values, their derivatives along tangents).
+# jvp(params, tangents, obs, practice, saved) -> (logits, values, their derivatives along
+# tangents); ``saved`` is PracticeBatch.saved, the forward pass at params that the JVP may reuse.
 ActorCriticJvpFn = Callable[
-    [Params, Params, torch.Tensor, bool],
+    [Params, Params, torch.Tensor, bool, Any],
     tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor],
 ]
 
@@ -206,6 +217,38 @@ def clipped_rmsprop_step_(
     torch._foreach_addcdiv_(params, clipped, denominators, value=-learning_rate)
 
 
+class FlatBuffer:
+    """One flat vector over named parameters, and views of it shaped like them, made once.
+
+    The η-gradient's tangent is one vector over every parameter for its few vector ops and a
+    tensor per parameter for the JVP; filling these views costs one op per call where
+    concatenating and splitting again cost two dozen (each a few microseconds on 80 samples).
+    """
+
+    def __init__(self, like: Params) -> None:
+        sizes = [p.numel() for p in like.values()]
+        first = next(iter(like.values()))
+        self.flat = torch.empty(sum(sizes), dtype=first.dtype)
+        parts = self.flat.split(sizes)
+        self.views = {
+            name: part.view(p.shape) for (name, p), part in zip(like.items(), parts, strict=True)
+        }
+        self._view_list = list(self.views.values())
+
+    def fits(self, like: Params) -> bool:
+        """Whether ``like`` has this buffer's names, shapes and dtype (a network may have been
+        converted since, with ``.double()``)."""
+        return self.flat.dtype == next(iter(like.values())).dtype and all(
+            name in like and like[name].shape == view.shape for name, view in self.views.items()
+        )
+
+    def fill(self, tensors: Params) -> torch.Tensor:
+        """Copies ``tensors`` (named as ``like``) in; returns the flat vector (overwritten by the
+        next call)."""
+        torch._foreach_copy_(self._view_list, [tensors[name] for name in self.views])
+        return self.flat
+
+
 @dataclass(frozen=True)
 class InnerStep:
     """A clipped RMSProp step θ' -> θ'', kept so that it can be differentiated through."""
@@ -216,10 +259,29 @@ class InnerStep:
     grad_norm: float  # ‖g‖
     max_grad_norm: float  # m
     step_jacobian: dict[str, torch.Tensor]  # D = ∂θ''/∂(c g), diagonal
+    # Where the η-gradient builds its tangent; a learner shares one between its steps.
+    buffer: FlatBuffer | None = None
 
     @property
     def clip_scale(self) -> float:
         return clip_scale(self.grad_norm, self.max_grad_norm)
+
+    # Flat over every parameter (in params_before's order): the meta-gradient's few vector ops.
+    @functools.cached_property
+    def flat_grads(self) -> torch.Tensor:
+        return _flat(self.grads, self.params_before)
+
+    @functools.cached_property
+    def flat_step_jacobian(self) -> torch.Tensor:
+        return _flat(self.step_jacobian, self.params_before)
+
+    @functools.cached_property
+    def tangent_buffer(self) -> FlatBuffer:
+        return self.buffer or FlatBuffer(self.params_before)
+
+
+def _flat(tensors: Params, order: Params) -> torch.Tensor:
+    return torch.cat([tensors[name].reshape(-1) for name in order])
 
 
 def clipped_rmsprop_step(
@@ -230,15 +292,17 @@ def clipped_rmsprop_step(
     alpha: float,
     eps: float,
     max_grad_norm: float,
+    buffer: FlatBuffer | None = None,
 ) -> tuple[InnerStep, RMSPropState]:
-    """Clip ``grads`` to global norm ``max_grad_norm``, then :func:`rmsprop_update` (detached)."""
+    """Clip ``grads`` to global norm ``max_grad_norm``, then :func:`rmsprop_update` (detached);
+    ``buffer`` (of ``params``' shapes) is where the η-gradient will build its tangent."""
     before = {name: p.detach().clone() for name, p in params.items()}  # params change in place
     raw = {name: g.detach() for name, g in grads.items()}
     norm = float(global_norm(list(raw.values())))
     scale = clip_scale(norm, max_grad_norm)
     clipped = {name: g * scale for name, g in raw.items()}
     after, new_state, jacobian = rmsprop_update(before, clipped, state, learning_rate, alpha, eps)
-    return InnerStep(before, after, raw, norm, max_grad_norm, jacobian), new_state
+    return InnerStep(before, after, raw, norm, max_grad_norm, jacobian, buffer), new_state
 
 
 # -- the meta-gradient -------------------------------------------------------------------------
@@ -254,6 +318,9 @@ class PracticeBatch:
     discount_t: torch.Tensor  # [N] as in discounted_returns
     continues_t: torch.Tensor  # [N]
     bootstrap_t: torch.Tensor  # [N] V_θ'(s_{t+1}) where a piece was cut
+    # The actor-critic's forward pass at θ' on obs (practice flag), detached, as the practice
+    # update made it (ActorCritic.functional_saving); the JVP reuses it. None: made again.
+    saved: Any = None
 
 
 @dataclass(frozen=True)
@@ -294,17 +361,12 @@ def outer_gradient(
 
 
 def forward_mode_jvp(forward: ActorCriticFn) -> ActorCriticJvpFn:
-    """A JVP of any ``forward`` by torch's forward-mode AD (dual tensors)."""
+    """A JVP of any ``forward`` by torch's forward-mode AD (dual tensors); it makes its own pass."""
 
     def jvp(
-        params: Params, tangents: Params, obs: torch.Tensor, practice: bool
+        params: Params, tangents: Params, obs: torch.Tensor, practice: bool, saved: Any = None
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        with forward_ad.dual_level(), warnings.catch_warnings():
-            # torch loads its forward-mode decompositions through torch.jit on first use and
-            # warns that torch.jit is deprecated; nothing here uses torch.jit.
-            warnings.filterwarnings(
-                "ignore", "`torch.jit.script` is deprecated", DeprecationWarning
-            )
+        with forward_mode():
             dual = {name: forward_ad.make_dual(p, tangents[name]) for name, p in params.items()}
             logits, values = forward(dual, obs, practice)
             logits_, d_logits = forward_ad.unpack_dual(logits)
@@ -312,6 +374,39 @@ def forward_mode_jvp(forward: ActorCriticFn) -> ActorCriticJvpFn:
         return logits_, values_, d_logits, d_values
 
     return jvp
+
+
+def a2c_reward_gradient(
+    forward: ActorCriticFn,
+    step: InnerStep,
+    practice: PracticeBatch,
+    match: ReplaySamples,
+    coefficients: LossCoefficients,
+    jvp: ActorCriticJvpFn | None = None,
+) -> tuple[torch.Tensor, A2CLoss]:
+    """W = ∂L^ex(θ'')/∂r^in_t for every practice step t (module docstring), and L^ex(θ'').
+
+    No double backward: one backward on the match samples at θ'', one forward-mode JVP on the
+    practice samples at θ' (``jvp``, default torch's forward-mode AD through ``forward``).
+    """
+    n = practice.actions.shape[0]
+    outer, loss = outer_gradient(forward, step.params_after, match, coefficients)
+    # z and u as one flat vector over every parameter: a few ops instead of a few per parameter.
+    buffer = step.tangent_buffer
+    u = buffer.fill(outer).mul_(step.flat_step_jacobian)
+    if step.grad_norm > step.max_grad_norm:
+        along = float(torch.dot(step.flat_grads, u)) / step.grad_norm**2
+        u.add_(step.flat_grads, alpha=-along).mul_(step.clip_scale)
+    logits, _, d_logits, d_values = (jvp or forward_mode_jvp(forward))(
+        step.params_before, buffer.views, practice.obs, True, practice.saved
+    )
+    # d log π(a_t) = d logit(a_t) - Σ_b π(b) d logit(b), the derivative of log-softmax.
+    taken = torch.zeros_like(logits).scatter_(1, practice.actions[:, None], 1.0)
+    d_log_pi_t = torch.linalg.vecdot(taken.sub_(torch.softmax(logits, 1)), d_logits)
+    return_weights_t = d_log_pi_t.add_(d_values, alpha=2 * coefficients.value).mul_(-1 / n)
+    # (No graph to cut: the JVP ran on detached tensors, and returns_vjp reads plain numbers.)
+    reward_weights_t = returns_vjp(return_weights_t, practice.discount_t, practice.continues_t)
+    return reward_weights_t, loss
 
 
 def a2c_meta_gradient(
@@ -323,40 +418,10 @@ def a2c_meta_gradient(
     wrt: Sequence[torch.Tensor],
     jvp: ActorCriticJvpFn | None = None,
 ) -> tuple[tuple[torch.Tensor, ...], A2CLoss]:
-    """∇_η L^ex(θ'') through the practice step (module docstring), and L^ex(θ'') itself.
-
-    No double backward: one backward on the match samples at θ'', one forward-mode JVP on the
-    practice samples at θ' (``jvp``, default torch's forward-mode AD through ``forward``), one
-    backward through r_η.
-    """
-    n = practice.actions.shape[0]
-    outer, loss = outer_gradient(forward, step.params_after, match, coefficients)
-    # z and u as flat vectors over every parameter: a few ops instead of a few per parameter.
-    names = list(step.params_before)
-
-    def flat(tensors: Mapping[str, torch.Tensor]) -> torch.Tensor:
-        return torch.cat([tensors[name].reshape(-1) for name in names])
-
-    z = flat(step.step_jacobian) * flat(outer)
-    if step.grad_norm > step.max_grad_norm:
-        g = flat(step.grads)
-        z = step.clip_scale * (z - (torch.dot(g, z) / step.grad_norm**2) * g)
-    sizes = [step.params_before[name].numel() for name in names]
-    tangents = {
-        name: part.view_as(step.params_before[name])
-        for name, part in zip(names, z.split(sizes), strict=True)
-    }
-    logits, _, d_logits, d_values = (jvp or forward_mode_jvp(forward))(
-        step.params_before, tangents, practice.obs, True
-    )
-    # d log π(a_t) = d logit(a_t) - Σ_b π(b) d logit(b), the derivative of log-softmax.
-    probs = torch.softmax(logits.detach(), 1)
-    taken = d_logits.gather(1, practice.actions[:, None]).squeeze(1)
-    d_log_pi_t = taken - (probs * d_logits).sum(1)
-    return_weights_t = -(d_log_pi_t + 2 * coefficients.value * d_values).detach() / n
-    reward_weights_t = returns_vjp(return_weights_t, practice.discount_t, practice.continues_t)
-    surrogate = (reward_weights_t.to(practice.r_t.dtype) * practice.r_t).sum()
-    return _grad_or_zeros(surrogate, wrt), loss
+    """∇_η L^ex(θ'') through the practice step (module docstring), and L^ex(θ'') itself:
+    :func:`a2c_reward_gradient`, then one backward through ``practice.r_t``'s graph to ``wrt``."""
+    reward_weights_t, loss = a2c_reward_gradient(forward, step, practice, match, coefficients, jvp)
+    return through_rewards(reward_weights_t, practice.r_t, wrt), loss
 
 
 def reference_a2c_meta_gradient(
@@ -391,10 +456,4 @@ def reference_a2c_meta_gradient(
         v = alpha * state.square_average[name] + (1 - alpha) * clipped.detach() ** 2
         after[name] = param - learning_rate * clipped / torch.sqrt(v + eps)
     loss = outer_loss(forward, after, match, coefficients)
-    return _grad_or_zeros(loss.total, wrt)
-
-
-def _grad_or_zeros(loss: torch.Tensor, wrt: Sequence[torch.Tensor]) -> tuple[torch.Tensor, ...]:
-    # The graph is kept: one practice update may be evaluated on several replay batches.
-    grads = torch.autograd.grad(loss, list(wrt), allow_unused=True, retain_graph=True)
-    return tuple(torch.zeros_like(w) if g is None else g for w, g in zip(wrt, grads, strict=True))
+    return grad_or_zeros(loss.total, wrt)

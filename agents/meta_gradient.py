@@ -27,15 +27,17 @@ out)::
     ∂L^ex/∂G^in_t = -(1/N) ∇_θ log π_θ'(a_t|s_t) · (D ⊙ ∇_θ'' L^ex)        (one forward-mode JVP)
     ∇_η L^ex = Σ_i W_i ∇_η r^in_η(i),   W = returns_vjp(∂L^ex/∂G^in)    (one backward through r_η)
 
-:func:`meta_gradient` computes exactly this; :func:`reference_meta_gradient` differentiates the
-same quantity by double-backward (``create_graph=True``) through ``torch.func.functional_call``,
-and the tests hold the two together.
+:func:`reward_gradient` computes W, :func:`through_rewards` the last line;
+:func:`reference_meta_gradient` differentiates the same quantity by double-backward
+(``create_graph=True``) through ``torch.func.functional_call``, and the tests hold the two
+together.
 """
 
 from __future__ import annotations
 
+import contextlib
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import torch
@@ -85,13 +87,13 @@ def returns_vjp(
     _check_time_series("w_t", w_t)
     _check_time_series("discount_t", discount_t, w_t.shape[0])
     _check_time_series("continues_t", continues_t, w_t.shape[0])
-    weights, discounts, continues = w_t.tolist(), discount_t.tolist(), continues_t.tolist()
+    weights, carries = w_t.tolist(), (discount_t * continues_t).tolist()
     out = [0.0] * len(weights)
     carried = 0.0
     for i, weight in enumerate(weights):
         carried = weight + carried
         out[i] = carried
-        carried *= discounts[i] * continues[i]
+        carried *= carries[i]
     return torch.tensor(out, dtype=w_t.dtype)
 
 
@@ -269,36 +271,42 @@ def _outer_gradient(log_prob: LogProbFn, params_after: Params, match: MatchSampl
     }
 
 
-def meta_gradient(
+@contextlib.contextmanager
+def forward_mode() -> Iterator[None]:
+    """torch's forward-mode AD level (``forward_ad.dual_level``), quietly."""
+    with forward_ad.dual_level(), warnings.catch_warnings():
+        # torch loads its forward-mode decompositions through torch.jit on first use and warns
+        # that torch.jit is deprecated; nothing here uses torch.jit.
+        warnings.filterwarnings("ignore", "`torch.jit.script` is deprecated", DeprecationWarning)
+        yield
+
+
+def reward_gradient(
     log_prob: LogProbFn,
     params_before: Params,
     params_after: Params,
     step_jacobian: Params,
     practice: PracticeSamples,
     match: MatchSamples,
-    wrt: Sequence[torch.Tensor],
-) -> tuple[torch.Tensor, ...]:
-    """∇_η L^ex(θ'') through the practice update θ' -> θ'' (module docstring), without
-    double-backward: one backward at θ'', one forward-mode JVP at θ', one backward through r_η.
+) -> torch.Tensor:
+    """W_t = ∂L^ex(θ'')/∂r^in_t for every practice step t: the meta-gradient with respect to the
+    practice rewards themselves, through the practice update θ' -> θ'' (module docstring),
+    without double-backward: one backward at θ'', one forward-mode JVP at θ'.
 
     Args:
         log_prob: ``log_prob(params, obs, actions, practice) -> [T]`` log π_params(a_t|s_t); the
             practice samples are evaluated with the practice flag, the match samples without.
         params_before, params_after: θ' and θ'' (the values the practice update produced).
         step_jacobian: D = ∂θ''/∂g per parameter (:func:`adam_update`'s third result).
-        practice: the inner loss's samples; ``practice.r_t`` carries the graph to ``wrt``.
+        practice: the inner loss's samples.
         match: the outer loss's samples.
-        wrt: the practice reward parameters η.
     """
     n = practice.actions.shape[0]
     _check_time_series("practice.r_t", practice.r_t, n)
     outer = _outer_gradient(log_prob, params_after, match)
     tangent = {name: step_jacobian[name] * outer[name] for name in params_before}
     # Forward-mode AD: ∇_θ log π_θ'(a_t|s_t) · tangent for every t in one pass.
-    with forward_ad.dual_level(), warnings.catch_warnings():
-        # torch loads its forward-mode decompositions through torch.jit on first use and warns
-        # that torch.jit is deprecated; nothing here uses torch.jit.
-        warnings.filterwarnings("ignore", "`torch.jit.script` is deprecated", DeprecationWarning)
+    with forward_mode():
         dual = {
             name: forward_ad.make_dual(p.detach(), tangent[name])
             for name, p in params_before.items()
@@ -306,9 +314,17 @@ def meta_gradient(
         log_pi_t = log_prob(dual, practice.obs, practice.actions, True)
         directional_t = forward_ad.unpack_dual(log_pi_t).tangent
     return_weights_t = -directional_t.detach() / n  # ∂L^ex / ∂G^in_t
-    reward_weights_t = returns_vjp(return_weights_t, practice.discount_t, practice.continues_t)
-    surrogate = (reward_weights_t.to(practice.r_t.dtype) * practice.r_t).sum()
-    return _grad_or_zeros(surrogate, wrt)
+    return returns_vjp(return_weights_t, practice.discount_t, practice.continues_t)
+
+
+def through_rewards(
+    reward_weights_t: torch.Tensor, r_t: torch.Tensor, wrt: Sequence[torch.Tensor]
+) -> tuple[torch.Tensor, ...]:
+    """Σ_t W_t ∇_wrt r_t: the gradient with respect to the rewards carried back through their
+    autograd graph (one backward)."""
+    if not r_t.requires_grad:
+        raise ValueError("the practice rewards of this update do not depend on any parameters")
+    return grad_or_zeros((reward_weights_t.to(r_t.dtype) * r_t).sum(), wrt)
 
 
 def reference_meta_gradient(
@@ -337,10 +353,11 @@ def reference_meta_gradient(
         match.behaviour_log_pi_t,
         match.advantage_t,
     )
-    return _grad_or_zeros(outer, wrt)
+    return grad_or_zeros(outer, wrt)
 
 
-def _grad_or_zeros(loss: torch.Tensor, wrt: Sequence[torch.Tensor]) -> tuple[torch.Tensor, ...]:
+def grad_or_zeros(loss: torch.Tensor, wrt: Sequence[torch.Tensor]) -> tuple[torch.Tensor, ...]:
+    """∇_wrt ``loss``, zeros for what it does not depend on."""
     # The graph is kept: a method may evaluate one practice update on several match rollouts.
     grads = torch.autograd.grad(loss, list(wrt), allow_unused=True, retain_graph=True)
     return tuple(torch.zeros_like(w) if g is None else g for w, g in zip(wrt, grads, strict=True))

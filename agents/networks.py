@@ -21,13 +21,22 @@ practice)`` (names as in ``named_parameters()``; calling the module uses its own
 meta-gradient needs (the loss at θ'' and a forward-mode pass at θ'), without swapping parameters
 into the module (torch.func.functional_call) on every call, which costs as much as the arithmetic
 for a small MLP.
+
+The meta-gradient also differentiates these networks by hand, from a forward pass that kept its
+activations (``functional_saving``): ``tangent`` is forward mode along parameter tangents (the
+actor-critic's ∂(logits, values)/∂θ · θ̇), ``vjp`` reverse mode to the parameters (the practice
+reward's Σ_t w_t ∇_η r_η(s_t)). On the meta-gradient's 80 practice samples each torch op costs a
+few microseconds, autograd's engine around a hundred per call, and a forward pass already made
+need not be made again; the tests hold both to torch's autograd.
 """
 
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 import gymnasium
@@ -141,23 +150,41 @@ def _linear(params: Params, name: str, x: torch.Tensor) -> torch.Tensor:
     return F.linear(x, params[name + ".weight"], params[name + ".bias"])
 
 
-# Forward mode by hand: each layer maps (x, ẋ) to (y, ẏ), the tangent ẏ = ∂y/∂x ẋ + ∂y/∂θ θ̇ along
-# the tangents θ̇ of the parameters (``tangents``, named as ``params``); ẋ is None for an input.
+# Differentiation by hand, from saved activations. Forward mode: each layer maps the tangent ẋ of
+# its input to ẏ = ∂y/∂x ẋ + ∂y/∂θ θ̇ along the parameters' tangents θ̇ (``tangents``, named as
+# ``params``; ẋ is None for the observation). Reverse mode: each maps ∂L/∂y to ∂L/∂x and ∂L/∂θ.
+# A ReLU's derivative is read off its saved output (y > 0), as torch's own backward does.
 
 
-def _linear_jvp(
-    params: Params, tangents: Params, name: str, x: torch.Tensor, dx: torch.Tensor | None
-) -> tuple[torch.Tensor, torch.Tensor]:
-    weight = params[name + ".weight"]
-    dy = F.linear(x, tangents[name + ".weight"], tangents[name + ".bias"])
-    if dx is not None:
-        dy = dy + F.linear(dx, weight)
-    return F.linear(x, weight, params[name + ".bias"]), dy
+def _relu_backward(grad: torch.Tensor, relu_output: torch.Tensor) -> torch.Tensor:
+    """``grad`` where the ReLU was active, 0 elsewhere (one fused op)."""
+    return torch.ops.aten.threshold_backward(grad, relu_output, 0)
 
 
-def _relu_jvp(y: torch.Tensor, dy: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    active = y > 0
-    return y * active, dy * active
+def _linear_tangent(
+    params: Params,
+    tangents: Params,
+    name: str,
+    x: torch.Tensor,
+    dx: torch.Tensor | None,
+) -> torch.Tensor:
+    dy = torch.addmm(tangents[name + ".bias"], x, tangents[name + ".weight"].T)
+    return dy if dx is None else dy.addmm_(dx, params[name + ".weight"].T)
+
+
+def _linear_vjp(
+    params: Params, name: str, x: torch.Tensor, dy: torch.Tensor, grads: dict[str, torch.Tensor]
+) -> torch.Tensor:
+    """Adds ∂L/∂W and ∂L/∂b of ``y = x W^T + b`` to ``grads``; returns ∂L/∂x."""
+    _linear_parameter_vjp(name, x, dy, grads)
+    return dy @ params[name + ".weight"]
+
+
+def _linear_parameter_vjp(
+    name: str, x: torch.Tensor, dy: torch.Tensor, grads: dict[str, torch.Tensor]
+) -> None:
+    grads[name + ".weight"] = dy.T @ x
+    grads[name + ".bias"] = dy.sum(0)
 
 
 class ConvTrunk(nn.Module):
@@ -189,30 +216,69 @@ class ConvTrunk(nn.Module):
         return x.flatten(1)
 
     def functional(self, params: Params, prefix: str, obs: torch.Tensor) -> torch.Tensor:
+        return self.functional_saving(params, prefix, obs)[0]
+
+    def functional_saving(
+        self, params: Params, prefix: str, obs: torch.Tensor
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
+        """The features and what :meth:`tangent` and :meth:`vjp` need: the scaled frames, each
+        conv layer's output and the fc layer's (all after their ReLU)."""
         if obs.shape[1:] != self.frame_shape:
             raise ValueError(
                 f"frames must be [B, {', '.join(map(str, self.frame_shape))}], "
                 f"got {list(obs.shape)}"
             )
         x = obs.to(params[prefix + "fc.weight"].dtype) / 255.0
-        return torch.relu(_linear(params, prefix + "fc", self._convolve(params, prefix, x)))
-
-    def functional_jvp(
-        self, params: Params, tangents: Params, prefix: str, obs: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        x = obs.to(params[prefix + "fc.weight"].dtype) / 255.0
-        dx: torch.Tensor | None = None
+        saved = [x]
         for name, stride in CONV_STRIDES:
             weight, bias = params[f"{prefix}{name}.weight"], params[f"{prefix}{name}.bias"]
+            x = torch.relu(F.conv2d(x, weight, bias, stride=stride))
+            saved.append(x)
+        features = torch.relu(_linear(params, prefix + "fc", x.flatten(1)))
+        saved.append(features)
+        return features, tuple(saved)
+
+    def tangent(
+        self, params: Params, tangents: Params, prefix: str, saved: tuple[torch.Tensor, ...]
+    ) -> torch.Tensor:
+        """The features' derivative along the parameters' ``tangents``."""
+        dx: torch.Tensor | None = None
+        for (name, stride), x, y in zip(CONV_STRIDES, saved[:-2], saved[1:-1], strict=True):
             dy = F.conv2d(
                 x, tangents[f"{prefix}{name}.weight"], tangents[f"{prefix}{name}.bias"], stride
             )
             if dx is not None:
-                dy = dy + F.conv2d(dx, weight, None, stride)
-            x, dx = _relu_jvp(F.conv2d(x, weight, bias, stride), dy)
+                dy = dy + F.conv2d(dx, params[f"{prefix}{name}.weight"], None, stride)
+            dx = _relu_backward(dy, y)
         assert dx is not None
-        y, dy = _linear_jvp(params, tangents, prefix + "fc", x.flatten(1), dx.flatten(1))
-        return _relu_jvp(y, dy)
+        flat, flat_dx = saved[-2].flatten(1), dx.flatten(1)
+        return _relu_backward(
+            _linear_tangent(params, tangents, prefix + "fc", flat, flat_dx), saved[-1]
+        )
+
+    def vjp(
+        self,
+        params: Params,
+        prefix: str,
+        saved: tuple[torch.Tensor, ...],
+        d_features: torch.Tensor,
+        grads: dict[str, torch.Tensor],
+    ) -> None:
+        """Adds ∂L/∂θ of every trunk parameter to ``grads``, from ∂L/∂features."""
+        last_conv = saved[-2]
+        dy = _relu_backward(d_features, saved[-1])
+        dx = _linear_vjp(params, prefix + "fc", last_conv.flatten(1), dy, grads).view_as(last_conv)
+        layers = list(zip(CONV_STRIDES, saved[:-2], saved[1:-1], strict=True))
+        for i in reversed(range(len(layers))):
+            (name, stride), x, y = layers[i]
+            weight = params[f"{prefix}{name}.weight"]
+            dy = _relu_backward(dx, y)
+            grads[f"{prefix}{name}.weight"] = torch.nn.grad.conv2d_weight(
+                x, weight.shape, dy, stride
+            )
+            grads[f"{prefix}{name}.bias"] = dy.sum((0, 2, 3))
+            if i:  # the frames need no gradient
+                dx = torch.nn.grad.conv2d_input(x.shape, weight, dy, stride)
 
 
 class MLPTrunk(nn.Module):
@@ -244,26 +310,50 @@ class MLPTrunk(nn.Module):
         self.width = width
 
     def functional(self, params: Params, prefix: str, obs: torch.Tensor) -> torch.Tensor:
+        return self.functional_saving(params, prefix, obs)[0]
+
+    def functional_saving(
+        self, params: Params, prefix: str, obs: torch.Tensor
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
+        """The features and what :meth:`tangent` and :meth:`vjp` need: the scaled observation
+        and each layer's output (after its ReLU)."""
         if obs.shape[1:] != self.obs_shape:
             raise ValueError(
                 f"obs must be [B, {', '.join(map(str, self.obs_shape))}], got {list(obs.shape)}"
             )
         x = obs.reshape(obs.shape[0], -1).to(self.obs_centre.dtype)
         x = (x - self.obs_centre) / self.obs_half_range
+        saved = [x]
         for i in range(len(self.layers)):
             x = torch.relu(_linear(params, f"{prefix}layers.{i}", x))
-        return x
+            saved.append(x)
+        return x, tuple(saved)
 
-    def functional_jvp(
-        self, params: Params, tangents: Params, prefix: str, obs: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        x = obs.reshape(obs.shape[0], -1).to(self.obs_centre.dtype)
-        x = (x - self.obs_centre) / self.obs_half_range
+    def tangent(
+        self, params: Params, tangents: Params, prefix: str, saved: tuple[torch.Tensor, ...]
+    ) -> torch.Tensor:
+        """The features' derivative along the parameters' ``tangents``."""
         dx: torch.Tensor | None = None
-        for i in range(len(self.layers)):
-            x, dx = _relu_jvp(*_linear_jvp(params, tangents, f"{prefix}layers.{i}", x, dx))
+        for i, (x, y) in enumerate(itertools.pairwise(saved)):
+            dx = _relu_backward(_linear_tangent(params, tangents, f"{prefix}layers.{i}", x, dx), y)
         assert dx is not None
-        return x, dx
+        return dx
+
+    def vjp(
+        self,
+        params: Params,
+        prefix: str,
+        saved: tuple[torch.Tensor, ...],
+        d_features: torch.Tensor,
+        grads: dict[str, torch.Tensor],
+    ) -> None:
+        """Adds ∂L/∂θ of every trunk parameter to ``grads``, from ∂L/∂features."""
+        dx = d_features
+        for i in reversed(range(1, len(self.layers))):
+            dy = _relu_backward(dx, saved[i + 1])
+            dx = _linear_vjp(params, f"{prefix}layers.{i}", saved[i], dy, grads)
+        # The observation needs no gradient.
+        _linear_parameter_vjp(f"{prefix}layers.0", saved[0], _relu_backward(dx, saved[1]), grads)
 
 
 def is_pixels(space: gymnasium.spaces.Space) -> bool:
@@ -300,17 +390,56 @@ class FlaggedTrunk(nn.Module):
     def functional(
         self, params: Params, prefix: str, obs: torch.Tensor, practice: bool
     ) -> torch.Tensor:
-        features = self.trunk.functional(params, prefix + "trunk.", obs)
-        return features + params[prefix + "embedding"][1 if practice else 0]
+        return self.functional_saving(params, prefix, obs, practice)[0]
 
-    def functional_jvp(
-        self, params: Params, tangents: Params, prefix: str, obs: torch.Tensor, practice: bool
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        features, d_features = self.trunk.functional_jvp(params, tangents, prefix + "trunk.", obs)
-        row = 1 if practice else 0
-        return (
-            features + params[prefix + "embedding"][row],
-            d_features + tangents[prefix + "embedding"][row],
+    def functional_saving(
+        self, params: Params, prefix: str, obs: torch.Tensor, practice: bool
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
+        features, saved = self.trunk.functional_saving(params, prefix + "trunk.", obs)
+        return features + params[prefix + "embedding"][1 if practice else 0], saved
+
+    def tangent(
+        self,
+        params: Params,
+        tangents: Params,
+        prefix: str,
+        saved: tuple[torch.Tensor, ...],
+        practice: bool,
+    ) -> torch.Tensor:
+        d_features = self.trunk.tangent(params, tangents, prefix + "trunk.", saved)
+        return d_features.add_(tangents[prefix + "embedding"][1 if practice else 0])
+
+    def vjp(
+        self,
+        params: Params,
+        prefix: str,
+        saved: tuple[torch.Tensor, ...],
+        practice: bool,
+        d_features: torch.Tensor,
+        grads: dict[str, torch.Tensor],
+    ) -> None:
+        used = d_features.sum(0)  # the flag's row; the other row gets no gradient
+        unused = torch.zeros_like(used)
+        grads[prefix + "embedding"] = torch.stack((unused, used) if practice else (used, unused))
+        self.trunk.vjp(params, prefix + "trunk.", saved, d_features, grads)
+
+
+@dataclass(frozen=True)
+class SavedPass:
+    """A forward pass of a flagged network, kept so that it can be differentiated by hand."""
+
+    practice: bool
+    trunk: tuple[torch.Tensor, ...]  # the trunk's functional_saving
+    features: torch.Tensor  # the flagged trunk's output, the heads' input
+    outputs: tuple[torch.Tensor, ...]  # (logits, values) of an ActorCritic, (out,) otherwise
+
+    def detached(self) -> SavedPass:
+        """The same pass without its autograd graph (it may have been made with one)."""
+        return SavedPass(
+            self.practice,
+            tuple(t.detach() for t in self.trunk),
+            self.features.detach(),
+            tuple(t.detach() for t in self.outputs),
         )
 
 
@@ -345,21 +474,45 @@ class ActorCritic(_Functional):
         self, params: Params, obs: torch.Tensor, practice: bool
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """``obs`` [B, ...] -> (logits [B, n_actions], values [B]) at ``params``."""
-        features = self.body.functional(params, "body.", obs, practice)
-        return (
-            _linear(params, "policy_head", features),
-            _linear(params, "value_head", features).squeeze(1),
-        )
+        logits, values, _ = self.functional_saving(params, obs, practice)
+        return logits, values
+
+    def functional_saving(
+        self, params: Params, obs: torch.Tensor, practice: bool
+    ) -> tuple[torch.Tensor, torch.Tensor, SavedPass]:
+        """:meth:`functional`, and the pass kept for :meth:`tangent`."""
+        features, saved = self.body.functional_saving(params, "body.", obs, practice)
+        logits = _linear(params, "policy_head", features)
+        values = _linear(params, "value_head", features).squeeze(1)
+        return logits, values, SavedPass(practice, saved, features, (logits, values))
+
+    def tangent(
+        self, params: Params, tangents: Params, saved: SavedPass
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The derivatives of the saved pass's (logits, values) along the parameters'
+        ``tangents`` (forward mode, written out; the tests hold it to torch's forward-mode AD)."""
+        features = saved.features
+        dx = self.body.tangent(params, tangents, "body.", saved.trunk, saved.practice)
+        d_logits = _linear_tangent(params, tangents, "policy_head", features, dx)
+        d_values = _linear_tangent(params, tangents, "value_head", features, dx)
+        return d_logits, d_values.squeeze(1)
 
     def functional_jvp(
-        self, params: Params, tangents: Params, obs: torch.Tensor, practice: bool
+        self,
+        params: Params,
+        tangents: Params,
+        obs: torch.Tensor,
+        practice: bool,
+        saved: SavedPass | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        """(logits, values) at ``params`` and their directional derivatives along ``tangents``
-        (a forward-mode JVP written out; the tests hold it to torch's forward-mode AD)."""
-        x, dx = self.body.functional_jvp(params, tangents, "body.", obs, practice)
-        logits, d_logits = _linear_jvp(params, tangents, "policy_head", x, dx)
-        values, d_values = _linear_jvp(params, tangents, "value_head", x, dx)
-        return logits, values.squeeze(1), d_logits, d_values.squeeze(1)
+        """(logits, values) at ``params`` and their derivatives along ``tangents``; ``saved``,
+        this network's pass on ``obs`` at ``params`` with this flag, spares the forward pass."""
+        if saved is None:
+            saved = self.functional_saving(params, obs, practice)[2].detached()
+        elif saved.practice != practice or saved.features.shape[0] != obs.shape[0]:
+            raise ValueError("the saved pass was made on other observations or another flag")
+        logits, values = saved.outputs
+        return (logits, values, *self.tangent(params, tangents, saved))
 
     def forward(self, obs: torch.Tensor, practice: bool) -> tuple[torch.Tensor, torch.Tensor]:
         return self.functional(self.own_parameters(), obs, practice)
@@ -384,8 +537,30 @@ class FlaggedNetwork(_Functional):
 
     def functional(self, params: Params, obs: torch.Tensor, practice: bool) -> torch.Tensor:
         """``obs`` [B, ...] -> [B, out_size] at ``params``."""
-        out = _linear(params, "head", self.body.functional(params, "body.", obs, practice))
-        return torch.tanh(out) if self.squash == "tanh" else out
+        return self.functional_saving(params, obs, practice)[0]
+
+    def functional_saving(
+        self, params: Params, obs: torch.Tensor, practice: bool
+    ) -> tuple[torch.Tensor, SavedPass]:
+        """:meth:`functional`, and the pass kept for :meth:`vjp`."""
+        features, saved = self.body.functional_saving(params, "body.", obs, practice)
+        out = _linear(params, "head", features)
+        if self.squash == "tanh":
+            out = torch.tanh(out)
+        return out, SavedPass(practice, saved, features, (out,))
+
+    def vjp(self, params: Params, saved: SavedPass, d_out: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Σ_b d_out[b] · ∂out[b]/∂θ for every parameter θ (named as ``params``), at the saved
+        pass (made at ``params``, without a graph): reverse mode, written out."""
+        (out,) = saved.outputs
+        if d_out.shape != out.shape:
+            raise ValueError(f"d_out must be {list(out.shape)}, got {list(d_out.shape)}")
+        if self.squash == "tanh":
+            d_out = torch.ops.aten.tanh_backward(d_out, out)
+        grads: dict[str, torch.Tensor] = {}
+        d_features = _linear_vjp(params, "head", saved.features, d_out, grads)
+        self.body.vjp(params, "body.", saved.trunk, saved.practice, d_features, grads)
+        return {name: grads[name] for name in params}
 
     def forward(self, obs: torch.Tensor, practice: bool) -> torch.Tensor:
         return self.functional(self.own_parameters(), obs, practice)

@@ -332,14 +332,11 @@ class ReinforcePracticeUpdate:
     step_jacobian: dict[str, torch.Tensor]  # ∂θ''/∂g, diagonal, per parameter
     samples: mg.PracticeSamples
 
-    def meta_gradient(
-        self, match: Rollout, wrt: Sequence[torch.Tensor]
-    ) -> tuple[torch.Tensor, ...]:
-        """∇_wrt L^ex(θ'') on ``match``: G^ex minus the current match value as the advantage."""
+    def reward_gradient(self, match: Rollout) -> torch.Tensor:
+        """[T] ∂L^ex(θ'')/∂r_t on ``match`` for each practice reward r_t the update learned
+        from: G^ex minus the current match value as the advantage."""
         if match.practice:
             raise ValueError("meta_gradient needs a match rollout, got a practice rollout")
-        if not self.samples.r_t.requires_grad:
-            raise ValueError("the practice rewards of this update do not depend on any parameters")
         learner = self.learner
         returns, _ = learner._returns(match, match.rewards, learner.value)
         with torch.no_grad():
@@ -347,12 +344,18 @@ class ReinforcePracticeUpdate:
         samples = mg.MatchSamples(
             match.obs, match.actions, match.behaviour_log_probs, returns - baseline
         )
-        return mg.meta_gradient(
+        return mg.reward_gradient(
             learner.log_prob,
             self.params_before,
             self.params_after,
             self.step_jacobian,
             self.samples,
             samples,
-            wrt,
         )
+
+    def meta_gradient(
+        self, match: Rollout, wrt: Sequence[torch.Tensor]
+    ) -> tuple[torch.Tensor, ...]:
+        """∇_wrt L^ex(θ'') on ``match``: :meth:`reward_gradient` carried back through the
+        practice rewards' autograd graph to ``wrt``."""
+        return mg.through_rewards(self.reward_gradient(match), self.samples.r_t, wrt)

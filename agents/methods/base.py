@@ -12,8 +12,10 @@ method returns). A method subclasses :class:`PracticeMethod` and overrides up to
     Called after each practice update. ``update.meta_gradient(match, wrt)`` gives the gradient of
     the extrinsic loss, at the updated policy θ'', on match samples, with respect to the tensors
     ``wrt`` your practice rewards depend on (the paper's ∇_η J^ex(θ''), importance weighted by
-    π_θ''/μ for samples that another policy μ played). ``match`` is a match rollout; A2C also
-    takes replayed samples (agents/replay.py).
+    π_θ''/μ for samples that another policy μ played). ``update.reward_gradient(match)`` is the
+    same with respect to the practice rewards themselves ([T], ∂J^ex/∂r_t), for rewards that are
+    not a torch graph (a table, say) or that you differentiate yourself. ``match`` is a match
+    rollout; A2C also takes replayed samples (agents/replay.py).
 ``learn_from_match(match)``
     Called with every match rollout the learner learns from, before its update (so ``match`` is
     exactly what the policy that played it saw): REINFORCE's match episodes, A2C's n-step windows
@@ -52,6 +54,10 @@ class PracticeUpdate(Protocol):
 
     def meta_gradient(self, match: Any, wrt: Sequence[torch.Tensor]) -> tuple[torch.Tensor, ...]:
         """∇_wrt of the extrinsic loss at the updated policy θ'' on ``match`` (descend it)."""
+        ...
+
+    def reward_gradient(self, match: Any) -> torch.Tensor:
+        """[T] ∂ of the extrinsic loss at θ'' on ``match`` with respect to each practice reward."""
         ...
 
 

@@ -32,6 +32,7 @@ import torch
 from .. import a2c_meta_gradient as amg
 from .. import meta_gradient as mg
 from ..errors import check_finite
+from ..networks import SavedPass
 from ..replay import ReplayBuffer
 from ..rollout import Rollout
 from .base import PracticeUpdate, register_method
@@ -114,6 +115,7 @@ class MetaGradient(RandomReward):
             self.options = self.resolve_options(self.options, learner.name, "")
         self.options: MetaGradient.Options
         named = dict(self.reward_network.named_parameters())
+        self.named_parameters = named  # updated in place: the same tensors all run
         self.parameters = list(named.values())
         self.meta_updates = 0
         if self.options.match_samples == "replay":
@@ -121,10 +123,23 @@ class MetaGradient(RandomReward):
             seed = int(torch.randint(2**62, ()).item())  # drawn under the run's method seed
             self.buffer = ReplayBuffer(self.options.buffer_size, np.random.default_rng(seed))
             self.rmsprop = amg.RMSPropState.initial(named)
+            self.reward_pass: tuple[Rollout, SavedPass] | None = None  # the latest practice's
         else:
             self.adam = mg.AdamState.zeros_like(named)
             self.pending: list[PracticeUpdate] = []  # practice updates awaiting the next match
             self.recent_matches: deque[Rollout] = deque(maxlen=self.options.replay_matches + 1)
+
+    def practice_reward(self, practice: Rollout) -> torch.Tensor:
+        if self.options.match_samples != "replay":  # with its graph to η
+            return self.reward_network(practice.next_obs, practice=True).squeeze(1)
+        # A2C: the η-gradient differentiates this pass by hand (FlaggedNetwork.vjp), which
+        # spares autograd's per-call cost on every practice update; so no graph is recorded.
+        with torch.no_grad():
+            rewards, saved = self.reward_network.functional_saving(
+                self.named_parameters, practice.next_obs, True
+            )
+        self.reward_pass = (practice, saved)
+        return rewards.squeeze(1)
 
     def learn_from_practice(self, practice: Rollout, update: PracticeUpdate) -> None:
         samples = self.options.match_samples
@@ -132,7 +147,7 @@ class MetaGradient(RandomReward):
             if len(self.buffer):
                 assert self.options.batch_size is not None
                 batch = self.buffer.sample(self.options.batch_size)
-                self._descend([update.meta_gradient(batch, self.parameters)])
+                self._descend([self._replay_gradient(practice, update, batch)])
         elif samples == "next":
             self.pending.append(update)
         elif self.recent_matches:
@@ -150,13 +165,32 @@ class MetaGradient(RandomReward):
             self.pending.clear()
             self._descend(grads)
 
+    def _replay_gradient(
+        self, practice: Rollout, update: PracticeUpdate, batch: Any
+    ) -> tuple[torch.Tensor, ...]:
+        """∇_η L^ex(θ'') on ``batch``: ∂L^ex/∂r_t from the update, carried back through the
+        reward network's saved pass on ``practice``."""
+        if self.reward_pass is None or self.reward_pass[0] is not practice:
+            raise RuntimeError(
+                "meta_gradient's practice rewards were computed on another rollout than the one "
+                "the learner updated on"
+            )
+        saved = self.reward_pass[1]
+        reward_weights_t = update.reward_gradient(batch)
+        params = self.named_parameters
+        with torch.no_grad():
+            grads = self.reward_network.vjp(
+                params, saved, reward_weights_t[:, None].to(saved.features.dtype)
+            )
+        return tuple(grads[name] for name in params)
+
     def _match_samples(self) -> Rollout:
         """The latest match and up to ``replay_matches`` before it, as one rollout."""
         return Rollout.concatenate(list(self.recent_matches))
 
     def _descend(self, grads: list[tuple[torch.Tensor, ...]]) -> None:
         """One step on η per gradient, in order (Adam, or RMSProp for replay)."""
-        named = dict(self.reward_network.named_parameters())
+        named = self.named_parameters
         for grad in grads:
             for name, g in zip(named, grad, strict=True):
                 check_finite(g, self.name, f"η step {self.meta_updates + 1}", f"gradient of {name}")

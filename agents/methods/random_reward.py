@@ -23,4 +23,5 @@ class RandomReward(PracticeMethod):
         self.reward_network = learner.new_network(1, squash="tanh")
 
     def practice_reward(self, practice: Rollout) -> torch.Tensor:
-        return self.reward_network(practice.next_obs, practice=True).squeeze(1)
+        with torch.no_grad():  # η is never updated: no graph to keep
+            return self.reward_network(practice.next_obs, practice=True).squeeze(1)

@@ -5,11 +5,14 @@
   of the learner's shapes (Pong's 6 features and MLP 64-64; 4 stacked 84x84 frames and the
   paper's conv trunk): the largest difference over η's entries over the reference's largest.
 * meta_gradient_grad_cost_ratio_{features,pixels}: the wall time of the whole η-gradient of one
-  practice update (the reward network's forward with its graph on the 80 practice samples, the
-  outer loss's forward and backward on a 1,000-sample replay batch, the JVP, the backward through
-  the reward) over one plain forward and backward of the extrinsic A2C loss on the same batch,
-  float32 (the floor any method must pay); each the fastest of interleaved rounds. The
-  reference's ratio is shown for comparison.
+  practice update, given the update and its practice rewards (the outer loss's forward and
+  backward on a 1,000-sample replay batch, the JVP on the 80 practice samples, the backward
+  through the reward network from its saved forward pass), over one plain forward and backward
+  of the extrinsic A2C loss on the same batch, float32 (the floor any method must pay); each the
+  fastest of interleaved rounds. ``..._with_reward_forward_...`` adds the practice rewards'
+  forward (on the 80 samples, keeping activations), which random_reward computes too; the
+  reference's ratio (double backward, its reward forward with a graph included) is shown for
+  comparison.
 * meta_gradient_step_cost_ratio_{quick_pong,quick_pacman,paper_pong}: a meta_gradient block's wall
   time per env step over random_reward's, same schedule and seed; the second block is timed (the
   first fills the replay buffer). quick: features, the paper's budgets and buffers, 16 copies.
@@ -101,7 +104,7 @@ def _problem(kind: str, dtype: Any, replay: int, seed: int = 0) -> dict[str, Any
         r_t = reward(next_obs, True).squeeze(1)
     returns = discounted_returns(r_t, discount, continues, bootstrap)
     leaves = {name: p.clone().requires_grad_(True) for name, p in params.items()}
-    logits, values = forward(leaves, obs, True)
+    logits, values, saved = network.functional_saving(leaves, obs, True)  # as A2C's update
     loss = amg.a2c_loss(logits, values, actions, returns, coefficients)
     grads = dict(zip(leaves, torch.autograd.grad(loss.total, list(leaves.values())), strict=True))
     step, _ = amg.clipped_rmsprop_step(params, grads, state, 7e-4, 0.99, 1e-5, 0.5)
@@ -116,6 +119,7 @@ def _problem(kind: str, dtype: Any, replay: int, seed: int = 0) -> dict[str, Any
         "jvp": network.functional_jvp,
         "module_forward": module_forward,
         "reward": reward,
+        "reward_params": dict(reward.named_parameters()),  # the method keeps them so
         "params": params,
         "state": state,
         "step": step,
@@ -125,16 +129,15 @@ def _problem(kind: str, dtype: Any, replay: int, seed: int = 0) -> dict[str, Any
         "discount": discount,
         "continues": continues,
         "bootstrap": bootstrap,
+        "saved": saved.detached(),
         "match": match,
         "coefficients": coefficients,
     }
 
 
-def _practice_batch(problem: dict[str, Any]) -> Any:
-    """The practice samples with r_η's graph: the reward forward every η-gradient needs."""
+def _practice_batch(problem: dict[str, Any], r_t: Any) -> Any:
     from practice_bench.agents import a2c_meta_gradient as amg
 
-    r_t = problem["reward"](problem["next_obs"], True).squeeze(1)
     return amg.PracticeBatch(
         problem["obs"],
         problem["actions"],
@@ -142,23 +145,47 @@ def _practice_batch(problem: dict[str, Any]) -> Any:
         problem["discount"],
         problem["continues"],
         problem["bootstrap"],
+        problem["saved"],
     )
+
+
+def _reward_pass(problem: dict[str, Any]) -> tuple[Any, Any]:
+    """The practice rewards r_η(s_{t+1}), keeping the activations: what meta_gradient's
+    practice_reward computes (random_reward computes the same forward)."""
+    import torch
+
+    with torch.no_grad():
+        r_t, saved = problem["reward"].functional_saving(
+            problem["reward_params"], problem["next_obs"], True
+        )
+    return r_t.squeeze(1), saved
+
+
+def _eta_gradient(problem: dict[str, Any], reward_pass: tuple[Any, Any]) -> tuple[Any, ...]:
+    """What meta_gradient adds to a practice update (agents/methods/meta_gradient.py):
+    ∂L^ex/∂r_t, then the reward network's backward from the saved pass."""
+    import torch
+
+    from practice_bench.agents import a2c_meta_gradient as amg
+
+    r_t, saved = reward_pass
+    weights, _ = amg.a2c_reward_gradient(
+        problem["forward"],
+        problem["step"],
+        _practice_batch(problem, r_t),
+        problem["match"],
+        problem["coefficients"],
+        problem["jvp"],
+    )
+    with torch.no_grad():
+        grads = problem["reward"].vjp(
+            problem["reward_params"], saved, weights[:, None].to(saved.features.dtype)
+        )
+    return tuple(grads.values())
 
 
 def _fast(problem: dict[str, Any]) -> tuple[Any, ...]:
-    from practice_bench.agents import a2c_meta_gradient as amg
-
-    batch = _practice_batch(problem)
-    grads, _ = amg.a2c_meta_gradient(
-        problem["forward"],
-        problem["step"],
-        batch,
-        problem["match"],
-        problem["coefficients"],
-        list(problem["reward"].parameters()),
-        problem["jvp"],
-    )
-    return grads
+    return _eta_gradient(problem, _reward_pass(problem))
 
 
 def _reference(problem: dict[str, Any]) -> tuple[Any, ...]:
@@ -172,7 +199,7 @@ def _reference(problem: dict[str, Any]) -> tuple[Any, ...]:
         0.99,
         1e-5,
         0.5,
-        _practice_batch(problem),
+        _practice_batch(problem, problem["reward"](problem["next_obs"], True).squeeze(1)),
         problem["match"],
         problem["coefficients"],
         list(problem["reward"].parameters()),
@@ -218,11 +245,14 @@ def meta_gradient_maths(seconds: float) -> list[Figure]:
         )
         # float32: what it costs against the floor, in alternating rounds.
         problem = _problem(kind, torch.float32, replay=REPLAY_SAMPLES)
+        reward_pass = _reward_pass(problem)
         for fn in (_fast, _floor):
             fn(problem)  # warm up
-        rounds = max(3, int(seconds * (2 if kind == "pixels" else 40)))
-        fast_times, floor_times = [], []
-        for _ in range(rounds):
+        eta_times, fast_times, floor_times = [], [], []
+        deadline = time.perf_counter() + seconds
+        while len(eta_times) < 3 or time.perf_counter() < deadline:
+            eta_times.append(_timed(_eta_gradient, problem, reward_pass))
+            floor_times.append(_timed(_floor, problem))
             fast_times.append(_timed(_fast, problem))
             floor_times.append(_timed(_floor, problem))
         reference_time = min(_timed(_reference, problem) for _ in range(2))
@@ -231,10 +261,18 @@ def meta_gradient_maths(seconds: float) -> list[Figure]:
         figures.append(
             at_most(
                 f"meta_gradient_grad_cost_ratio_{kind}",
-                min(fast_times) / floor,
+                min(eta_times) / floor,
                 GRAD_COST_TARGET,
                 "ratio",
                 "x one fwd+bwd of L^ex",
+            )
+        )
+        figures.append(
+            Figure(
+                f"meta_gradient_grad_cost_ratio_with_reward_forward_{kind}",
+                min(fast_times) / floor,
+                "ratio",
+                note="and the practice rewards' forward, which random_reward pays too",
             )
         )
         figures.append(

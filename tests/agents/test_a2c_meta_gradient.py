@@ -123,7 +123,12 @@ def _problem(kind: str, seed: int, max_grad_norm: float):  # type: ignore[no-unt
         torch.randn(m, generator=generator, dtype=torch.float64),
     )
     # The fast form runs on the network's own pure function and JVP (what A2C gives it).
-    fast = SimpleNamespace(forward=network.functional, jvp=network.functional_jvp)
+    fast = SimpleNamespace(
+        forward=network.functional,
+        jvp=network.functional_jvp,
+        reward=reward,
+        next_obs=next_obs,
+    )
     return forward, fast, params, state, step, practice, match, list(reward.parameters())
 
 
@@ -189,3 +194,101 @@ def test_holding_the_clip_factor_constant_would_be_caught() -> None:
         fast.forward, constant_clip, practice, match, COEFFICIENTS, eta, fast.jvp
     )
     assert relative_error(held, reference) > 1e-3
+
+
+@pytest.mark.parametrize("kind", ["features", "pixels"])
+@pytest.mark.parametrize("squash", ["tanh", None])
+@pytest.mark.parametrize("flag", [True, False], ids=["practice", "match"])
+def test_the_reward_networks_vjp_is_autograds(kind: str, squash: str | None, flag: bool) -> None:
+    """FlaggedNetwork.vjp (reverse mode by hand, from a saved pass) against torch.autograd."""
+    torch.manual_seed(5)
+    network = FlaggedNetwork(SPACES[kind], 2, (16, 8), squash=squash).double()
+    generator = torch.Generator().manual_seed(5)
+    obs = _observations(kind, 11, generator)
+    d_out = torch.randn(11, 2, generator=generator, dtype=torch.float64)
+    params = dict(network.named_parameters())
+    out, saved = network.functional_saving(params, obs, flag)
+    expected = torch.autograd.grad((out * d_out).sum(), list(params.values()))
+    with torch.no_grad():
+        out_again, saved = network.functional_saving(params, obs, flag)
+        mine = network.vjp(params, saved, d_out)
+    assert torch.equal(out_again, out.detach())
+    assert list(mine) == list(params)
+    for name, theirs in zip(params, expected, strict=True):
+        assert torch.allclose(mine[name], theirs, rtol=1e-10, atol=1e-13), name
+    # The embedding row of the other flag gets no gradient; the one used does.
+    row = 1 if flag else 0
+    assert (mine["body.embedding"][1 - row] == 0).all() and mine["body.embedding"][
+        row
+    ].abs().sum() > 0
+    with pytest.raises(ValueError, match=r"d_out must be \[11, 2\]"):
+        network.vjp(params, saved, d_out[:, :1])
+
+
+@pytest.mark.parametrize("kind", ["features", "pixels"])
+def test_the_jvp_reuses_the_practice_updates_forward_pass(kind: str) -> None:
+    """A JVP from a saved pass (what A2C's practice update keeps) equals one that makes its own,
+    and a pass of other observations or the other flag is refused."""
+    _, fast, params, _, _, practice, _, _ = _problem(kind, 4, 1.0)
+    network_jvp = fast.jvp
+    network = network_jvp.__self__
+    generator = torch.Generator().manual_seed(4)
+    tangents = {
+        name: torch.randn(p.shape, generator=generator, dtype=torch.float64)
+        for name, p in params.items()
+    }
+    _, _, saved = network.functional_saving(params, practice.obs, True)
+    reused = network_jvp(params, tangents, practice.obs, True, saved.detached())
+    remade = network_jvp(params, tangents, practice.obs, True)
+    for a, b in zip(reused, remade, strict=True):
+        assert torch.equal(a, b)
+    with pytest.raises(ValueError, match="other observations or another flag"):
+        network_jvp(params, tangents, practice.obs, False, saved.detached())
+    with pytest.raises(ValueError, match="other observations or another flag"):
+        network_jvp(params, tangents, practice.obs[:3], True, saved.detached())
+
+
+def test_the_flat_buffer_fills_views_shaped_like_the_parameters() -> None:
+    params = {"w": torch.zeros(2, 3), "b": torch.zeros(3)}
+    buffer = amg.FlatBuffer(params)
+    flat = buffer.fill({"w": torch.arange(6.0).view(2, 3), "b": torch.tensor([6.0, 7.0, 8.0])})
+    assert flat.tolist() == [float(i) for i in range(9)]
+    flat.mul_(2)  # the views see the flat vector's ops
+    assert buffer.views["w"].tolist() == [[0, 2, 4], [6, 8, 10]]
+    assert buffer.views["b"].tolist() == [12, 14, 16]
+    assert buffer.fits(params)
+    assert not buffer.fits({name: p.double() for name, p in params.items()})
+    assert not buffer.fits({"w": torch.zeros(3, 2), "b": torch.zeros(3)})
+
+
+@pytest.mark.parametrize("kind", ["features", "pixels"])
+def test_reward_gradient_carried_through_the_rewards_is_the_meta_gradient(kind: str) -> None:
+    """∂L^ex/∂r_t (what a method that differentiates its own rewards gets) times ∇_η r_t is the
+    double-backward reference; so is the meta-gradient method's own path (vjp by hand)."""
+    forward, fast, params, state, step, practice, match, eta = _problem(kind, 2, 1e-3)
+    reference = amg.reference_a2c_meta_gradient(
+        forward, params, state, LR, ALPHA, EPS, step.max_grad_norm, practice, match,
+        COEFFICIENTS, eta,
+    )  # fmt: skip
+    weights, _ = amg.a2c_reward_gradient(
+        fast.forward, step, practice, match, COEFFICIENTS, fast.jvp
+    )
+    assert weights.shape == practice.r_t.shape
+    carried = torch.autograd.grad(practice.r_t, eta, grad_outputs=weights, retain_graph=True)
+    assert relative_error(carried, reference) < 1e-5
+    reward = fast.reward
+    named = dict(reward.named_parameters())
+    with torch.no_grad():
+        _, saved = reward.functional_saving(named, fast.next_obs, True)
+        by_hand = reward.vjp(named, saved, weights[:, None])
+    assert relative_error(list(by_hand.values()), reference) < 1e-5
+
+
+def test_the_perf_benchmark_times_an_exact_eta_gradient() -> None:
+    """practice-bench perf's η-gradient (the method's path) is the reference's, on its problem."""
+    from practice_bench.perf import agents as perf_agents
+
+    problem = perf_agents._problem("features", torch.float64, replay=50)
+    fast = perf_agents._fast(problem)
+    assert relative_error(fast, perf_agents._reference(problem)) < 1e-10
+    perf_agents._floor(problem)  # the anchor runs on the same problem

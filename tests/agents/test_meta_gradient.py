@@ -156,9 +156,8 @@ def test_meta_gradient_by_hand_on_a_two_action_bandit() -> None:
         before, grads, mg.AdamState.zeros_like(before), lr, eps=eps
     )
     assert params_after["w"].tolist() == pytest.approx(after)
-    (fast,) = mg.meta_gradient(
-        log_prob, before, params_after, step_jacobian, practice, match, [eta_tensor]
-    )
+    weights = mg.reward_gradient(log_prob, before, params_after, step_jacobian, practice, match)
+    (fast,) = mg.through_rewards(weights, practice.r_t, [eta_tensor])
     fresh = mg.AdamState.zeros_like(before)
     (reference,) = mg.reference_meta_gradient(
         log_prob,
@@ -249,7 +248,8 @@ def test_meta_gradient_agrees_with_double_backward(seed: int, on_policy: bool, i
         obs_m, actions_m, behaviour, torch.randn(m, generator=generator, dtype=torch.float64)
     )
 
-    fast = mg.meta_gradient(log_prob, before, after, jacobian, practice, match, eta)
+    weights = mg.reward_gradient(log_prob, before, after, jacobian, practice, match)
+    fast = mg.through_rewards(weights, practice.r_t, eta)
     reference = mg.reference_meta_gradient(log_prob, before, update, practice, match, eta)
     for f, r in zip(fast, reference, strict=True):
         assert torch.allclose(f, r, rtol=1e-7, atol=1e-12), (f - r).abs().max()

@@ -106,6 +106,12 @@ class LearnedBonus(PracticeMethod):
     def learn_from_match(self, match: Rollout) -> None:
         for update in self.pending:
             (grad,) = update.meta_gradient(match, [self.bias])
+            # The same as ∂L^ex/∂r_t carried back through the rewards by hand.
+            rewards = update.samples.r_t
+            (carried,) = torch.autograd.grad(
+                rewards, self.bias, update.reward_gradient(match), retain_graph=True
+            )
+            assert torch.allclose(grad, carried)
             self.gradients.append(grad.item())
             with torch.no_grad():
                 self.bias -= 0.1 * grad
@@ -117,6 +123,40 @@ def test_a_method_can_learn_its_reward_through_update_meta_gradient(registered) 
     session, _ = play(RunConfig(paper_schedule("corridor", 5), "learned_bonus_test", 1))
     assert len(session.method.gradients) == 5 and any(g != 0 for g in session.method.gradients)
     assert session.method.bias.item() != 0
+
+
+class RewardTable(PracticeMethod):
+    """A practice reward per corridor cell, a numpy table learned from update.reward_gradient."""
+
+    name = "reward_table_test"
+
+    def __init__(self, learner, options=None) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(learner, options)
+        self.table = np.zeros(8)
+        self.pending: list = []
+
+    def practice_reward(self, practice: Rollout) -> torch.Tensor:
+        self.cells = practice.next_obs[:, 0].long().numpy()
+        return torch.tensor(self.table[self.cells], dtype=torch.float32)
+
+    def learn_from_practice(self, practice, update) -> None:  # type: ignore[no-untyped-def]
+        self.pending.append((self.cells, update))
+
+    def learn_from_match(self, match: Rollout) -> None:
+        for cells, update in self.pending:
+            weights = update.reward_gradient(match)
+            assert weights.shape == (len(cells),)
+            np.add.at(self.table, cells, -1.0 * weights.numpy())  # ∂J/∂table[c]: Σ_t at c
+            with pytest.raises(ValueError, match="do not depend on any parameters"):
+                update.meta_gradient(match, [torch.zeros((), requires_grad=True)])
+        self.pending.clear()
+
+
+def test_a_method_can_learn_a_reward_that_is_no_torch_graph(registered) -> None:  # type: ignore[no-untyped-def]
+    """update.reward_gradient: ∂L^ex/∂r_t per practice step, for rewards autograd cannot see."""
+    registered(RewardTable)
+    session, _ = play(RunConfig(paper_schedule("corridor", 5), "reward_table_test", 1))
+    assert np.count_nonzero(session.method.table) >= 2
 
 
 def test_meta_gradient_waits_for_the_next_match_and_previous_uses_the_last() -> None:
@@ -224,6 +264,40 @@ def test_meta_gradient_with_a2c_replays_match_samples_and_moves_eta() -> None:
             method.reward_network.parameters(), fresh.reward_network.parameters(), strict=True
         )
     )
+
+
+def test_meta_gradient_with_a2c_gets_the_double_backward_gradient_by_hand(registered) -> None:  # type: ignore[no-untyped-def]
+    """The method's own path (no reward graph: ∂L^ex/∂r_t, then the reward network's vjp from
+    the pass practice_reward saved) against double backward through the same practice step."""
+    errors: list[float] = []
+    meta_gradient = get_method("meta_gradient")
+
+    @registered
+    class Checked(meta_gradient):  # type: ignore[misc, valid-type]
+        name = "meta_gradient_checked"
+
+        def learn_from_practice(self, practice, update) -> None:  # type: ignore[no-untyped-def]
+            if len(self.buffer):
+                batch = self.buffer.sample(20)
+                mine = self._replay_gradient(practice, update, batch)
+                assert not update.samples.r_t.requires_grad  # no graph was recorded
+                rewards = self.reward_network(practice.next_obs, practice=True).squeeze(1)
+                graphed = dataclasses.replace(
+                    update, samples=dataclasses.replace(update.samples, r_t=rewards)
+                )
+                reference = graphed.reference_meta_gradient(batch, self.parameters)
+                scale = max(r.abs().max().item() for r in reference)
+                assert scale > 0
+                errors.append(
+                    max((a - b).abs().max().item() for a, b in zip(mine, reference, strict=True))
+                    / scale
+                )
+                with pytest.raises(RuntimeError, match="computed on another rollout"):
+                    self._replay_gradient(dataclasses.replace(practice), update, batch)
+            super().learn_from_practice(practice, update)
+
+    a2c_session("meta_gradient_checked", {"batch_size": 30, "buffer_size": 50})
+    assert len(errors) == 4 and max(errors) < 1e-4  # float32
 
 
 def test_meta_gradient_options_follow_the_learner_and_the_game() -> None:
