@@ -60,6 +60,7 @@ from .meta_gradient import (
     discounted_returns,
     forward_mode,
     grad_or_zeros,
+    require_reward_graph,
     returns_vjp,
     through_rewards,
 )
@@ -441,6 +442,7 @@ def reference_a2c_meta_gradient(
     RMSProp state before it) with ``create_graph=True``, the clip factor left in the graph and
     the new second moment detached, and L^ex(θ''(η)) is differentiated back through all of it.
     """
+    require_reward_graph(practice.r_t)
     g_in_t = discounted_returns(
         practice.r_t, practice.discount_t, practice.continues_t, practice.bootstrap_t
     )

@@ -322,9 +322,14 @@ def through_rewards(
 ) -> tuple[torch.Tensor, ...]:
     """Σ_t W_t ∇_wrt r_t: the gradient with respect to the rewards carried back through their
     autograd graph (one backward)."""
+    require_reward_graph(r_t)
+    return grad_or_zeros((reward_weights_t.to(r_t.dtype) * r_t).sum(), wrt)
+
+
+def require_reward_graph(r_t: torch.Tensor) -> None:
+    """A gradient through the rewards needs their graph (zeros would be silently wrong)."""
     if not r_t.requires_grad:
         raise ValueError("the practice rewards of this update do not depend on any parameters")
-    return grad_or_zeros((reward_weights_t.to(r_t.dtype) * r_t).sum(), wrt)
 
 
 def reference_meta_gradient(
@@ -339,6 +344,7 @@ def reference_meta_gradient(
     ``create_graph=True``, ``inner_update(θ', g) -> θ''`` applied to it (e.g. :func:`adam_update`
     with its state bound), and the outer loss differentiated back through both (double-backward).
     """
+    require_reward_graph(practice.r_t)
     g_in_t = discounted_returns(
         practice.r_t, practice.discount_t, practice.continues_t, practice.bootstrap_t
     )

@@ -292,3 +292,16 @@ def test_the_perf_benchmark_times_an_exact_eta_gradient() -> None:
     fast = perf_agents._fast(problem)
     assert relative_error(fast, perf_agents._reference(problem)) < 1e-10
     perf_agents._floor(problem)  # the anchor runs on the same problem
+
+
+def test_gradients_through_rewards_without_a_graph_are_refused_not_zero() -> None:
+    forward, fast, params, state, step, practice, match, eta = _problem("features", 0, 1.0)
+    plain = dataclasses.replace(practice, r_t=practice.r_t.detach())
+    with pytest.raises(ValueError, match="do not depend on any parameters"):
+        amg.reference_a2c_meta_gradient(
+            forward, params, state, LR, ALPHA, EPS, 1.0, plain, match, COEFFICIENTS, eta
+        )
+    with pytest.raises(ValueError, match="do not depend on any parameters"):
+        amg.a2c_meta_gradient(fast.forward, step, plain, match, COEFFICIENTS, eta, fast.jvp)
+    weights, _ = amg.a2c_reward_gradient(fast.forward, step, plain, match, COEFFICIENTS)
+    assert weights.shape == plain.r_t.shape and weights.abs().sum() > 0  # W needs no graph
