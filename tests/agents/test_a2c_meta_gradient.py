@@ -305,3 +305,18 @@ def test_gradients_through_rewards_without_a_graph_are_refused_not_zero() -> Non
         amg.a2c_meta_gradient(fast.forward, step, plain, match, COEFFICIENTS, eta, fast.jvp)
     weights, _ = amg.a2c_reward_gradient(fast.forward, step, plain, match, COEFFICIENTS)
     assert weights.shape == plain.r_t.shape and weights.abs().sum() > 0  # W needs no graph
+
+
+def test_a_shared_tangent_buffer_is_used_and_gives_the_same_gradient() -> None:
+    """A learner hands every step one buffer: the η-gradient builds its tangent there, and the
+    result is that of a step with a buffer of its own."""
+    _, fast, params, _, step, practice, match, eta = _problem("features", 1, 1e-3)
+    shared = amg.FlatBuffer(params)
+    with_shared = dataclasses.replace(step, buffer=shared)
+    assert with_shared.tangent_buffer is shared and step.tangent_buffer is not shared
+    before = shared.flat.clone()
+    mine, _ = amg.a2c_meta_gradient(fast.forward, with_shared, practice, match, COEFFICIENTS, eta)
+    assert not torch.equal(shared.flat, before)  # the tangent was built in it
+    own, _ = amg.a2c_meta_gradient(fast.forward, step, practice, match, COEFFICIENTS, eta)
+    for a, b in zip(mine, own, strict=True):
+        assert torch.equal(a, b)
