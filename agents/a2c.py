@@ -278,9 +278,9 @@ class A2C:
 
     def _loss_gradient(
         self, kind: str, rollout: Rollout, returns: torch.Tensor
-    ) -> tuple[tuple[torch.Tensor, ...], SavedPass]:
-        """∇_θ of the A2C loss of ``rollout`` and the forward pass it was taken on (detached);
-        a non-finite loss is named."""
+    ) -> tuple[tuple[torch.Tensor, ...], SavedPass | None]:
+        """∇_θ of the A2C loss of ``rollout``, and for a practice update the forward pass it
+        was taken on (detached; the meta-gradient's JVP reuses it); a non-finite loss is named."""
         logits, values, saved = self.network.functional_saving(
             self.params, rollout.obs, rollout.practice
         )
@@ -289,7 +289,8 @@ class A2C:
             where = f"{kind} update {self.updates[kind]} of the a2c learner"
             for quantity, value in loss.parts().items():
                 check_finite(value.detach(), self._method_name, where, quantity)
-        return torch.autograd.grad(loss.total, list(self.params.values())), saved.detached()
+        grads = torch.autograd.grad(loss.total, list(self.params.values()))
+        return grads, saved.detached() if kind == "practice" else None
 
     def _step(self, rollout: Rollout, returns: torch.Tensor) -> None:
         """Clipped RMSProp on the A2C loss of a match window, in place."""

@@ -229,7 +229,7 @@ class FlatBuffer:
     def __init__(self, like: Params) -> None:
         sizes = [p.numel() for p in like.values()]
         first = next(iter(like.values()))
-        self.flat = torch.empty(sum(sizes), dtype=first.dtype)
+        self.flat = torch.empty(sum(sizes), dtype=first.dtype, device=first.device)
         parts = self.flat.split(sizes)
         self.views = {
             name: part.view(p.shape) for (name, p), part in zip(like.items(), parts, strict=True)
@@ -237,10 +237,13 @@ class FlatBuffer:
         self._view_list = list(self.views.values())
 
     def fits(self, like: Params) -> bool:
-        """Whether ``like`` has this buffer's names, shapes and dtype (a network may have been
-        converted since, with ``.double()``)."""
-        return self.flat.dtype == next(iter(like.values())).dtype and all(
-            name in like and like[name].shape == view.shape for name, view in self.views.items()
+        """Whether ``like`` has this buffer's names in its order, shapes, dtype and device (a
+        network may have been converted since, with ``.double()``)."""
+        first = next(iter(like.values()))
+        return (
+            (self.flat.dtype, self.flat.device) == (first.dtype, first.device)
+            and list(like) == list(self.views)
+            and all(like[name].shape == view.shape for name, view in self.views.items())
         )
 
     def fill(self, tensors: Params) -> torch.Tensor:
@@ -262,6 +265,14 @@ class InnerStep:
     step_jacobian: dict[str, torch.Tensor]  # D = ∂θ''/∂(c g), diagonal
     # Where the η-gradient builds its tangent; a learner shares one between its steps.
     buffer: FlatBuffer | None = None
+
+    def __post_init__(self) -> None:
+        # The flat vectors below are laid out in params_before's order, as the buffer must be.
+        if self.buffer is not None and not self.buffer.fits(self.params_before):
+            raise ValueError(
+                "the tangent buffer does not fit these parameters (names in their order, "
+                "shapes, dtype, device): make it with FlatBuffer(params)"
+            )
 
     @property
     def clip_scale(self) -> float:
@@ -320,7 +331,8 @@ class PracticeBatch:
     continues_t: torch.Tensor  # [N]
     bootstrap_t: torch.Tensor  # [N] V_θ'(s_{t+1}) where a piece was cut
     # The actor-critic's forward pass at θ' on obs (practice flag), detached, as the practice
-    # update made it (ActorCritic.functional_saving); the JVP reuses it. None: made again.
+    # update made it (ActorCritic.functional_saving); the JVP reuses it. None: made again. A
+    # copy with other obs must drop it (only the batch size and flag are checked).
     saved: Any = None
 
 

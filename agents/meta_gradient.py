@@ -329,7 +329,11 @@ def through_rewards(
 def require_reward_graph(r_t: torch.Tensor) -> None:
     """A gradient through the rewards needs their graph (zeros would be silently wrong)."""
     if not r_t.requires_grad:
-        raise ValueError("the practice rewards of this update do not depend on any parameters")
+        raise ValueError(
+            "the practice rewards of this update carry no autograd graph (computed under "
+            "no_grad, or not from parameters), so they do not depend on any parameters: "
+            "update.meta_gradient needs that graph; update.reward_gradient(match) does not"
+        )
 
 
 def reference_meta_gradient(

@@ -336,7 +336,7 @@ class ReinforcePracticeUpdate:
         """[T] ∂L^ex(θ'')/∂r_t on ``match`` for each practice reward r_t the update learned
         from: G^ex minus the current match value as the advantage."""
         if match.practice:
-            raise ValueError("meta_gradient needs a match rollout, got a practice rollout")
+            raise ValueError("the meta-gradient needs a match rollout, got a practice rollout")
         learner = self.learner
         returns, _ = learner._returns(match, match.rewards, learner.value)
         with torch.no_grad():

@@ -172,10 +172,11 @@ class MetaGradient(RandomReward):
         reward network's saved pass on ``practice``."""
         if self.reward_pass is None or self.reward_pass[0] is not practice:
             raise RuntimeError(
-                "meta_gradient's practice rewards were computed on another rollout than the one "
-                "the learner updated on"
+                "meta_gradient has no saved reward pass for this practice rollout: its rewards "
+                "were computed on another rollout, or the pass was used already"
             )
         saved = self.reward_pass[1]
+        self.reward_pass = None  # η is about to move: the pass is of the η before
         reward_weights_t = update.reward_gradient(batch)
         params = self.named_parameters
         with torch.no_grad():

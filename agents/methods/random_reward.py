@@ -13,7 +13,8 @@ class RandomReward(PracticeMethod):
     """Practice reward r_η(s_{t+1}) of a network initialised as meta_gradient's, never updated.
 
     The reward of a practice step is the network's tanh output for the state the step leads to,
-    with the practice flag (so a reward for arriving somewhere, like the games' own rewards).
+    with the practice flag (so a reward for arriving somewhere, like the games' own rewards). It
+    carries no autograd graph (η never learns), so its updates give no ``meta_gradient``.
     """
 
     name = "random_reward"

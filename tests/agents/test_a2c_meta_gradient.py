@@ -196,16 +196,29 @@ def test_holding_the_clip_factor_constant_would_be_caught() -> None:
     assert relative_error(held, reference) > 1e-3
 
 
-@pytest.mark.parametrize("kind", ["features", "pixels"])
+HAND_DIFFERENTIATED = [  # (kind, hidden sizes, dtype): the shapes the hand-written code meets
+    ("features", (16, 8), torch.float64),
+    ("features", (8,), torch.float64),
+    ("features", (5, 6, 7), torch.float64),
+    ("features", (16, 8), torch.float32),
+    ("pixels", (16, 8), torch.float64),
+]
+
+
+@pytest.mark.parametrize(("kind", "hidden", "dtype"), HAND_DIFFERENTIATED)
 @pytest.mark.parametrize("squash", ["tanh", None])
 @pytest.mark.parametrize("flag", [True, False], ids=["practice", "match"])
-def test_the_reward_networks_vjp_is_autograds(kind: str, squash: str | None, flag: bool) -> None:
+def test_the_reward_networks_vjp_is_autograds(
+    kind: str, hidden: tuple[int, ...], dtype: torch.dtype, squash: str | None, flag: bool
+) -> None:
     """FlaggedNetwork.vjp (reverse mode by hand, from a saved pass) against torch.autograd."""
     torch.manual_seed(5)
-    network = FlaggedNetwork(SPACES[kind], 2, (16, 8), squash=squash).double()
+    network = FlaggedNetwork(SPACES[kind], 3, hidden, squash=squash).to(dtype)
     generator = torch.Generator().manual_seed(5)
     obs = _observations(kind, 11, generator)
-    d_out = torch.randn(11, 2, generator=generator, dtype=torch.float64)
+    if kind == "features":
+        obs = obs.to(dtype)
+    d_out = torch.randn(11, 3, generator=generator, dtype=torch.float64).to(dtype)
     params = dict(network.named_parameters())
     out, saved = network.functional_saving(params, obs, flag)
     expected = torch.autograd.grad((out * d_out).sum(), list(params.values()))
@@ -214,15 +227,48 @@ def test_the_reward_networks_vjp_is_autograds(kind: str, squash: str | None, fla
         mine = network.vjp(params, saved, d_out)
     assert torch.equal(out_again, out.detach())
     assert list(mine) == list(params)
+    rtol, atol = (1e-10, 1e-13) if dtype == torch.float64 else (1e-5, 1e-6)
     for name, theirs in zip(params, expected, strict=True):
-        assert torch.allclose(mine[name], theirs, rtol=1e-10, atol=1e-13), name
+        assert torch.allclose(mine[name], theirs, rtol=rtol, atol=atol), name
     # The embedding row of the other flag gets no gradient; the one used does.
     row = 1 if flag else 0
     assert (mine["body.embedding"][1 - row] == 0).all() and mine["body.embedding"][
         row
     ].abs().sum() > 0
-    with pytest.raises(ValueError, match=r"d_out must be \[11, 2\]"):
+    with pytest.raises(ValueError, match=r"d_out must be \[11, 3\]"):
         network.vjp(params, saved, d_out[:, :1])
+
+
+@pytest.mark.parametrize(("kind", "hidden", "dtype"), HAND_DIFFERENTIATED)
+@pytest.mark.parametrize("flag", [True, False], ids=["practice", "match"])
+def test_the_actor_critics_tangent_is_torch_func_jvp(
+    kind: str, hidden: tuple[int, ...], dtype: torch.dtype, flag: bool
+) -> None:
+    """ActorCritic.tangent (forward mode by hand, from a saved pass) against torch.func.jvp."""
+    torch.manual_seed(6)
+    network = ActorCritic(SPACES[kind], 4, hidden).to(dtype)
+    generator = torch.Generator().manual_seed(6)
+    obs = _observations(kind, 9, generator)
+    if kind == "features":
+        obs = obs.to(dtype)
+    params = {name: p.detach() for name, p in network.named_parameters()}
+    tangents = {
+        name: torch.randn(p.shape, generator=generator, dtype=torch.float64).to(dtype)
+        for name, p in params.items()
+    }
+    names = list(params)
+
+    def outputs(*values: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return network.functional(dict(zip(names, values, strict=True)), obs, flag)
+
+    _, (d_logits, d_values) = torch.func.jvp(
+        outputs, tuple(params.values()), tuple(tangents.values())
+    )
+    _, _, saved = network.functional_saving(params, obs, flag)
+    mine = network.tangent(params, tangents, saved.detached())
+    rtol, atol = (1e-10, 1e-12) if dtype == torch.float64 else (1e-5, 1e-5)
+    assert torch.allclose(mine[0], d_logits, rtol=rtol, atol=atol)
+    assert torch.allclose(mine[1], d_values, rtol=rtol, atol=atol)
 
 
 @pytest.mark.parametrize("kind", ["features", "pixels"])
@@ -259,6 +305,7 @@ def test_the_flat_buffer_fills_views_shaped_like_the_parameters() -> None:
     assert buffer.fits(params)
     assert not buffer.fits({name: p.double() for name, p in params.items()})
     assert not buffer.fits({"w": torch.zeros(3, 2), "b": torch.zeros(3)})
+    assert not buffer.fits({"b": torch.zeros(3), "w": torch.zeros(2, 3)})  # another order
 
 
 @pytest.mark.parametrize("kind", ["features", "pixels"])
@@ -305,6 +352,14 @@ def test_gradients_through_rewards_without_a_graph_are_refused_not_zero() -> Non
         amg.a2c_meta_gradient(fast.forward, step, plain, match, COEFFICIENTS, eta, fast.jvp)
     weights, _ = amg.a2c_reward_gradient(fast.forward, step, plain, match, COEFFICIENTS)
     assert weights.shape == plain.r_t.shape and weights.abs().sum() > 0  # W needs no graph
+
+
+def test_a_step_refuses_a_buffer_laid_out_otherwise() -> None:
+    """The step's flat gradient and Jacobian follow its parameters' order; so must the buffer."""
+    _, _, params, _, step, _, _, _ = _problem("features", 1, 1e-3)
+    reversed_order = dict(reversed(list(params.items())))
+    with pytest.raises(ValueError, match="tangent buffer does not fit these parameters"):
+        dataclasses.replace(step, buffer=amg.FlatBuffer(reversed_order))
 
 
 def test_a_shared_tangent_buffer_is_used_and_gives_the_same_gradient() -> None:

@@ -279,6 +279,10 @@ def test_meta_gradient_with_a2c_gets_the_double_backward_gradient_by_hand(regist
         def learn_from_practice(self, practice, update) -> None:  # type: ignore[no-untyped-def]
             if len(self.buffer):
                 batch = self.buffer.sample(20)
+                with pytest.raises(
+                    RuntimeError, match="no saved reward pass for this practice rollout"
+                ):
+                    self._replay_gradient(dataclasses.replace(practice), update, batch)
                 mine = self._replay_gradient(practice, update, batch)
                 assert not update.samples.r_t.requires_grad  # no graph was recorded
                 rewards = self.reward_network(practice.next_obs, practice=True).squeeze(1)
@@ -292,9 +296,11 @@ def test_meta_gradient_with_a2c_gets_the_double_backward_gradient_by_hand(regist
                     max((a - b).abs().max().item() for a, b in zip(mine, reference, strict=True))
                     / scale
                 )
-                with pytest.raises(RuntimeError, match="computed on another rollout"):
-                    self._replay_gradient(dataclasses.replace(practice), update, batch)
-            super().learn_from_practice(practice, update)
+                with pytest.raises(
+                    RuntimeError, match="no saved reward pass for this practice rollout"
+                ):
+                    self._replay_gradient(practice, update, batch)  # the pass is used up
+                self._descend([mine])
 
     a2c_session("meta_gradient_checked", {"batch_size": 30, "buffer_size": 50})
     assert len(errors) == 4 and max(errors) < 1e-4  # float32
