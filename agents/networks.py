@@ -203,17 +203,20 @@ class ConvTrunk(nn.Module):
         self.conv2 = _orthogonal(nn.Conv2d(32, 64, 4, stride=2), math.sqrt(2))
         self.conv3 = _orthogonal(nn.Conv2d(64, 64, 3, stride=1), math.sqrt(2))
         with torch.no_grad():
-            flat = self._convolve(
+            outputs = self._convolve(
                 dict(self.named_parameters()), "", torch.zeros(1, *self.frame_shape)
             )
-        self.fc = _orthogonal(nn.Linear(flat.shape[1], width), math.sqrt(2))
+        self.fc = _orthogonal(nn.Linear(outputs[-1].flatten(1).shape[1], width), math.sqrt(2))
         self.width = width
 
-    def _convolve(self, params: Params, prefix: str, x: torch.Tensor) -> torch.Tensor:
+    def _convolve(self, params: Params, prefix: str, x: torch.Tensor) -> list[torch.Tensor]:
+        """Each conv layer's output (after its ReLU), in order."""
+        outputs = []
         for name, stride in CONV_STRIDES:
             weight, bias = params[f"{prefix}{name}.weight"], params[f"{prefix}{name}.bias"]
             x = torch.relu(F.conv2d(x, weight, bias, stride=stride))
-        return x.flatten(1)
+            outputs.append(x)
+        return outputs
 
     def functional(self, params: Params, prefix: str, obs: torch.Tensor) -> torch.Tensor:
         return self.functional_saving(params, prefix, obs)[0]
@@ -229,14 +232,9 @@ class ConvTrunk(nn.Module):
                 f"got {list(obs.shape)}"
             )
         x = obs.to(params[prefix + "fc.weight"].dtype) / 255.0
-        saved = [x]
-        for name, stride in CONV_STRIDES:
-            weight, bias = params[f"{prefix}{name}.weight"], params[f"{prefix}{name}.bias"]
-            x = torch.relu(F.conv2d(x, weight, bias, stride=stride))
-            saved.append(x)
-        features = torch.relu(_linear(params, prefix + "fc", x.flatten(1)))
-        saved.append(features)
-        return features, tuple(saved)
+        convolved = self._convolve(params, prefix, x)
+        features = torch.relu(_linear(params, prefix + "fc", convolved[-1].flatten(1)))
+        return features, (x, *convolved, features)
 
     def tangent(
         self, params: Params, tangents: Params, prefix: str, saved: tuple[torch.Tensor, ...]

@@ -32,7 +32,7 @@ import torch
 from .. import a2c_meta_gradient as amg
 from .. import meta_gradient as mg
 from ..errors import check_finite
-from ..networks import SavedPass
+from ..networks import FlaggedNetwork, SavedPass
 from ..replay import ReplayBuffer
 from ..rollout import Rollout
 from .base import PracticeUpdate, register_method
@@ -46,6 +46,19 @@ PONG_BUFFER, OTHER_BUFFER, BATCH = 12_000, 4_000, 1_000  # the paper's Appendix 
 def _positive_int(name: str, value: Any) -> None:
     if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
         raise ValueError(f"{name}={value!r} must be an integer >= 1")
+
+
+def through_saved_pass(
+    network: FlaggedNetwork,
+    params: dict[str, torch.Tensor],
+    saved: SavedPass,
+    reward_weights_t: torch.Tensor,
+) -> tuple[torch.Tensor, ...]:
+    """Σ_t W_t ∇_η r_η(s_t), in ``params``' order, from the reward network's pass on the practice
+    samples (FlaggedNetwork.vjp: by hand, no autograd graph)."""
+    with torch.no_grad():
+        grads = network.vjp(params, saved, reward_weights_t[:, None].to(saved.features.dtype))
+    return tuple(grads[name] for name in params)
 
 
 @register_method
@@ -177,13 +190,9 @@ class MetaGradient(RandomReward):
             )
         saved = self.reward_pass[1]
         self.reward_pass = None  # η is about to move: the pass is of the η before
-        reward_weights_t = update.reward_gradient(batch)
-        params = self.named_parameters
-        with torch.no_grad():
-            grads = self.reward_network.vjp(
-                params, saved, reward_weights_t[:, None].to(saved.features.dtype)
-            )
-        return tuple(grads[name] for name in params)
+        return through_saved_pass(
+            self.reward_network, self.named_parameters, saved, update.reward_gradient(batch)
+        )
 
     def _match_samples(self) -> Rollout:
         """The latest match and up to ``replay_matches`` before it, as one rollout."""

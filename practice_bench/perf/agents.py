@@ -164,9 +164,8 @@ def _reward_pass(problem: dict[str, Any]) -> tuple[Any, Any]:
 def _eta_gradient(problem: dict[str, Any], reward_pass: tuple[Any, Any]) -> tuple[Any, ...]:
     """What meta_gradient adds to a practice update (agents/methods/meta_gradient.py):
     ∂L^ex/∂r_t, then the reward network's backward from the saved pass."""
-    import torch
-
     from practice_bench.agents import a2c_meta_gradient as amg
+    from practice_bench.agents.methods.meta_gradient import through_saved_pass
 
     r_t, saved = reward_pass
     weights, _ = amg.a2c_reward_gradient(
@@ -177,11 +176,7 @@ def _eta_gradient(problem: dict[str, Any], reward_pass: tuple[Any, Any]) -> tupl
         problem["coefficients"],
         problem["jvp"],
     )
-    with torch.no_grad():
-        grads = problem["reward"].vjp(
-            problem["reward_params"], saved, weights[:, None].to(saved.features.dtype)
-        )
-    return tuple(grads.values())
+    return through_saved_pass(problem["reward"], problem["reward_params"], saved, weights)
 
 
 def _fast(problem: dict[str, Any]) -> tuple[Any, ...]:
