@@ -3,21 +3,17 @@
 Read top to bottom: the settings; the learner's network and how it acts; ``play`` (a match or a
 practice period played by every env copy at once); one n-step window of play; the match update;
 the practice update, and the object it hands the method so that the method can differentiate the
-match loss through it (agents/a2c_meta_gradient.py holds the maths).
+match loss through it (agents/maths/a2c_meta_gradient.py holds the maths).
 
-One network π_θ(a | s, flag), V_θ(s, flag) (agents/networks.py: the paper's conv trunk for pixels,
+One network π_θ(a | s, flag), V_θ(s, flag) (agents/networks: the paper's conv trunk for pixels,
 an MLP trunk for features, the practice/match flag embedded and added to the trunk's output) is
-updated every ``n_steps`` steps of all copies, on the A2C loss of those samples::
-
-    R_t = r_t + γ r_{t+1} + ... + γ^k V(s_{t+k+1})       (n-step returns, bootstrapped where cut)
-    L = -(1/B) Σ (R_t - V(s_t)) log π(a_t|s_t) + c_v (1/B) Σ (V(s_t) - R_t)² - c_e (1/B) Σ H(π(s_t))
-
-by TensorFlow's RMSProp after clipping the gradient's global norm, as baselines does. In a match r
-is the env's reward clipped to [-1, 1] (the paper's Appendix); in practice it is the method's
-practice reward, and the same loss with the practice flag trains the same network (the flag's
-embedding lets its policy and value differ between the two). An episode cut by truncation, by a
-budget or by the window bootstraps from V of the observation that followed; only termination
-does not.
+updated every ``n_steps`` steps of all copies, on the A2C loss of those samples (maths/losses.py)
+with n-step returns bootstrapped where a piece was cut, by TensorFlow's RMSProp after clipping the
+gradient's global norm, as baselines does (maths/optimizers.py). In a match the reward is the
+env's clipped to [-1, 1] (the paper's Appendix); in practice it is the method's practice reward,
+and the same loss with the practice flag trains the same network (the flag's embedding lets its
+policy and value differ between the two). An episode cut by truncation, by a budget or by the
+window bootstraps from V of the observation that followed; only termination does not.
 
 The schedule's budgets are per copy: in a block every copy plays the practice before, one match
 and the practice after; a copy whose budget is spent sits out until the others finish theirs.
@@ -28,23 +24,30 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Annotated, Any, Literal, NamedTuple
 
 import gymnasium
 import numpy as np
 import torch
+from annotated_types import Ge, Gt, Interval, MinLen
 
-from practice_bench.schedule import Budget
-
-from . import a2c_meta_gradient as amg
+from .base import LearnerBase, sample_actions
+from .budget import Budget
 from .env_copies import EnvCopies
 from .errors import check_finite
-from .meta_gradient import Params, discounted_returns, through_rewards
-from .methods.base import PracticeMethod, practise
+from .maths import a2c_meta_gradient as amg
+from .maths import optimizers
+from .maths.autodiff import FlatBuffer, Params, through_rewards
+from .maths.losses import LossCoefficients, a2c_loss
+from .maths.returns import discounted_returns
+from .maths.samples import MatchSamples, PracticeSamples
 from .networks import ActorCritic, FlaggedNetwork, MLPTrunk, NumpyActorCritic, SavedPass
 from .rollout import Played, Rollout
+from .settings import check_fields
 
-LR_SCHEDULES = ("linear", "constant")
+if TYPE_CHECKING:
+    from .methods.base import PracticeMethod
+
 NUMPY_MAX_INPUTS = 512  # observation sizes acted on in numpy (Pong's 6 features, not PacMan's)
 
 
@@ -52,54 +55,31 @@ NUMPY_MAX_INPUTS = 512  # observation sizes acted on in numpy (Pong's 6 features
 class A2CConfig:
     """The learner's settings; defaults are OpenAI baselines' A2C, which the paper used."""
 
-    num_envs: int = 16  # env copies played at once
-    n_steps: int = 5  # steps of every copy between two updates (the returns' horizon)
-    learning_rate: float = 7e-4  # RMSProp's step size at the start of the run
-    lr_schedule: str = "linear"  # "linear": to 0 over the run's blocks (block b of B: 1 - b/B)
-    rmsprop_alpha: float = 0.99  # decay of the average of squared gradients
-    rmsprop_eps: float = 1e-5  # inside the square root, as TensorFlow's RMSProp
-    entropy_coefficient: float = 0.01  # c_e
-    value_coefficient: float = 0.5  # c_v
-    max_grad_norm: float = 0.5  # the gradient's global norm is clipped to this
-    discount: float = 0.99  # γ
-    hidden_sizes: tuple[int, ...] = (64, 64)  # the MLP trunk of feature observations
+    num_envs: Annotated[int, Ge(1)] = 16  # env copies played at once
+    n_steps: Annotated[int, Ge(1)] = 5  # steps of every copy between two updates (the horizon)
+    learning_rate: Annotated[float, Gt(0)] = 7e-4  # RMSProp's step size at the start of the run
+    # "linear": to 0 over the run's blocks (block b of B: 1 - b/B); "constant".
+    lr_schedule: Literal["linear", "constant"] = "linear"
+    rmsprop_alpha: Annotated[float, Interval(ge=0, le=1)] = 0.99  # decay of the squares' average
+    rmsprop_eps: Annotated[float, Gt(0)] = 1e-5  # inside the square root, as TensorFlow's RMSProp
+    entropy_coefficient: Annotated[float, Ge(0)] = 0.01  # c_e
+    value_coefficient: Annotated[float, Ge(0)] = 0.5  # c_v
+    max_grad_norm: Annotated[float, Gt(0)] = 0.5  # the gradient's global norm is clipped to this
+    discount: Annotated[float, Interval(ge=0, le=1)] = 0.99  # γ
+    # The MLP trunk of feature observations.
+    hidden_sizes: Annotated[tuple[Annotated[int, Ge(1)], ...], MinLen(1)] = (64, 64)
     clip_rewards: bool = True  # match rewards clipped to [-1, 1] (the paper's Appendix)
-    frame_stack: int = 4  # frames per pixel observation (Mnih et al.); features are not stacked
+    frame_stack: Annotated[int, Ge(1)] = 4  # frames per pixel observation (Mnih et al.)
 
     def __post_init__(self) -> None:
-        for name in ("num_envs", "n_steps", "frame_stack"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}={value!r} is not allowed; it must be an integer >= 1")
-        for name in ("learning_rate", "rmsprop_eps", "max_grad_norm"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-                raise ValueError(f"{name}={value!r} is not allowed; it must be a number > 0")
-        for name in ("entropy_coefficient", "value_coefficient"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
-                raise ValueError(f"{name}={value!r} is not allowed; it must be a number >= 0")
-        for name in ("rmsprop_alpha", "discount"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value <= 1:
-                raise ValueError(f"{name}={value!r} is not allowed; it must be in [0, 1]")
-        if self.lr_schedule not in LR_SCHEDULES:
-            raise ValueError(
-                f"lr_schedule={self.lr_schedule!r} is not allowed; choose {LR_SCHEDULES}"
-            )
-        if not isinstance(self.clip_rewards, bool):
-            raise ValueError(f"clip_rewards={self.clip_rewards!r} must be true or false")
-        sizes = self.hidden_sizes
-        if (
-            isinstance(sizes, str | bytes)
-            or not sizes
-            or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in sizes)
-        ):
-            raise ValueError(f"hidden_sizes={sizes!r} must be a list of positive integer widths")
-        object.__setattr__(self, "hidden_sizes", tuple(sizes))
+        check_fields(self)
+
+    @property
+    def rmsprop_settings(self) -> optimizers.RMSPropSettings:
+        return optimizers.RMSPropSettings(self.rmsprop_alpha, self.rmsprop_eps, self.max_grad_norm)
 
 
-class A2C:
+class A2C(LearnerBase):
     """The learner: acts in every env copy, plays matches and practice, owns every update.
 
     Args:
@@ -113,6 +93,7 @@ class A2C:
     def __init__(
         self, observation_space: gymnasium.spaces.Box, n_actions: int, config: A2CConfig
     ) -> None:
+        super().__init__()
         self.config = config
         self.discount = config.discount
         self.observation_space = observation_space
@@ -120,14 +101,10 @@ class A2C:
         self.copies = config.num_envs
         self.network = ActorCritic(observation_space, n_actions, config.hidden_sizes)
         self.params = dict(self.network.named_parameters())
-        self.rmsprop = amg.RMSPropState.initial(self.params)
-        self.tangent_buffer = amg.FlatBuffer(self.params)  # the meta-gradient's, reused
-        self.coefficients = amg.LossCoefficients(
-            config.value_coefficient, config.entropy_coefficient
-        )
-        self.progress = 0.0  # the fraction of the run's blocks played (the session sets it)
-        self.updates = {"match": 0, "practice": 0}  # counted for error messages
-        self._method_name = ""
+        self.rmsprop = optimizers.RMSPropState.initial(self.params)
+        self.rmsprop_settings = config.rmsprop_settings
+        self.tangent_buffer = FlatBuffer(self.params)  # the meta-gradient's, reused
+        self.coefficients = LossCoefficients(config.value_coefficient, config.entropy_coefficient)
         # Small feature networks act through a numpy view of θ (updates are made in place).
         # Larger products go to torch (one thread): numpy's OpenBLAS spreads them over threads,
         # which on a shared machine made PacMan's 1,540 features 100 times slower.
@@ -169,9 +146,7 @@ class A2C:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Sample a ~ π(·|obs, flag) for a batch [C, ...]; return the actions and log π(a)."""
         log_probs, _ = self.evaluate(obs, practice)
-        cumulative = np.exp(log_probs).cumsum(1)
-        draws = rng.random(len(obs))[:, None] * cumulative[:, -1:]
-        actions = np.minimum((cumulative <= draws).sum(1), self.n_actions - 1)
+        actions = sample_actions(log_probs, rng)
         return actions, log_probs[np.arange(len(obs)), actions]
 
     # -- a match or a practice period ------------------------------------------------------------
@@ -195,7 +170,7 @@ class A2C:
         copies = self.copies if copies is None else copies
         if not 1 <= copies <= env.copies:
             raise ValueError(f"copies={copies!r}: this learner has {env.copies} env copies")
-        self._method_name = method.name
+        self.method_name = method.name
         if budget.amount == 0:
             return Played.nothing(copies)
         obs = env.start(copies, seed)
@@ -205,7 +180,7 @@ class A2C:
         while active.size:
             window, active = self._play_window(env, obs, active, ledger, practice, rng)
             if practice:
-                practice_rewards.append(practise(self, window, method))
+                practice_rewards.append(self.practise(window, method))
             else:
                 self.match_update(window, method)
         return Played(ledger.closed_returns(), ledger.closed_lengths(), tuple(practice_rewards))
@@ -284,34 +259,31 @@ class A2C:
         logits, values, saved = self.network.functional_saving(
             self.params, rollout.obs, rollout.practice
         )
-        loss = amg.a2c_loss(logits, values, rollout.actions, returns, self.coefficients)
+        loss = a2c_loss(logits, values, rollout.actions, returns, self.coefficients)
         if not bool(torch.isfinite(loss.total.detach())):
             where = f"{kind} update {self.updates[kind]} of the a2c learner"
             for quantity, value in loss.parts().items():
-                check_finite(value.detach(), self._method_name, where, quantity)
+                check_finite(value.detach(), self.method_name, where, quantity)
         grads = torch.autograd.grad(loss.total, list(self.params.values()))
         return grads, saved.detached() if kind == "practice" else None
 
     def _step(self, rollout: Rollout, returns: torch.Tensor) -> None:
         """Clipped RMSProp on the A2C loss of a match window, in place."""
-        config = self.config
         grads, _ = self._loss_gradient("match", rollout, returns)
         with torch.no_grad():
-            amg.clipped_rmsprop_step_(
+            optimizers.clipped_rmsprop_step_(
                 list(self.params.values()),
                 list(grads),
                 list(self.rmsprop.square_average.values()),
                 self.learning_rate,
-                config.rmsprop_alpha,
-                config.rmsprop_eps,
-                config.max_grad_norm,
+                self.rmsprop_settings,
             )
 
     # -- the practice update ---------------------------------------------------------------------
 
-    def _tangent_buffer(self) -> amg.FlatBuffer:
+    def _tangent_buffer(self) -> FlatBuffer:
         if not self.tangent_buffer.fits(self.params):
-            self.tangent_buffer = amg.FlatBuffer(self.params)
+            self.tangent_buffer = FlatBuffer(self.params)
         return self.tangent_buffer
 
     def practice_update(self, rollout: Rollout, rewards: torch.Tensor) -> A2CPracticeUpdate:
@@ -321,22 +293,25 @@ class A2C:
         state_before, learning_rate = self.rmsprop, self.learning_rate
         returns, discount_t, continues_t, bootstrap_t = self._returns(rollout, rewards.detach())
         grads, saved = self._loss_gradient("practice", rollout, returns)
-        config = self.config
-        step, self.rmsprop = amg.clipped_rmsprop_step(
+        step, self.rmsprop = optimizers.clipped_rmsprop_step(
             self.params,
             dict(zip(self.params, grads, strict=True)),
             self.rmsprop,
             learning_rate,
-            config.rmsprop_alpha,
-            config.rmsprop_eps,
-            config.max_grad_norm,
+            self.rmsprop_settings,
             self._tangent_buffer(),
         )
         with torch.no_grad():
             for name, param in self.params.items():
                 param.copy_(step.params_after[name])
-        batch = amg.PracticeBatch(
-            rollout.obs, rollout.actions, rewards, discount_t, continues_t, bootstrap_t, saved
+        batch = PracticeSamples(
+            rollout.obs,
+            rollout.actions,
+            rewards,
+            discount_t,
+            continues_t,
+            bootstrap_t,
+            saved=saved,
         )
         return A2CPracticeUpdate(self, step, batch, state_before, learning_rate)
 
@@ -346,15 +321,15 @@ class A2CPracticeUpdate:
     """One practice update θ' -> θ'', kept so that a method can differentiate through it."""
 
     learner: A2C
-    step: amg.InnerStep
-    samples: amg.PracticeBatch
-    rmsprop_before: amg.RMSPropState  # the optimiser's state before the step
+    step: optimizers.InnerStep
+    samples: PracticeSamples
+    rmsprop_before: optimizers.RMSPropState  # the optimiser's state before the step
     learning_rate: float  # the step size it was taken with
 
-    def reward_gradient(self, match: Rollout | amg.ReplaySamples) -> torch.Tensor:
+    def reward_gradient(self, match: Rollout | MatchSamples) -> torch.Tensor:
         """[T] ∂L^ex(θ'')/∂r_t on ``match`` (replayed samples, or a match rollout with returns),
         importance weighted by π_θ''/μ, for each practice reward r_t the update learned from;
-        the fast form (agents/a2c_meta_gradient.py)."""
+        the fast form (maths/a2c_meta_gradient.py)."""
         learner = self.learner
         reward_weights_t, loss = amg.a2c_reward_gradient(
             learner.forward,
@@ -365,29 +340,27 @@ class A2CPracticeUpdate:
             learner.network.functional_jvp,
         )
         where = f"meta-gradient of practice update {learner.updates['practice']}"
-        check_finite(loss.total.detach(), learner._method_name, where, "extrinsic loss at θ''")
+        check_finite(loss.total.detach(), learner.method_name, where, "extrinsic loss at θ''")
         return reward_weights_t
 
     def meta_gradient(
-        self, match: Rollout | amg.ReplaySamples, wrt: Sequence[torch.Tensor]
+        self, match: Rollout | MatchSamples, wrt: Sequence[torch.Tensor]
     ) -> tuple[torch.Tensor, ...]:
         """∇_wrt L^ex(θ'') on ``match``: :meth:`reward_gradient` carried back through the
         practice rewards' autograd graph to ``wrt``."""
         return through_rewards(self.reward_gradient(match), self.samples.r_t, wrt)
 
     def reference_meta_gradient(
-        self, match: Rollout | amg.ReplaySamples, wrt: Sequence[torch.Tensor]
+        self, match: Rollout | MatchSamples, wrt: Sequence[torch.Tensor]
     ) -> tuple[torch.Tensor, ...]:
         """The same gradient by double backward (for tests and the perf check)."""
-        learner, config = self.learner, self.learner.config
+        learner = self.learner
         return amg.reference_a2c_meta_gradient(
             learner.forward,
             self.step.params_before,
             self.rmsprop_before,
             self.learning_rate,
-            config.rmsprop_alpha,
-            config.rmsprop_eps,
-            config.max_grad_norm,
+            learner.rmsprop_settings,
             self.samples,
             self._match(match),
             learner.coefficients,
@@ -395,8 +368,8 @@ class A2CPracticeUpdate:
         )
 
     @staticmethod
-    def _match(match: Rollout | amg.ReplaySamples) -> amg.ReplaySamples:
-        if isinstance(match, amg.ReplaySamples):
+    def _match(match: Rollout | MatchSamples) -> MatchSamples:
+        if isinstance(match, MatchSamples):
             return match
         if match.practice:
             raise ValueError("meta_gradient needs match samples, got a practice rollout")
@@ -405,7 +378,7 @@ class A2CPracticeUpdate:
                 "A2C's meta_gradient needs match samples with their returns: the rollouts "
                 "learn_from_match receives carry them (Rollout.returns)"
             )
-        return amg.ReplaySamples(match.obs, match.actions, match.behaviour_log_probs, match.returns)
+        return MatchSamples(match.obs, match.actions, match.behaviour_log_probs, match.returns)
 
 
 class _Ledger:

@@ -14,12 +14,15 @@ starts from zeros with its first frame last, as OpenAI baselines' frame stack do
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Annotated, Any
 
 import gymnasium
 import numpy as np
+from annotated_types import Ge
 
 from practice_bench.games import learner_env
+
+from .settings import check_value
 
 
 class EnvCopies:
@@ -36,8 +39,7 @@ class EnvCopies:
     def __init__(
         self, game: str, kwargs: Mapping[str, Any], copies: int, frame_stack: int = 4
     ) -> None:
-        if isinstance(copies, bool) or not isinstance(copies, int) or copies < 1:
-            raise ValueError(f"copies={copies!r} is not allowed; it must be an integer >= 1")
+        check_value("copies", copies, Annotated[int, Ge(1)])
         self.envs = [learner_env(game, **kwargs) for _ in range(copies)]
         self.copies = copies
         space = self.envs[0].observation_space

@@ -2,9 +2,9 @@
 
 Read top to bottom: the settings; the networks; acting; ``play`` (what happens in a match or a
 practice period); the match update; the practice update, and the object it hands the method so
-that the method can differentiate the match loss through it (agents/meta_gradient.py).
+that the method can differentiate the match loss through it (maths/reinforce_meta_gradient.py).
 
-Every network sees the observation with the practice/match flag appended (agents/networks.py):
+Every network sees the observation with the practice/match flag appended (networks/mlp.py):
 policy π_θ(a | s, flag), the match value V(s, flag) trained on extrinsic returns, and a practice
 value V^in(s, flag) trained on practice returns, the baseline of practice updates. Practice returns
 change whenever the practice reward does, and are on another scale than match returns; a separate
@@ -15,30 +15,43 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 import torch
+from annotated_types import Ge, Gt, Interval, MinLen
 from torch.func import functional_call
 
-from practice_bench.schedule import Budget
-
-from . import meta_gradient as mg
+from .base import LearnerBase, sample_actions
+from .budget import Budget
 from .errors import check_finite
-from .methods.base import PracticeMethod, practise
+from .maths import optimizers
+from .maths import reinforce_meta_gradient as rmg
+from .maths.autodiff import Params, through_rewards
+from .maths.losses import policy_gradient_loss
+from .maths.returns import discounted_returns
+from .maths.samples import MatchSamples, PracticeSamples
 from .networks import FlaggedMLP, NumpyMLP
 from .rollout import Played, Rollout, play_episodes
+from .settings import check_fields
+
+if TYPE_CHECKING:
+    from .methods.base import PracticeMethod
+
+Beta = Annotated[float, Interval(ge=0, lt=1)]
 
 
 @dataclass(frozen=True)
 class ReinforceConfig:
     """The learner's settings; defaults are the paper's corridor agent where the paper says."""
 
-    learning_rate: float = 0.01  # Adam's step size in matches (Appendix: "learning rate 0.01")
-    discount: float = 0.99  # γ (the paper does not give it)
-    hidden_sizes: tuple[int, ...] = (64, 64)  # every network (Appendix)
+    # Adam's step size in matches (Appendix: "learning rate 0.01").
+    learning_rate: Annotated[float, Gt(0)] = 0.01
+    discount: Annotated[float, Interval(ge=0, le=1)] = 0.99  # γ (the paper does not give it)
+    # Every network (Appendix).
+    hidden_sizes: Annotated[tuple[Annotated[int, Ge(1)], ...], MinLen(1)] = (64, 64)
     # Not in the paper; tuned for match_only on seeds 100-109 (0.01 let 2 of 10 runs collapse).
-    entropy_coefficient: float = 0.02
+    entropy_coefficient: Annotated[float, Ge(0)] = 0.02
     # Observations rescaled to [-1, 1] from the observation space's bounds (X in 0..7 otherwise).
     scale_observations: bool = True
     # α^p, the practice step size, and the practice optimiser: "sgd" is the paper's practice
@@ -46,36 +59,20 @@ class ReinforceConfig:
     # (the match updates' moments) take steps of the same size whatever the practice reward's
     # scale, so practice keeps moving a near-optimal policy. SGD at 0.01 with β 0.01 was the best
     # meta_gradient setting on tuning seeds 100-109 (README, "The corridor: what we measured").
-    practice_learning_rate: float = 0.01
-    practice_optimizer: str = "sgd"
-    practice_updates: str = "per_period"  # one update per practice period, or "per_episode"
+    practice_learning_rate: Annotated[float, Gt(0)] = 0.01
+    practice_optimizer: Literal["adam", "shared_adam", "sgd"] = "sgd"
+    # One update per practice period, or one per episode.
+    practice_updates: Literal["per_period", "per_episode"] = "per_period"
     # The baseline of practice returns: a network of its own, the match value net, or none.
-    practice_baseline: str = "practice_value"
-    adam_betas: tuple[float, float] = (0.9, 0.999)
-    adam_eps: float = 1e-8
+    practice_baseline: Literal["practice_value", "match_value", "none"] = "practice_value"
+    adam_betas: tuple[Beta, Beta] = (0.9, 0.999)
+    adam_eps: Annotated[float, Gt(0)] = 1e-8
 
     def __post_init__(self) -> None:
-        for name in ("learning_rate", "practice_learning_rate", "adam_eps"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or value <= 0:
-                raise ValueError(f"{name}={value!r} is not allowed; it must be a number > 0")
-        if not 0 <= self.discount <= 1:
-            raise ValueError(f"discount={self.discount!r} is not allowed; it must be in [0, 1]")
-        choices = {
-            "practice_optimizer": ("adam", "shared_adam", "sgd"),
-            "practice_updates": ("per_period", "per_episode"),
-            "practice_baseline": ("practice_value", "match_value", "none"),
-        }
-        for name, allowed in choices.items():
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"{name}={getattr(self, name)!r} is not allowed; choose {allowed}")
-        if not self.hidden_sizes or any(int(h) < 1 for h in self.hidden_sizes):
-            raise ValueError(f"hidden_sizes={self.hidden_sizes!r} must be positive widths")
-        object.__setattr__(self, "hidden_sizes", tuple(int(h) for h in self.hidden_sizes))
-        object.__setattr__(self, "adam_betas", tuple(float(b) for b in self.adam_betas))
+        check_fields(self)
 
 
-class Reinforce:
+class Reinforce(LearnerBase):
     """The learner: acts, plays matches and practice periods, and owns every policy update.
 
     One env copy: a run's blocks hold one match each.
@@ -96,16 +93,14 @@ class Reinforce:
         config: ReinforceConfig,
         obs_bounds: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
+        super().__init__()
         self.obs_bounds = obs_bounds if config.scale_observations else None
         self.config = config
         self.discount = config.discount
         self.obs_size = obs_size
         self.n_actions = n_actions
         self.copies = 1
-        self.progress = 0.0  # the fraction of the run's blocks played (the session sets it)
-        self.updates = {"match": 0, "practice": 0}  # counted for error messages
         self._updating = "match"
-        self._method_name = ""
         self.policy = self.new_network(n_actions)
         self.value = self.new_network(1)
         self.practice_value = self.new_network(1)
@@ -115,7 +110,7 @@ class Reinforce:
         self.paused = False
         # Adam's moments per network (Adam is elementwise, so this equals one joint optimiser).
         self._adam = {
-            name: mg.AdamState.zeros_like(dict(net.named_parameters()))
+            name: optimizers.AdamState.zeros_like(dict(net.named_parameters()))
             for name, net in (
                 ("policy", self.policy),
                 ("value", self.value),
@@ -142,13 +137,11 @@ class Reinforce:
         logits = self._acting_policy(obs, practice)
         logits = logits - logits.max()
         log_probs = logits - np.log(np.exp(logits).sum())
-        cumulative = np.cumsum(np.exp(log_probs))
-        drawn = int(np.searchsorted(cumulative, rng.random() * cumulative[-1], side="right"))
-        action = min(drawn, len(log_probs) - 1)
+        action = int(sample_actions(log_probs[None], rng)[0])
         return action, float(log_probs[action])
 
     def log_prob(
-        self, params: mg.Params, obs: torch.Tensor, actions: torch.Tensor, practice: bool
+        self, params: Params, obs: torch.Tensor, actions: torch.Tensor, practice: bool
     ) -> torch.Tensor:
         """log π_params(a_t | s_t, flag) for a batch, with the policy's parameters replaced."""
         logits = functional_call(self.policy, dict(params), (obs, practice))
@@ -175,7 +168,7 @@ class Reinforce:
         """
         if copies != 1:
             raise ValueError(f"copies={copies!r}: REINFORCE plays one env copy")
-        self._method_name = method.name
+        self.method_name = method.name
         episodes: list[Rollout] = []
         practice_rewards: list[torch.Tensor] = []
 
@@ -192,10 +185,10 @@ class Reinforce:
             for episode in play_episodes(env, act, budget, True, seed):
                 episodes.append(episode)
                 if per_episode:
-                    practice_rewards.append(practise(self, episode, method))
+                    practice_rewards.append(self.practise(episode, method))
             if not per_episode and episodes:
                 period = Rollout.concatenate(episodes)
-                practice_rewards.append(practise(self, period, method))
+                practice_rewards.append(self.practise(period, method))
         return Played(
             (tuple(e.episode_returns[0] for e in episodes),),
             (tuple(e.steps for e in episodes),),
@@ -212,7 +205,7 @@ class Reinforce:
         continues_t = (~rollout.episode_ends).float()
         with torch.no_grad():
             bootstrap_t = value(rollout.next_obs, rollout.practice).squeeze(1)
-        returns = mg.discounted_returns(rewards.detach(), discount_t, continues_t, bootstrap_t)
+        returns = discounted_returns(rewards.detach(), discount_t, continues_t, bootstrap_t)
         return returns, bootstrap_t
 
     def match_update(self, rollout: Rollout) -> None:
@@ -224,7 +217,7 @@ class Reinforce:
         log_pi = self.log_prob(
             dict(self.policy.named_parameters()), rollout.obs, rollout.actions, False
         )
-        loss = mg.policy_gradient_loss(log_pi, returns - values.detach())
+        loss = policy_gradient_loss(log_pi, returns - values.detach())
         if self.config.entropy_coefficient:
             logits = self.policy(rollout.obs, False)
             entropy = -(torch.softmax(logits, 1) * torch.log_softmax(logits, 1)).sum(1).mean()
@@ -247,16 +240,16 @@ class Reinforce:
         """
         kind = self._updating
         update_name = f"{kind} update {self.updates[kind]} of the reinforce learner"
-        check_finite(loss.detach(), self._method_name, update_name, f"{network} loss")
+        check_finite(loss.detach(), self.method_name, update_name, f"{network} loss")
         params = dict(getattr(self, network).named_parameters())
         before = {name: p.detach().clone() for name, p in params.items()}
         grads = dict(zip(params, torch.autograd.grad(loss, list(params.values())), strict=True))
         learning_rate = learning_rate or self.config.learning_rate
         key = None if sgd else adam_key or network
         if key is None:
-            after, jacobian = mg.sgd_update(before, grads, learning_rate)
+            after, jacobian = optimizers.sgd_update(before, grads, learning_rate)
         else:
-            after, state, jacobian = mg.adam_update(
+            after, state, jacobian = optimizers.adam_update(
                 before,
                 grads,
                 self._adam[key],
@@ -278,8 +271,9 @@ class Reinforce:
     def practice_update(self, rollout: Rollout, rewards: torch.Tensor) -> ReinforcePracticeUpdate:
         """θ' -> θ'' on practice rewards; returns what a method needs to differentiate through it.
 
-        The advantage is G^in_t - V^in(s_t) (or the configured baseline); the step is Adam's with
-        step size α^p and moments of its own (or as ``practice_optimizer`` says).
+        The advantage is G^in_t - V^in(s_t) (or the configured baseline); the step is
+        ``practice_optimizer``'s with step size α^p: plain SGD by default, the paper's practice
+        update.
         """
         config = self.config
         self.updates["practice"] += 1
@@ -297,7 +291,7 @@ class Reinforce:
         log_pi = self.log_prob(
             dict(self.policy.named_parameters()), rollout.obs, rollout.actions, True
         )
-        loss = mg.policy_gradient_loss(log_pi, returns - baseline.detach())
+        loss = policy_gradient_loss(log_pi, returns - baseline.detach())
         # Practice steps keep Adam moments of their own unless told to share the match updates'.
         adam_key = "policy" if config.practice_optimizer == "shared_adam" else "practice_policy"
         before, after, jacobian = self._step(
@@ -310,7 +304,7 @@ class Reinforce:
         if baseline_net is not None:
             value_name = "practice_value" if baseline_net is self.practice_value else "value"
             self._step(value_name, 0.5 * ((returns - baseline) ** 2).mean())
-        samples = mg.PracticeSamples(
+        samples = PracticeSamples(
             obs=rollout.obs,
             actions=rollout.actions,
             r_t=rewards,
@@ -330,7 +324,7 @@ class ReinforcePracticeUpdate:
     params_before: dict[str, torch.Tensor]  # θ'
     params_after: dict[str, torch.Tensor]  # θ''
     step_jacobian: dict[str, torch.Tensor]  # ∂θ''/∂g, diagonal, per parameter
-    samples: mg.PracticeSamples
+    samples: PracticeSamples
 
     def reward_gradient(self, match: Rollout) -> torch.Tensor:
         """[T] ∂L^ex(θ'')/∂r_t on ``match`` for each practice reward r_t the update learned
@@ -341,10 +335,10 @@ class ReinforcePracticeUpdate:
         returns, _ = learner._returns(match, match.rewards, learner.value)
         with torch.no_grad():
             baseline = learner.value(match.obs, False).squeeze(1)
-        samples = mg.MatchSamples(
-            match.obs, match.actions, match.behaviour_log_probs, returns - baseline
+        samples = MatchSamples(
+            match.obs, match.actions, match.behaviour_log_probs, returns, baseline
         )
-        return mg.reward_gradient(
+        return rmg.reward_gradient(
             learner.log_prob,
             self.params_before,
             self.params_after,
@@ -358,4 +352,4 @@ class ReinforcePracticeUpdate:
     ) -> tuple[torch.Tensor, ...]:
         """∇_wrt L^ex(θ'') on ``match``: :meth:`reward_gradient` carried back through the
         practice rewards' autograd graph to ``wrt``."""
-        return mg.through_rewards(self.reward_gradient(match), self.samples.r_t, wrt)
+        return through_rewards(self.reward_gradient(match), self.samples.r_t, wrt)

@@ -10,19 +10,22 @@ target the learner computed when it was played. Frames stay uint8, so the paper'
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 import torch
+from annotated_types import Ge
 
-from .a2c_meta_gradient import ReplaySamples
+from .maths.samples import MatchSamples
 from .rollout import Rollout
+from .settings import check_value
 
 
 class ReplayBuffer:
     """The latest ``capacity`` match samples; ``sample(n)`` draws n of them without replacement."""
 
     def __init__(self, capacity: int, rng: np.random.Generator) -> None:
-        if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 1:
-            raise ValueError(f"capacity={capacity!r} is not allowed; it must be an integer >= 1")
+        check_value("capacity", capacity, Annotated[int, Ge(1)])
         self.capacity = capacity
         self.rng = rng
         self.size = 0
@@ -53,14 +56,14 @@ class ReplayBuffer:
         self._next = int((self._next + count) % self.capacity)
         self.size = min(self.size + count, self.capacity)
 
-    def sample(self, count: int) -> ReplaySamples:
+    def sample(self, count: int) -> MatchSamples:
         """``min(count, len(self))`` distinct stored samples, drawn uniformly."""
         if self.size == 0 or self._obs is None:
             raise ValueError("the replay buffer is empty")
         rows = np.sort(self.rng.choice(self.size, size=min(count, self.size), replace=False))
-        return ReplaySamples(
+        return MatchSamples(
             obs=torch.from_numpy(self._obs[rows]),
             actions=torch.from_numpy(self._actions[rows]),
-            behaviour_log_pi_t=torch.from_numpy(self._log_mu[rows]),
-            returns_t=torch.from_numpy(self._returns[rows]),
+            behaviour_log_probs=torch.from_numpy(self._log_mu[rows]),
+            returns=torch.from_numpy(self._returns[rows]),
         )

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from practice_bench.schedule import Budget
+from .budget import Budget
 
 # act(obs, practice) -> (action, log μ(action | obs)): the learner's behaviour policy.
 ActFn = Callable[[np.ndarray, bool], tuple[int, float]]

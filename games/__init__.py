@@ -10,14 +10,13 @@ from __future__ import annotations
 import pettingzoo
 
 from .base import ScriptedPolicy
-from .learner import LearnerEnv, LearnerVectorEnv, learner_env, learner_vector_env
+from .learner import LearnerEnv, learner_env, learner_vector_env
 from .registry import GAMES, GameSpec, get_game, known_games
 
 __all__ = [
     "GAMES",
     "GameSpec",
     "LearnerEnv",
-    "LearnerVectorEnv",
     "ScriptedPolicy",
     "get_game",
     "known_games",

@@ -11,10 +11,13 @@ A game's rules live in a :class:`Game` (state, moves, rewards, observations; no 
   each agent the reward accumulated since its previous action;
 * the episode is truncated when ``max_cycles`` cycles have completed without termination;
 * once an episode is over, every agent must take one dead step (``step(None)``) and is removed.
+
+It also holds the argument values every game shares (``VARIANTS``, ``OBS_TYPES``) and their checks.
 """
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
@@ -27,6 +30,7 @@ from pettingzoo.utils.conversions import parallel_wrapper_fn
 
 RENDER_MODES = ("human", "rgb_array")
 OBS_TYPES = ("pixels", "features")
+VARIANTS = ("match", "practice")  # every game is played as a match or practised
 
 
 class Game(Protocol):
@@ -89,7 +93,8 @@ class CycleAECEnv(AECEnv[str, np.ndarray, int]):
 
     Subclasses set ``metadata`` (``env_metadata(name, fps)``), ``possible_agents``,
     ``observation_spaces``, ``action_spaces`` and ``action_meanings`` (one name per action, used in
-    error messages) in ``__init__``.
+    error messages) in ``__init__``. A game whose ``max_cycles`` defaults to None computes the
+    default in ``default_max_cycles``, which its ``__init__`` and :meth:`resolve_max_cycles` share.
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -115,6 +120,44 @@ class CycleAECEnv(AECEnv[str, np.ndarray, int]):
 
     def _new_game(self, rng: np.random.Generator) -> Game:
         raise NotImplementedError
+
+    @staticmethod
+    def default_max_cycles() -> int:
+        """The episode's step limit when ``max_cycles`` is None; its parameters are the
+        constructor arguments it depends on (e.g. ``variant``), by name."""
+        raise NotImplementedError("this game has no default for max_cycles=None")
+
+    # -- the episode limit, without building an env ------------------------------------------------
+
+    @classmethod
+    def resolve_max_cycles(cls, kwargs: Mapping[str, Any]) -> int:
+        """The ``max_cycles`` an env built with ``kwargs`` has, computed without building it.
+
+        The constructor's own defaults fill in what ``kwargs`` leaves out (an unknown keyword is a
+        TypeError, as it is for the constructor); the other arguments are not validated.
+        """
+        arguments = inspect.signature(cls).bind(**kwargs)
+        arguments.apply_defaults()
+        values = arguments.arguments
+        max_cycles = values["max_cycles"]
+        if max_cycles is None:
+            depends_on = inspect.signature(cls.default_max_cycles).parameters
+            max_cycles = cls.default_max_cycles(**{name: values[name] for name in depends_on})
+        return check_int("max_cycles", max_cycles, 1)
+
+    # -- what the learner view and scripted policies read ------------------------------------------
+
+    @property
+    def game_state(self) -> Any:
+        """The current episode's typed state, the argument of every scripted policy.
+
+        (Not ``state``: PettingZoo's ``AECEnv.state()`` is the global observation array.)
+        """
+        return self.game.state
+
+    def cumulative_reward(self, agent: str) -> float:
+        """The reward ``agent`` accumulated since its previous action: what ``last()`` returns."""
+        return self._cumulative_rewards[agent]
 
     # -- PettingZoo API ----------------------------------------------------------------------------
 

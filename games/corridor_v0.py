@@ -53,56 +53,10 @@ Version history:
 
 from __future__ import annotations
 
-import numpy as np
-from gymnasium import spaces
+from .base import VARIANTS, module_constructors
+from .corridor import CorridorEnv, default_policies
 
-from .base import CycleAECEnv, check_choice, check_int, env_metadata, module_constructors
-from .corridor.game import AGENT, CorridorGame
-from .corridor.rules import ACTION_MEANINGS, BIN_X
-
-VARIANTS = ("match", "practice")
-__all__ = ["VARIANTS", "default_policies", "env", "parallel_env", "raw_env"]
-
-
-class raw_env(CycleAECEnv):
-    """The corridor as an AEC env; see the module docstring for the rules and arguments."""
-
-    metadata = env_metadata("corridor_v0", render_fps=10)
-    action_meanings = ACTION_MEANINGS
-
-    def __init__(
-        self,
-        variant: str = "match",
-        min_length: int = 45,
-        max_length: int = 50,
-        max_cycles: int | None = None,
-        render_mode: str | None = None,
-    ) -> None:
-        check_choice("variant", variant, VARIANTS)
-        self.min_length = check_int("min_length", min_length, 1)
-        self.max_length = check_int("max_length", max_length, self.min_length)
-        super().__init__(
-            max_cycles=self.max_length if max_cycles is None else max_cycles,
-            render_mode=render_mode,
-        )
-        self.variant = variant
-        self.possible_agents = [AGENT]
-        box = spaces.Box(
-            low=np.zeros(2, dtype=np.float32),
-            high=np.array([BIN_X, 1], dtype=np.float32),
-            dtype=np.float32,
-        )
-        self.observation_spaces = {AGENT: box}
-        self.action_spaces = {AGENT: spaces.Discrete(len(ACTION_MEANINGS))}
-
-    def _new_game(self, rng: np.random.Generator) -> CorridorGame:
-        length = int(rng.integers(self.min_length, self.max_length + 1))
-        return CorridorGame(self.variant, length)
-
-
+raw_env = CorridorEnv
 env, parallel_env = module_constructors(raw_env)
 
-
-def default_policies(aec: raw_env) -> dict:
-    """No scripted agents: the cleaner is the only agent."""
-    return {}
+__all__ = ["VARIANTS", "default_policies", "env", "parallel_env", "raw_env"]

@@ -109,7 +109,7 @@ prob_attack=0.8, prob_scared_flee=0.8, distance="maze")`` takes, with probabilit
 ``prob_scared_flee``) and otherwise a uniformly random legal one; ``distance`` is "maze" (fewest
 moves, precomputed for the layout) or "manhattan" (as Berkeley). Both are
 :class:`~practice_bench.games.base.ScriptedPolicy` objects: ``policy.reset(rng)``, then
-``policy(state, "ghost_0")``, where ``state`` is ``raw_env.game.state``, a :class:`PacmanState`
+``policy(state, "ghost_0")``, where ``state`` is ``raw_env.game_state``, a :class:`PacmanState`
 (its fields are documented in :mod:`practice_bench.games.pacman.state`). They draw randomness only
 from the generator given to ``reset``. ``default_policies(env)`` gives a DirectionalGhost per
 ghost; that is what ``learner_env`` uses unless told otherwise.
@@ -122,15 +122,23 @@ Version history
 
 from __future__ import annotations
 
-from typing import Any
+from .base import VARIANTS, module_constructors
+from .pacman import (
+    DirectionalGhost,
+    LayoutError,
+    PacmanEnv,
+    PacmanState,
+    RandomGhost,
+    default_policies,
+    load_layout,
+    registered_layouts,
+)
 
-from .base import module_constructors
-from .pacman.env import raw_env
-from .pacman.ghosts import DirectionalGhost, RandomGhost
-from .pacman.layout import LayoutError, load_layout, registered_layouts
-from .pacman.state import PacmanState
+raw_env = PacmanEnv
+env, parallel_env = module_constructors(raw_env)
 
 __all__ = [
+    "VARIANTS",
     "DirectionalGhost",
     "LayoutError",
     "PacmanState",
@@ -142,12 +150,3 @@ __all__ = [
     "raw_env",
     "registered_layouts",
 ]
-
-env, parallel_env = module_constructors(raw_env)
-
-
-def default_policies(aec: Any) -> dict[str, DirectionalGhost]:
-    """A DirectionalGhost (default arguments) for each ghost agent of ``aec``."""
-    return {
-        agent: DirectionalGhost() for agent in aec.possible_agents if agent.startswith("ghost_")
-    }

@@ -128,19 +128,18 @@ Version history
 
 from __future__ import annotations
 
-from typing import Any
-
-from .base import module_constructors
-from .pong import PongState, ScriptedCPU
-from .pong.env import PongEnv
+from .base import VARIANTS, module_constructors
+from .pong import PongEnv, PongState, ScriptedCPU, default_policies
 
 raw_env = PongEnv
 env, parallel_env = module_constructors(raw_env)
 
-
-def default_policies(aec: Any) -> dict[str, ScriptedCPU]:
-    """A fresh ScriptedCPU for every agent: learner_env drives the agents it does not train."""
-    return {agent: ScriptedCPU() for agent in aec.possible_agents}
-
-
-__all__ = ["PongState", "ScriptedCPU", "default_policies", "env", "parallel_env", "raw_env"]
+__all__ = [
+    "VARIANTS",
+    "PongState",
+    "ScriptedCPU",
+    "default_policies",
+    "env",
+    "parallel_env",
+    "raw_env",
+]

@@ -3,12 +3,15 @@
 A game module (``practice_bench.games.pong_v0``) follows PettingZoo's shape: ``env(**kwargs)``,
 ``raw_env(**kwargs)``, ``parallel_env(**kwargs)``, plus ``default_policies(raw_env)`` returning the
 scripted policies that drive every agent but the learner. The version in the name changes whenever
-dynamics, rewards or spaces change, and every result records it.
+dynamics, rewards or spaces change, and every result records it. A :class:`GameSpec` also answers
+what the harness asks before it builds anything: an env's episode limit (``episode_steps``) and
+whether its arguments are valid (``check_kwargs``).
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import ModuleType
@@ -42,6 +45,36 @@ class GameSpec:
 
     def load(self) -> ModuleType:
         return importlib.import_module(self.module_name)
+
+    def episode_steps(self, kwargs: Mapping[str, Any]) -> int:
+        """The ``max_cycles`` of an env built with ``kwargs``, computed without building it.
+
+        The env's constructor computes its default with the same function, so the two agree; the
+        kwargs are not validated here (:meth:`check_kwargs` does that).
+        """
+        return int(self.load().raw_env.resolve_max_cycles(kwargs))
+
+    def check_kwargs(self, kwargs: Mapping[str, Any]) -> None:
+        """Build the raw env once with ``kwargs`` and close it, so that a bad argument fails now.
+
+        Raises ``ValueError`` naming the game and the bad argument; an unknown keyword also lists
+        the arguments the game takes.
+        """
+        raw_env = self.load().raw_env
+        try:
+            env = raw_env(**kwargs)
+        except TypeError as error:
+            allowed = list(inspect.signature(raw_env).parameters)
+            unknown = [name for name in kwargs if name not in allowed]
+            if unknown:
+                raise ValueError(
+                    f"{self.env_id} has no argument {', '.join(map(repr, unknown))}; "
+                    f"its arguments are {allowed}"
+                ) from None
+            raise ValueError(f"bad arguments for {self.env_id}: {error}") from None
+        except ValueError as error:
+            raise ValueError(f"bad arguments for {self.env_id}: {error}") from None
+        env.close()
 
 
 # Each game adds its GameSpec here; tests/games/test_registry.py checks every game folder is listed.

@@ -1,10 +1,12 @@
-"""The `practice-bench` command line."""
+"""The `practice-bench` command line: its commands, and the parsing of their values."""
 
 from __future__ import annotations
 
 import json
+import re
 import signal
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -20,12 +22,94 @@ app = typer.Typer(
 )
 # Piped output (make bench, CI logs) gets a wide table instead of rich's default 80 columns.
 console = Console(width=None if sys.stdout.isatty() else 160)
+DEFAULT_SUITE = "paper"  # what `practice-bench run` runs without --suite
 
 
 def fail(message: str) -> typer.Exit:
     """Print a clear error (no traceback) and return the exit to raise."""
     console.print(f"[bold red]error:[/] {message}", highlight=False)
     return typer.Exit(code=2)
+
+
+# --- command-line values -----------------------------------------------------------------------
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds from "0-4" (inclusive range), "0,3,5", or a mix ("0-2,7"); clear errors otherwise."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        if re.fullmatch(r"\d+", part):
+            seeds.append(int(part))
+        elif match := re.fullmatch(r"(\d+)-(\d+)", part):
+            low, high = int(match[1]), int(match[2])
+            if low > high:
+                raise ValueError(f"seed range {part!r} is empty: write it low-high, e.g. 0-4")
+            seeds.extend(range(low, high + 1))
+        else:
+            raise ValueError(
+                f"seeds {text!r}: {part!r} is not a seed (an integer >= 0) or a range like 0-4"
+            )
+    if len(set(seeds)) != len(seeds):
+        seen: set[int] = set()
+        repeated = sorted({seed for seed in seeds if seed in seen or seen.add(seed)})
+        raise ValueError(f"seeds {text!r} repeat {repeated}")
+    return seeds
+
+
+def parse_names(text: str, what: str) -> list[str]:
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    if not names:
+        raise ValueError(f"no {what} given")
+    if len(set(names)) != len(names):
+        raise ValueError(f"{what} {text!r} repeat a name")
+    return names
+
+
+def _json_or_text(raw: str) -> Any:
+    try:
+        return json.loads(raw)
+    except json.JSONDecodeError:
+        return raw
+
+
+def parse_method_options(items: Sequence[str], methods: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``["meta_gradient.match_samples=previous"]`` -> {"meta_gradient": {"match_samples": ...}}.
+
+    Values are read as JSON when they parse (numbers, true/false), else kept as strings; each is
+    then checked against the method's Options.
+    """
+    from practice_bench.agents.methods import get_method, make_options
+
+    options: dict[str, dict[str, Any]] = {}
+    for item in items:
+        found = re.fullmatch(r"(\w+)\.(\w+)=(.*)", item)
+        if not found:
+            raise ValueError(f"method option {item!r} must look like METHOD.NAME=VALUE")
+        method, name, raw = found[1], found[2], found[3]
+        if method not in methods:
+            raise ValueError(f"method option {item!r} is for {method!r}, which is not being run")
+        options.setdefault(method, {})[name] = _json_or_text(raw)
+    for method, values in options.items():
+        make_options(get_method(method), values)  # raises, naming the allowed options
+    return options
+
+
+def parse_learner_options(items: Sequence[str]) -> dict[str, Any]:
+    """``["entropy_coefficient=0.05"]`` -> {"entropy_coefficient": 0.05}.
+
+    The names are checked against each game's learner when the runs are planned.
+    """
+    values: dict[str, Any] = {}
+    for item in items:
+        name, separator, raw = item.partition("=")
+        if not separator or not name.isidentifier():
+            raise ValueError(f"learner option {item!r} must look like NAME=VALUE")
+        values[name] = _json_or_text(raw)
+    return values
+
+
+# --- commands ----------------------------------------------------------------------------------
 
 
 @app.command("list")
@@ -168,7 +252,7 @@ def run_command(
     suite: Annotated[
         str,
         typer.Option(help="smoke, quick, paper, or a suite .json file (practice-bench list)."),
-    ] = "paper",
+    ] = DEFAULT_SUITE,
     games: Annotated[
         str | None, typer.Option(help="Comma-separated games of the suite (default: all of them).")
     ] = None,
@@ -210,14 +294,7 @@ def run_command(
     the plain suite's.
     """
     from practice_bench.backends import make_backend
-    from practice_bench.runner import (
-        parse_learner_options,
-        parse_method_options,
-        parse_names,
-        parse_seeds,
-        plan_sweep,
-        run_sweep,
-    )
+    from practice_bench.runner import plan_sweep, run_sweep
     from practice_bench.suites import get_suite
 
     def interrupt(signum: int, frame: object) -> None:
@@ -420,5 +497,67 @@ def demo(
         console.print(f"  saved {path}")
 
 
-def main() -> None:  # pragma: no cover - the console script calls app directly
-    app()
+experiment = typer.Typer(
+    help="Experiments beyond the sweeps (practice_bench/experiments/).", no_args_is_help=True
+)
+app.add_typer(experiment, name="experiment")
+
+
+@experiment.command("corridor-reward-maps")
+def corridor_reward_maps(
+    out: Annotated[Path, typer.Option(help="Folder for the PNG and the JSON.")],
+    seeds: Annotated[
+        str, typer.Option(help='Seeds of the meta_gradient runs: "0-2", "0,5".')
+    ] = "0",
+    at: Annotated[str, typer.Option(help="Comma-separated match counts to pause at.")] = "1,200",
+    check_every: Annotated[int, typer.Option(min=1, help="Paused blocks between checks.")] = 200,
+    tolerance: Annotated[float, typer.Option(min=0.0, help="Convergence tolerance.")] = 0.01,
+    max_blocks: Annotated[int, typer.Option(min=1, help="Most paused blocks per point.")] = 3000,
+    learning_rate: Annotated[
+        float | None, typer.Option(help="η's step size while paused (default: the method's).")
+    ] = None,
+    match_samples: Annotated[str, typer.Option(help="meta_gradient's match_samples.")] = "next",
+) -> None:
+    """Map the corridor's learned practice reward at points of learning (the paper's procedure:
+    pause the policy, let η converge)."""
+    from practice_bench.experiments.corridor_reward_maps import map_rewards
+
+    try:
+        seed_list = parse_seeds(seeds)
+        points = [int(point) for point in at.split(",")]
+        written = map_rewards(
+            out,
+            seed_list,
+            points,
+            check_every,
+            tolerance,
+            max_blocks,
+            learning_rate,
+            match_samples,
+            say=typer.echo,
+        )
+    except ValueError as error:
+        raise fail(str(error)) from None
+    typer.echo(f"wrote {' and '.join(map(str, written))}")
+
+
+@experiment.command("corridor-finals")
+def corridor_finals(
+    results_dir: Annotated[Path, typer.Argument(help="A results directory of practice-bench run.")],
+    out: Annotated[Path, typer.Option(help="The learning-curve figure.")] = Path(
+        "learning_curves.png"
+    ),
+    x: Annotated[str, typer.Option(help="match or env_steps.")] = "match",
+    window: Annotated[int, typer.Option(min=1, help="Moving-average window of the curves.")] = 1,
+    first: Annotated[int, typer.Option(min=0, help="First match of the final range.")] = 160,
+    last: Annotated[int, typer.Option(min=0, help="Last match of the final range.")] = 199,
+) -> None:
+    """Each method's mean match return over matches FIRST..LAST, per seed, and the curves."""
+    from practice_bench.experiments.corridor_finals import print_finals
+
+    try:
+        lines = print_finals(results_dir, out, x, window, first, last)
+    except ValueError as error:
+        raise fail(str(error)) from None
+    for line in lines:
+        typer.echo(line)

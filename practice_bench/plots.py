@@ -4,12 +4,7 @@
 ``plot_learning_curves(results, path)`` draws the paper's figure, match return against matches (or
 against total env steps), one panel per game, one colour per method, standard-error shading;
 ``plot_game(results, game, paths)`` is the report's figure of one game, against matches and
-against total env steps side by side; ``final_scores(results)`` is each method's mean match
-return over a range of matches. From a shell::
-
-    python -m practice_bench.plots DIR --out curves.png [--x env_steps] [--window 10]
-
-prints the final scores (matches 160-199) and writes the figure.
+against total env steps side by side.
 """
 
 from __future__ import annotations
@@ -201,54 +196,3 @@ def plot_game(
         written.append(path)
     plt.close(figure)
     return written
-
-
-def final_scores(results: pd.DataFrame, first: int = 160, last: int = 199) -> pd.DataFrame:
-    """Per game and method: each seed's mean match return over matches ``first``..``last``
-    (inclusive), then the mean, standard error and per-seed values over seeds."""
-    window = results[(results["match"] >= first) & (results["match"] <= last)]
-    if window.empty:
-        raise ValueError(f"no matches between {first} and {last} in the results")
-    per_seed = window.groupby(["game", "method", "seed"])["match_return"].mean()
-    rows = []
-    for (game, method), scores in per_seed.groupby(["game", "method"]):
-        values = scores.to_numpy()
-        sem = values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else float("nan")
-        rows.append(
-            {
-                "game": game,
-                "method": method,
-                "mean": values.mean(),
-                "sem": sem,
-                "seeds": len(values),
-                "per_seed": np.round(values, 3).tolist(),
-            }
-        )
-    return pd.DataFrame(rows)
-
-
-def main(
-    results_dir: Path,
-    out: Path = Path("learning_curves.png"),
-    x: str = "match",
-    window: int = 1,
-    first: int = 160,
-    last: int = 199,
-) -> None:
-    """Print the final scores of a results directory and draw its learning curves."""
-    from practice_bench.results import load_results
-
-    results = load_results(results_dir)
-    scores = final_scores(results, first, last)
-    for row in scores.itertuples():
-        print(
-            f"{row.game} {row.method:14s} matches {first}-{last}: {row.mean:.2f} ± {row.sem:.2f} "
-            f"(s.e., {row.seeds} seeds) per seed {row.per_seed}"
-        )
-    print(f"wrote {plot_learning_curves(results, out, x=x, window=window)}")
-
-
-if __name__ == "__main__":
-    import typer
-
-    typer.run(main)

@@ -19,6 +19,9 @@ Semantics (the training loop follows them exactly):
   budget runs out. Every practice period starts a fresh episode; none spans two periods.
 * ``practice_as_extra_matches`` (the paper's Question 4): the practice periods are spent in the
   match env instead, with extrinsic reward, for the same budget; the practice env is not used.
+
+Constructing a schedule checks its own values; whether each env's kwargs build an env is checked
+once, by :meth:`Schedule.check_envs`, when a sweep is planned (building envs costs time).
 """
 
 from __future__ import annotations
@@ -27,11 +30,14 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any, Literal
+from typing import Annotated, Any
 
+from annotated_types import Ge
+
+from practice_bench.agents.budget import Budget
+from practice_bench.agents.settings import check_fields
 from practice_bench.games.registry import get_game
 
-UNITS = ("steps", "episodes")
 _JSON_SCALARS = (str, int, float, bool, type(None))
 
 
@@ -65,42 +71,21 @@ class EnvConfig:
             raise ScheduleError("render_mode is not a schedule setting; envs in runs do not draw")
         object.__setattr__(self, "game", spec.env_id)
         object.__setattr__(self, "kwargs", MappingProxyType(dict(self.kwargs)))
-        _check_env_builds(spec.env_id, dict(self.kwargs))
+
+    def check(self) -> None:
+        """Build the env once, so that a bad argument fails now, with its name, not mid-run."""
+        try:
+            get_game(self.game).check_kwargs(self.kwargs)
+        except ValueError as error:
+            raise ScheduleError(str(error)) from None
+
+    @property
+    def episode_steps(self) -> int:
+        """The env's episode step limit (its max_cycles), without building it."""
+        return get_game(self.game).episode_steps(self.kwargs)
 
     def to_dict(self) -> dict[str, Any]:
         return {"game": self.game, "kwargs": dict(self.kwargs)}
-
-
-def _check_env_builds(env_id: str, kwargs: dict[str, Any]) -> None:
-    """Build the env once so that a bad argument fails here, with its name, not mid-run."""
-    module = get_game(env_id).load()
-    try:
-        env = module.raw_env(**kwargs)
-    except TypeError as error:
-        raise ScheduleError(f"bad kwargs {kwargs} for {env_id}: {error}") from None
-    except ValueError as error:
-        raise ScheduleError(f"bad kwargs for {env_id}: {error}") from None
-    env.close()
-
-
-@dataclass(frozen=True)
-class Budget:
-    """A budget of ``amount`` env steps or whole episodes (for practice, 0: none)."""
-
-    amount: int = 0
-    unit: Literal["steps", "episodes"] = "episodes"
-
-    def __post_init__(self) -> None:
-        amount = self.amount
-        if isinstance(amount, bool) or not isinstance(amount, int) or amount < 0:
-            raise ScheduleError(
-                f"budget amount={amount!r} is not allowed; it must be an integer >= 0"
-            )
-        if self.unit not in UNITS:
-            raise ScheduleError(f"budget unit={self.unit!r} is not allowed; choose one of {UNITS}")
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"amount": self.amount, "unit": self.unit}
 
 
 @dataclass(frozen=True)
@@ -109,27 +94,21 @@ class Schedule:
 
     match_env: EnvConfig
     practice_env: EnvConfig
-    matches: int  # how many matches (match episodes) a run plays, >= 1
+    matches: Annotated[int, Ge(1)]  # how many matches (match episodes) a run plays
     practice_before: Budget = field(default_factory=Budget)  # before every match
     practice_after: Budget = field(default_factory=Budget)  # after every match
     practice_as_extra_matches: bool = False  # spend the practice budgets on matches instead
 
     def __post_init__(self) -> None:
-        for name in ("match_env", "practice_env"):
-            if not isinstance(getattr(self, name), EnvConfig):
-                raise ScheduleError(f"{name} must be an EnvConfig, not {getattr(self, name)!r}")
-        for name in ("practice_before", "practice_after"):
-            if not isinstance(getattr(self, name), Budget):
-                raise ScheduleError(f"{name} must be a Budget, not {getattr(self, name)!r}")
-        matches = self.matches
-        if isinstance(matches, bool) or not isinstance(matches, int) or matches < 1:
-            raise ScheduleError(
-                f"matches={matches!r} is not allowed; a schedule needs an integer >= 1"
-            )
-        if not isinstance(self.practice_as_extra_matches, bool):
-            raise ScheduleError(
-                f"practice_as_extra_matches={self.practice_as_extra_matches!r} must be a bool"
-            )
+        try:
+            check_fields(self)
+        except ValueError as error:
+            raise ScheduleError(str(error)) from None
+
+    def check_envs(self) -> None:
+        """Build the match env and the practice env once each (:meth:`EnvConfig.check`)."""
+        self.match_env.check()
+        self.practice_env.check()
 
     @property
     def practises(self) -> bool:
@@ -184,7 +163,7 @@ class Schedule:
                 practice_after=Budget(**data.get("practice_after", {})),
                 practice_as_extra_matches=data.get("practice_as_extra_matches", False),
             )
-        except TypeError as error:
+        except (TypeError, ValueError) as error:
             raise ScheduleError(f"malformed schedule {dict(data)}: {error}") from None
 
     def to_json(self) -> str:
@@ -193,48 +172,3 @@ class Schedule:
     @classmethod
     def from_json(cls, text: str) -> Schedule:
         return cls.from_dict(json.loads(text))
-
-
-def paper_schedule(game: str, matches: int | None = None) -> Schedule:
-    """The paper's schedule for ``game``: corridor, pong or pacman.
-
-    * Corridor: the match env and the practice env are the same world (practice without
-      extrinsic reward), 3 practice episodes before every match, 200 matches (the paper's figure).
-    * Pong (pixels, as the paper): "The agent practices in this modified practice environment
-      for 3000 time steps after every match" — 3,000 steps of the wall env after each match.
-    * PacMan (pixels): "Each practice episode lasts 100 time steps, and there are 3 practice
-      episodes after every match" — the ghost-free maze, 3 episodes of 100 steps; matches end at
-      200 steps, on being caught or on clearing the maze.
-
-    The paper does not give the Atari runs' number of matches; ``matches`` defaults to
-    PONG_MATCHES and PACMAN_MATCHES (ours). With A2C the budgets hold per env copy.
-    """
-    env_id = get_game(game).env_id
-    if env_id == "corridor_v0":
-        return Schedule(
-            match_env=EnvConfig("corridor", {"variant": "match"}),
-            practice_env=EnvConfig("corridor", {"variant": "practice"}),
-            matches=200 if matches is None else matches,
-            practice_before=Budget(3, "episodes"),
-        )
-    if env_id == "pong_v0":
-        return Schedule(
-            match_env=EnvConfig("pong", {"variant": "match", "obs_type": "pixels"}),
-            practice_env=EnvConfig("pong", {"variant": "practice", "obs_type": "pixels"}),
-            matches=PONG_MATCHES if matches is None else matches,
-            practice_after=Budget(3000, "steps"),
-        )
-    if env_id == "pacman_v0":
-        return Schedule(
-            match_env=EnvConfig("pacman", {"variant": "match", "obs_type": "pixels"}),
-            practice_env=EnvConfig("pacman", {"variant": "practice", "obs_type": "pixels"}),
-            matches=PACMAN_MATCHES if matches is None else matches,
-            practice_after=Budget(3, "episodes"),
-        )
-    raise ScheduleError(f"no paper schedule for {env_id!r}; schedules exist for: {SCHEDULED}")
-
-
-SCHEDULED = ("corridor", "pong", "pacman")  # the games paper_schedule knows
-# Our choice of run lengths (the paper's text does not say): Pong matches run to 21 points,
-# PacMan's end within 200 steps, so PacMan gets more of them for a comparable number of steps.
-PONG_MATCHES, PACMAN_MATCHES = 2_000, 10_000

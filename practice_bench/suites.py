@@ -38,12 +38,15 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import Annotated, Any
 
+from annotated_types import Ge
+
+from practice_bench.agents.settings import check_value
 from practice_bench.games.registry import get_game
-from practice_bench.schedule import Budget, EnvConfig, Schedule, paper_schedule
+from practice_bench.schedule import Budget, EnvConfig, Schedule
 
-# The five methods every suite compares (issue 5 registers the last three next to the first two).
+# The five methods every suite compares, in the paper's order.
 ALL_METHODS = ("match_only", "extra_matches", "random_reward", "reward_prediction", "meta_gradient")
 
 
@@ -131,9 +134,10 @@ class Suite:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise SuiteError(f"suite name {self.name!r} must be a non-empty string")
-        version = self.version
-        if isinstance(version, bool) or not isinstance(version, int) or version < 1:
-            raise SuiteError(f"suite version={version!r} must be an integer >= 1")
+        try:
+            check_value("suite version", self.version, Annotated[int, Ge(1)])
+        except ValueError as error:
+            raise SuiteError(str(error)) from None
         games = dict(self.games)
         if not games:
             raise SuiteError(f"suite {self.name!r} has no games")
@@ -148,10 +152,12 @@ class Suite:
         if not methods or len(set(methods)) != len(methods):
             raise SuiteError(f"suite {self.name!r}: methods {methods} must be distinct, >= 1")
         seeds = tuple(self.seeds)
-        if not seeds or any(
-            isinstance(seed, bool) or not isinstance(seed, int) or seed < 0 for seed in seeds
-        ):
-            raise SuiteError(f"suite {self.name!r}: seeds {seeds} must be integers >= 0, >= 1")
+        try:
+            check_value("seeds", seeds, tuple[Annotated[int, Ge(0)], ...])
+        except ValueError as error:
+            raise SuiteError(f"suite {self.name!r}: {error}") from None
+        if not seeds:
+            raise SuiteError(f"suite {self.name!r} has no seeds")
         if len(set(seeds)) != len(seeds):
             raise SuiteError(f"suite {self.name!r}: seeds {seeds} repeat")
         object.__setattr__(self, "games", MappingProxyType(games))
@@ -290,22 +296,62 @@ def _check_keys(data: Any, required: set[str], optional: set[str], what: str) ->
         )
 
 
+# --- the paper's schedules ---------------------------------------------------------------------
+# The one place the paper's numbers are written; the shipped suites below start from them.
+
+SCHEDULED = ("corridor", "pong", "pacman")  # the games paper_schedule knows
+# Our choice of run lengths (the paper's text does not say): Pong matches run to 21 points,
+# PacMan's end within 200 steps, so PacMan gets more of them for a comparable number of steps.
+PONG_MATCHES, PACMAN_MATCHES = 2_000, 10_000
+
+
+def paper_schedule(game: str, matches: int | None = None) -> Schedule:
+    """The paper's schedule for ``game``: corridor, pong or pacman.
+
+    * Corridor: the match env and the practice env are the same world (practice without
+      extrinsic reward), 3 practice episodes before every match, 200 matches (the paper's figure).
+    * Pong (pixels, as the paper): "The agent practices in this modified practice environment
+      for 3000 time steps after every match" — 3,000 steps of the wall env after each match.
+    * PacMan (pixels): "Each practice episode lasts 100 time steps, and there are 3 practice
+      episodes after every match" — the ghost-free maze, 3 episodes of 100 steps; matches end at
+      200 steps, on being caught or on clearing the maze.
+
+    The paper does not give the Atari runs' number of matches; ``matches`` defaults to
+    PONG_MATCHES and PACMAN_MATCHES (ours). With A2C the budgets hold per env copy.
+    """
+    env_id = get_game(game).env_id
+    if env_id == "corridor_v0":
+        return Schedule(
+            match_env=EnvConfig("corridor", {"variant": "match"}),
+            practice_env=EnvConfig("corridor", {"variant": "practice"}),
+            matches=200 if matches is None else matches,
+            practice_before=Budget(3, "episodes"),
+        )
+    if env_id == "pong_v0":
+        return Schedule(
+            match_env=EnvConfig("pong", {"variant": "match", "obs_type": "pixels"}),
+            practice_env=EnvConfig("pong", {"variant": "practice", "obs_type": "pixels"}),
+            matches=PONG_MATCHES if matches is None else matches,
+            practice_after=Budget(3000, "steps"),
+        )
+    if env_id == "pacman_v0":
+        return Schedule(
+            match_env=EnvConfig("pacman", {"variant": "match", "obs_type": "pixels"}),
+            practice_env=EnvConfig("pacman", {"variant": "practice", "obs_type": "pixels"}),
+            matches=PACMAN_MATCHES if matches is None else matches,
+            practice_after=Budget(3, "episodes"),
+        )
+    raise SuiteError(f"no paper schedule for {env_id!r}; schedules exist for: {SCHEDULED}")
+
+
 # --- the shipped suites ------------------------------------------------------------------------
 # Each builder is the one place its suite's numbers live. Changing one changes the digest: bump
 # the version and record the new digest in RELEASED (the test says which).
 
 
-def _corridor(matches: int, **env: Any) -> GameEntry:
-    """The paper's corridor schedule: 3 practice episodes before every match, REINFORCE."""
-    return GameEntry(
-        Schedule(
-            match_env=EnvConfig("corridor", {"variant": "match", **env}),
-            practice_env=EnvConfig("corridor", {"variant": "practice", **env}),
-            matches=matches,
-            practice_before=Budget(3, "episodes"),
-        ),
-        learner="reinforce",
-    )
+def _corridor(matches: int) -> GameEntry:
+    """The paper's corridor schedule (3 practice episodes before every match), REINFORCE."""
+    return GameEntry(paper_schedule("corridor", matches), learner="reinforce")
 
 
 def _smoke() -> Suite:
@@ -366,12 +412,11 @@ def _smoke() -> Suite:
     )
 
 
-# The quick suite's budgets, in one place because they are calibrated on the 2-core machine (the
-# README's "Calibrating the quick suite"): the whole suite must finish within 60 minutes with
-# --workers 2, and match_only must clearly learn in every game. First estimates, from A2C
-# match_only on features with baselines' defaults (16 envs): Pong (21 points) rises from -19 to
-# about +5 in 640 matches, PacMan (medium maze) from -476 to about -440 by 5,000 matches and
-# little more in the next 5,000.
+# The quick suite's budgets, in one place because they are calibrated on the 2-core machine: the
+# whole suite must finish within 60 minutes with --workers 2, and match_only must clearly learn in
+# every game. First estimates, from A2C match_only on features with baselines' defaults (16
+# envs): Pong (21 points) rises from -19 to about +5 in 640 matches, PacMan (medium maze) from
+# -476 to about -440 by 5,000 matches and little more in the next 5,000.
 QUICK_BUDGETS: Mapping[str, Mapping[str, int]] = MappingProxyType(
     {
         "corridor": {"matches": 200},  # the paper's corridor run: seconds per run
@@ -429,7 +474,7 @@ def _quick() -> Suite:
 
 
 def _paper() -> Suite:
-    """The paper's setting: its schedules (schedule.paper_schedule: pixels, 3,000 practice steps
+    """The paper's setting: its schedules (paper_schedule: pixels, 3,000 practice steps
     after every Pong match, 3 practice episodes of 100 steps after every PacMan match), A2C with
     baselines' defaults, the Appendix's replay buffers for the meta-gradient, 10 seeds."""
     return Suite(
@@ -463,7 +508,6 @@ RELEASED: Mapping[str, tuple[int, str]] = MappingProxyType(
         "paper": (1, "f65f564cd5a8e98b"),
     }
 )
-DEFAULT_SUITE = "paper"  # what `practice-bench run` runs without --suite
 
 
 def known_suites() -> tuple[str, ...]:

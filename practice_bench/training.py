@@ -19,27 +19,31 @@ the same env steps on matches: a budget in episodes counts as that many practice
 practice env's full length (its max_cycles).
 
 Same seed, same records (wall time aside): torch runs on one thread (or on
-``PRACTICE_BENCH_TORCH_THREADS``), and every source of randomness (network initialisation, the
-two envs, action sampling in matches and in practice) gets its own generator derived from the
-run's seed, so methods on the same seed start from the same policy and play the same first match.
+``PRACTICE_BENCH_TORCH_THREADS``, practice_bench.threads), and every source of randomness
+(network initialisation, the two envs, action sampling in matches and in practice) gets its own
+generator derived from the run's seed, so methods on the same seed start from the same policy and
+play the same first match.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 import torch
+from annotated_types import Ge
 
-from practice_bench.agents.learners import LEARNERS, default_learner, get_learner
+from practice_bench.agents.budget import Budget
 from practice_bench.agents.methods import get_method, make_options, options_to_dict
+from practice_bench.agents.registry import LEARNERS, default_learner, get_learner
 from practice_bench.agents.rollout import Played
-from practice_bench.schedule import Budget, Schedule
+from practice_bench.agents.settings import check_value
+from practice_bench.schedule import Schedule
+from practice_bench.threads import set_torch_threads
 
 ONE_MATCH = Budget(1, "episodes")
 THREADS_VARIABLE = "PRACTICE_BENCH_TORCH_THREADS"
@@ -67,8 +71,7 @@ class RunConfig:
             if isinstance(self.learner, spec.config):
                 object.__setattr__(self, "learner_options", spec.config_to_dict(self.learner))
                 object.__setattr__(self, "learner", spec.name)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed={self.seed!r} is not allowed; it must be an integer >= 0")
+        check_value("seed", self.seed, Annotated[int, Ge(0)])
         if not isinstance(self.learner_options, Mapping):
             raise ValueError(f"learner_options must be a mapping, not {self.learner_options!r}")
         self.learner_config()  # raises, naming the unknown or bad settings
@@ -106,17 +109,13 @@ class RunConfig:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> RunConfig:
-        learner, options = data.get("learner"), dict(data.get("learner_options", {}))
-        if isinstance(learner, Mapping):  # config.json before A2C: {"name": ..., settings}
-            options = {k: v for k, v in learner.items() if k != "name"}
-            learner = learner.get("name")
         return cls(
             schedule=Schedule.from_dict(data["schedule"]),
             method=data["method"],
             seed=data["seed"],
             method_options=dict(data.get("method_options", {})),
-            learner=learner,
-            learner_options=options,
+            learner=data.get("learner"),
+            learner_options=dict(data.get("learner_options", {})),
         )
 
 
@@ -154,23 +153,11 @@ def _seeds(seed: int) -> dict[str, int]:
     }
 
 
-def set_torch_threads() -> int:
-    """One torch thread (same seed, same result), or what PRACTICE_BENCH_TORCH_THREADS says."""
-    raw = os.environ.get(THREADS_VARIABLE)
-    threads = 1
-    if raw is not None:
-        if not raw.strip().isdigit() or int(raw) < 1:
-            raise ValueError(f"{THREADS_VARIABLE}={raw!r} must be an integer >= 1")
-        threads = int(raw)
-    torch.set_num_threads(threads)
-    return threads
-
-
 class Session:
     """A run in progress: its two envs, the learner and the method, played block by block.
 
-    ``run`` drives a session through the schedule; the reward-map procedure pauses its learner
-    and keeps playing blocks (practice_bench/reward_maps.py).
+    ``run`` drives a session through the schedule; the corridor's reward-map experiment pauses
+    its learner and keeps playing blocks (practice_bench/experiments/corridor_reward_maps.py).
     """
 
     def __init__(self, config: RunConfig) -> None:
@@ -241,9 +228,7 @@ class Session:
         length limit (max_cycles; PacMan's practice episodes last 100 steps, Pong's 3,000)."""
         if budget.unit == "steps":
             return budget
-        env = self.practice_env
-        first = env.envs[0] if hasattr(env, "envs") else env
-        return Budget(budget.amount * int(first.aec.max_cycles), "steps")
+        return Budget(budget.amount * self.schedule.practice_env.episode_steps, "steps")
 
     def play_block(self, block: int) -> list[MatchRecord]:
         """Practice before, the match, practice after, in every copy; the block's records."""

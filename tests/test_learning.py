@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from practice_bench.games import learner_env
-from practice_bench.schedule import EnvConfig, Schedule, paper_schedule
+from practice_bench.schedule import EnvConfig, Schedule
+from practice_bench.suites import paper_schedule
 from practice_bench.training import RunConfig, run
 
 

@@ -9,9 +9,13 @@ import pandas as pd
 import pytest
 import torch
 
+from practice_bench.experiments.corridor_reward_maps import (
+    converged_reward_map,
+    plot_reward_maps,
+    reward_map,
+)
 from practice_bench.plots import learning_curves, plot_learning_curves
-from practice_bench.reward_maps import converged_reward_map, plot_reward_maps, reward_map
-from practice_bench.schedule import paper_schedule
+from practice_bench.suites import paper_schedule
 from practice_bench.training import RunConfig, Session
 
 

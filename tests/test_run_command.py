@@ -10,9 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 import practice_bench
-from practice_bench.cli import app
+from practice_bench.cli import app, parse_method_options, parse_seeds
 from practice_bench.results import ResultsError, load_results
-from practice_bench.runner import parse_method_options, parse_seeds
 from practice_bench.suites import get_suite
 
 runner = CliRunner()
@@ -212,7 +211,10 @@ def test_runs_that_fail_are_recorded_and_counted(tmp_path: Path) -> None:
         (["--seeds", "5-2"], "seed range '5-2' is empty"),
         (["--seeds", "-1"], "is not a seed"),
         (["--seeds", "1,1"], "repeat [1]"),
-        (["--workers", "0"], "--workers 0 is not allowed; it must be an integer >= 1"),
+        (
+            ["--workers", "0"],
+            "--workers=0 is not allowed: input should be greater than or equal to 1",
+        ),
         (["--backend", "slurm"], "unknown backend 'slurm'; known backends: local, ray"),
         (["--address", "auto"], "--address is for --backend ray"),
         (
@@ -223,7 +225,7 @@ def test_runs_that_fail_are_recorded_and_counted(tmp_path: Path) -> None:
         (["--method-option", "x"], "must look like METHOD.NAME=VALUE"),
         (
             ["--methods", "meta_gradient", "--method-option", "meta_gradient.beta=2"],
-            "unknown options ['beta'] for method 'meta_gradient'",
+            "unknown options 'beta' for method 'meta_gradient'",
         ),
         (
             ["--methods", "match_only", "--method-option", "meta_gradient.match_samples=next"],

@@ -7,15 +7,8 @@ import json
 
 import pytest
 
-from practice_bench.schedule import (
-    PACMAN_MATCHES,
-    PONG_MATCHES,
-    Budget,
-    EnvConfig,
-    Schedule,
-    ScheduleError,
-    paper_schedule,
-)
+from practice_bench.schedule import Budget, EnvConfig, Schedule, ScheduleError
+from practice_bench.suites import PACMAN_MATCHES, PONG_MATCHES, paper_schedule
 
 
 def corridor(variant: str = "match", **kwargs: object) -> EnvConfig:
@@ -72,12 +65,12 @@ def test_a_schedule_needs_matches(matches: object) -> None:
 
 @pytest.mark.parametrize("amount", [-1, 1.5, None])
 def test_budgets_must_be_non_negative_integers(amount: object) -> None:
-    with pytest.raises(ScheduleError, match=f"amount={amount!r} is not allowed"):
+    with pytest.raises(ValueError, match=f"amount={amount!r} is not allowed"):
         Budget(amount)  # type: ignore[arg-type]
 
 
 def test_budget_units_are_named() -> None:
-    with pytest.raises(ScheduleError, match=r"unit='minutes' is not allowed; choose one of"):
+    with pytest.raises(ValueError, match=r"unit='minutes' is not allowed: input should be 'steps'"):
         Budget(3, "minutes")  # type: ignore[arg-type]
 
 
@@ -90,12 +83,25 @@ def test_unknown_env_lists_the_known_ones() -> None:
     ("kwargs", "message"),
     [
         ({"variant": "scrimmage"}, "variant='scrimmage' is not allowed"),
-        ({"colour": "red"}, "bad kwargs .* for corridor_v0: .*colour"),
+        ({"colour": "red"}, r"corridor_v0 has no argument 'colour'; its arguments are \["),
+    ],
+)
+def test_bad_env_kwargs_fail_when_checked(kwargs: dict, message: str) -> None:
+    config = EnvConfig("corridor", kwargs)  # cheap: builds no env
+    with pytest.raises(ScheduleError, match=message):
+        config.check()
+    with pytest.raises(ScheduleError, match=message):
+        Schedule(config, corridor("practice"), 3).check_envs()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
         ({"variant": ["match"]}, "values JSON scalars"),
         ({"render_mode": "human"}, "render_mode is not a schedule setting"),
     ],
 )
-def test_bad_env_kwargs_fail_at_construction(kwargs: dict, message: str) -> None:
+def test_env_kwargs_that_are_no_settings_fail_at_construction(kwargs: dict, message: str) -> None:
     with pytest.raises(ScheduleError, match=message):
         EnvConfig("corridor", kwargs)
 

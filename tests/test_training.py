@@ -10,7 +10,8 @@ import pytest
 import torch
 
 from practice_bench.agents.reinforce import ReinforceConfig
-from practice_bench.schedule import Budget, EnvConfig, Schedule, paper_schedule
+from practice_bench.schedule import Budget, EnvConfig, Schedule
+from practice_bench.suites import paper_schedule
 from practice_bench.training import RunConfig, run
 
 
@@ -125,9 +126,12 @@ def test_bad_settings_are_named() -> None:
         ReinforceConfig(learning_rate=0)
     with pytest.raises(ValueError, match="unknown method 'mystery'; known methods: match_only"):
         RunConfig(paper_schedule("corridor"), "mystery", 0)
-    with pytest.raises(ValueError, match=r"unknown options \['beta'\] for method 'meta_gradient'"):
+    with pytest.raises(ValueError, match=r"unknown options 'beta' for method 'meta_gradient'"):
         RunConfig(paper_schedule("corridor"), "meta_gradient", 0, {"beta": 1})
-    with pytest.raises(ValueError, match=r"unknown learner options \['entropy'\] for learner"):
+    with pytest.raises(
+        ValueError,
+        match=r"unknown learner options 'entropy' \(did you mean 'entropy_coefficient'\?\) for",
+    ):
         RunConfig(paper_schedule("corridor"), "match_only", 0, learner_options={"entropy": 1})
     with pytest.raises(ValueError, match="unknown learner 'ppo'; known learners: reinforce, a2c"):
         RunConfig(paper_schedule("corridor"), "match_only", 0, learner="ppo")
@@ -153,10 +157,8 @@ def test_run_config_round_trips_through_its_dict() -> None:
     assert recorded["learner"] == "reinforce"
     assert recorded["learner_options"]["hidden_sizes"] == [8]
     assert recorded["learner_options"]["entropy_coefficient"] == 0.02  # every setting recorded
-    # A config.json from before A2C ({"learner": {"name": ..., settings}}) still reads.
-    old = {**recorded, "learner": {"name": "reinforce", "hidden_sizes": [8]}}
-    del old["learner_options"]
-    assert RunConfig.from_dict(old).learner_config().hidden_sizes == (8,)
+    with pytest.raises(ValueError, match=r"unknown learner \{'name': 'reinforce'\}"):
+        RunConfig.from_dict({**recorded, "learner": {"name": "reinforce"}})
     # A settings object stands for its learner and settings.
     same = RunConfig(paper_schedule("corridor", 9), "match_only", 0, {}, ReinforceConfig())
     assert same.learner == "reinforce" and same.to_dict()["learner_options"]["discount"] == 0.99

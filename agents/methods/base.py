@@ -28,11 +28,11 @@ extra_matches), and ``Options``, a frozen dataclass of the method's settings (re
 results). A method whose defaults depend on the learner or the game fills them in
 ``resolve_options`` (meta_gradient does: the paper's Atari agents replay match samples).
 
-The learner a method is given offers ``new_network(out_size, squash=None)``: a network of the
-learner's own architecture and flag handling (``network(obs, practice=True)``), for rewards or
-predictors; ``discount``, ``n_actions``, ``name`` ("reinforce", "a2c") and ``progress`` (the
-fraction of the run's blocks already played, for annealing). Register a method with
-:func:`register_method` to run it by name.
+The learner a method is given offers what :class:`~practice_bench.agents.base.Learner` lists:
+``new_network(out_size, squash=None)``, a network of the learner's own architecture and flag
+handling (``network(obs, practice=True)``), for rewards or predictors; ``discount``,
+``n_actions``, ``name`` ("reinforce", "a2c") and ``progress`` (the fraction of the run's blocks
+already played, for annealing). Register a method with :func:`register_method` to run it by name.
 """
 
 from __future__ import annotations
@@ -44,9 +44,9 @@ from typing import Any, ClassVar, Protocol
 
 import torch
 
-from ..errors import check_finite
+from ..base import Learner
 from ..rollout import Rollout
-from ..settings import settings_from_mapping
+from ..settings import check_fields, settings_from_mapping
 
 
 class PracticeUpdate(Protocol):
@@ -59,17 +59,6 @@ class PracticeUpdate(Protocol):
     def reward_gradient(self, match: Any) -> torch.Tensor:
         """[T] ∂ of the extrinsic loss at θ'' on ``match`` with respect to each practice reward."""
         ...
-
-
-class Learner(Protocol):
-    """What a learner offers to methods."""
-
-    name: str
-    discount: float
-    n_actions: int
-    progress: float
-
-    def new_network(self, out_size: int, squash: str | None = None) -> torch.nn.Module: ...
 
 
 class PracticeMethod:
@@ -101,26 +90,6 @@ class PracticeMethod:
 
     def learn_from_match(self, match: Rollout) -> None:
         """Learn from one match rollout."""
-
-
-def practise(learner: Any, rollout: Rollout, method: PracticeMethod) -> torch.Tensor:
-    """One practice update of ``learner`` on ``rollout`` with ``method``'s practice rewards, then
-    the method's ``learn_from_practice``; returns the rewards, detached.
-
-    The rewards are checked first (shape [T], finite), so that a faulty method fails naming
-    itself, not deep inside the update.
-    """
-    rewards = method.practice_reward(rollout)
-    if rewards.shape != (rollout.steps,):
-        raise ValueError(
-            f"{type(method).__name__}.practice_reward returned shape {list(rewards.shape)}; "
-            f"expected [{rollout.steps}]"
-        )
-    where = f"practice update {learner.updates['practice'] + 1} of the {learner.name} learner"
-    check_finite(rewards.detach(), method.name, where, "practice reward")
-    update = learner.practice_update(rollout, rewards)
-    method.learn_from_practice(rollout, update)
-    return rewards.detach()
 
 
 METHODS: dict[str, type[PracticeMethod]] = {}
@@ -160,6 +129,10 @@ def make_options(
     """``method.Options`` from a mapping, with clear errors for unknown names and bad values;
     resolved for ``learner`` and ``game`` (an env id) when both are given."""
     options = settings_from_mapping(method.Options, values, "options", f"method {method.name!r}")
+    try:  # a method's own Options may check less than their annotations say
+        check_fields(options)
+    except ValueError as error:
+        raise ValueError(f"options for method {method.name!r}: {error}") from None
     if learner is not None and game is not None:
         options = method.resolve_options(options, learner, game)
     return options

@@ -1,8 +1,8 @@
 """meta_gradient: the paper's method; the practice reward r_η is learned by meta-gradient.
 
 After each practice update θ' -> θ'', η descends ∇_η L^ex(θ''), the extrinsic loss of the updated
-policy on match samples, differentiated through the practice update (agents/meta_gradient.py for
-REINFORCE, agents/a2c_meta_gradient.py for A2C). Which match samples:
+policy on match samples, differentiated through the practice update (agents/maths/
+reinforce_meta_gradient.py, agents/maths/a2c_meta_gradient.py). Which match samples:
 
 * ``match_samples="next"`` (the corridor's default, the paper's corridor agent): the *next* match,
   played by θ'' itself; the η step waits until that match is over.
@@ -14,38 +14,36 @@ REINFORCE, agents/a2c_meta_gradient.py for A2C). Which match samples:
   batch 1,000), each weighted by π_θ''/μ with μ stored with it; one η step after every practice
   update (A2C makes hundreds per practice period; waiting for the next match is not possible).
 
-η's optimiser: with next/previous, Adam at β = 0.01 (tuned on the corridor's seeds 100-109,
-with the learner's plain-SGD practice steps); with replay, the
-paper's: RMSProp (decay 0.99, ε 1e-5, TensorFlow's form) at β = 7e-4 annealed linearly to 0 over
-the run (β (1 - progress), progress the fraction of blocks played).
+The first two are :class:`EpisodeMetaGradient`, the third :class:`ReplayMetaGradient`;
+``MetaGradient(learner, options)`` builds whichever the options name. η's optimiser: with
+next/previous, Adam at β = 0.01 (tuned on the corridor's seeds 100-109, with the learner's
+plain-SGD practice steps); with replay, the paper's: RMSProp (decay 0.99, ε 1e-5, TensorFlow's
+form) at β = 7e-4 annealed linearly to 0 over the run (β (1 - progress), progress the fraction of
+blocks played).
 """
 
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, replace
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import torch
+from annotated_types import Ge, Gt
 
-from .. import a2c_meta_gradient as amg
-from .. import meta_gradient as mg
 from ..errors import check_finite
+from ..maths import optimizers
 from ..networks import FlaggedNetwork, SavedPass
 from ..replay import ReplayBuffer
 from ..rollout import Rollout
+from ..settings import check_fields
 from .base import PracticeUpdate, register_method
 from .random_reward import RandomReward
 
-MATCH_SAMPLES = ("next", "previous", "replay")
-ETA_RMSPROP_DECAY, ETA_RMSPROP_EPS = 0.99, 1e-5  # the paper's Appendix
+# η's RMSProp with replay: the paper's Appendix (decay 0.99, ε 1e-5), not clipped.
+ETA_RMSPROP = optimizers.RMSPropSettings(alpha=0.99, eps=1e-5)
 PONG_BUFFER, OTHER_BUFFER, BATCH = 12_000, 4_000, 1_000  # the paper's Appendix (Pong, PacMan)
-
-
-def _positive_int(name: str, value: Any) -> None:
-    if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
-        raise ValueError(f"{name}={value!r} must be an integer >= 1")
 
 
 def through_saved_pass(
@@ -73,27 +71,15 @@ class MetaGradient(RandomReward):
         match_samples: Literal["next", "previous", "replay"] | None = None
         # β; None: 0.01 for next/previous (Adam; tuned on the corridor with SGD practice steps),
         # 7e-4 for replay (the paper).
-        learning_rate: float | None = None
-        replay_matches: int = 0  # next/previous only: earlier matches added to the samples
-        buffer_size: int | None = None  # replay only; None: 12,000 on Pong, 4,000 elsewhere
-        batch_size: int | None = None  # replay only; None: 1,000
+        learning_rate: Annotated[float, Gt(0)] | None = None
+        # next/previous only: earlier matches added to the samples.
+        replay_matches: Annotated[int, Ge(0)] = 0
+        # replay only; None: 12,000 on Pong, 4,000 elsewhere.
+        buffer_size: Annotated[int, Ge(1)] | None = None
+        batch_size: Annotated[int, Ge(1)] | None = None  # replay only; None: 1,000
 
         def __post_init__(self) -> None:
-            if self.match_samples not in (None, *MATCH_SAMPLES):
-                raise ValueError(
-                    f"match_samples={self.match_samples!r} is not allowed; "
-                    "choose 'next', 'previous' or 'replay'"
-                )
-            rate = self.learning_rate
-            if rate is not None and (
-                isinstance(rate, bool) or not isinstance(rate, int | float) or not rate > 0
-            ):
-                raise ValueError(f"learning_rate={rate!r} must be a number > 0")
-            replay = self.replay_matches
-            if isinstance(replay, bool) or not isinstance(replay, int) or replay < 0:
-                raise ValueError(f"replay_matches={replay!r} must be an integer >= 0")
-            _positive_int("buffer_size", self.buffer_size)
-            _positive_int("batch_size", self.batch_size)
+            check_fields(self)
 
     @classmethod
     def resolve_options(cls, options: Any, learner: str, game: str) -> Any:
@@ -122,31 +108,103 @@ class MetaGradient(RandomReward):
                 raise ValueError(f"{name} applies to match_samples='replay' (A2C), not {samples!r}")
         return replace(options, match_samples=samples, learning_rate=options.learning_rate or 0.01)
 
-    def __init__(self, learner, options=None) -> None:  # type: ignore[no-untyped-def]
+    def __new__(cls, learner: Any, options: Any = None) -> MetaGradient:
+        if cls is MetaGradient:  # the registered name builds the class its match samples need
+            resolved = cls._resolved(learner, options)
+            cls = ReplayMetaGradient if resolved.match_samples == "replay" else EpisodeMetaGradient
+        return super().__new__(cls)
+
+    @classmethod
+    def _resolved(cls, learner: Any, options: Any) -> Any:
+        options = cls.Options() if options is None else options
+        if options.match_samples is None or options.learning_rate is None:
+            options = cls.resolve_options(options, learner.name, "")
+        return options
+
+    def __init__(self, learner: Any, options: Any = None) -> None:
         super().__init__(learner, options)
-        if self.options.match_samples is None or self.options.learning_rate is None:
-            self.options = self.resolve_options(self.options, learner.name, "")
-        self.options: MetaGradient.Options
+        self.options: MetaGradient.Options = self._resolved(learner, self.options)
         named = dict(self.reward_network.named_parameters())
         self.named_parameters = named  # updated in place: the same tensors all run
         self.parameters = list(named.values())
         self.meta_updates = 0
-        if self.options.match_samples == "replay":
-            assert self.options.buffer_size is not None
-            seed = int(torch.randint(2**62, ()).item())  # drawn under the run's method seed
-            self.buffer = ReplayBuffer(self.options.buffer_size, np.random.default_rng(seed))
-            self.rmsprop = amg.RMSPropState.initial(named)
-            self.reward_pass: tuple[Rollout, SavedPass] | None = None  # the latest practice's
-        else:
-            self.adam = mg.AdamState.zeros_like(named)
-            self.pending: list[PracticeUpdate] = []  # practice updates awaiting the next match
-            self.recent_matches: deque[Rollout] = deque(maxlen=self.options.replay_matches + 1)
+
+    def _descend(self, grads: list[tuple[torch.Tensor, ...]]) -> None:
+        """One step on η per gradient, in order."""
+        named = self.named_parameters
+        for grad in grads:
+            for name, g in zip(named, grad, strict=True):
+                check_finite(g, self.name, f"η step {self.meta_updates + 1}", f"gradient of {name}")
+            current = {name: p.detach() for name, p in named.items()}
+            new = self._eta_step(current, dict(zip(named, grad, strict=True)))
+            with torch.no_grad():
+                for name, parameter in named.items():
+                    parameter.copy_(new[name])
+            self.meta_updates += 1
+
+    def _eta_step(
+        self, current: dict[str, torch.Tensor], gradient: dict[str, torch.Tensor]
+    ) -> dict[str, torch.Tensor]:
+        raise NotImplementedError
+
+
+class EpisodeMetaGradient(MetaGradient):
+    """meta_gradient on the next or the previous match (REINFORCE): η's gradient through the
+    rewards' autograd graph, Adam's step on η."""
+
+    def __init__(self, learner: Any, options: Any = None) -> None:
+        super().__init__(learner, options)
+        self.adam = optimizers.AdamState.zeros_like(self.named_parameters)
+        self.pending: list[PracticeUpdate] = []  # practice updates awaiting the next match
+        self.recent_matches: deque[Rollout] = deque(maxlen=self.options.replay_matches + 1)
 
     def practice_reward(self, practice: Rollout) -> torch.Tensor:
-        if self.options.match_samples != "replay":  # with its graph to η
-            return self.reward_network(practice.next_obs, practice=True).squeeze(1)
-        # A2C: the η-gradient differentiates this pass by hand (FlaggedNetwork.vjp), which
-        # spares autograd's per-call cost on every practice update; so no graph is recorded.
+        return self.reward_network(practice.next_obs, practice=True).squeeze(1)  # with its graph
+
+    def learn_from_practice(self, practice: Rollout, update: PracticeUpdate) -> None:
+        if self.options.match_samples == "next":
+            self.pending.append(update)
+        elif self.recent_matches:
+            self._descend([update.meta_gradient(self._match_samples(), self.parameters)])
+
+    def learn_from_match(self, match: Rollout) -> None:
+        self.recent_matches.append(match)
+        if self.options.match_samples == "next":
+            samples = self._match_samples()
+            # Every gradient is taken before η moves: each update's graph holds the η it used.
+            grads = [update.meta_gradient(samples, self.parameters) for update in self.pending]
+            self.pending.clear()
+            self._descend(grads)
+
+    def _match_samples(self) -> Rollout:
+        """The latest match and up to ``replay_matches`` before it, as one rollout."""
+        return Rollout.concatenate(list(self.recent_matches))
+
+    def _eta_step(
+        self, current: dict[str, torch.Tensor], gradient: dict[str, torch.Tensor]
+    ) -> dict[str, torch.Tensor]:
+        assert self.options.learning_rate is not None
+        new, self.adam, _ = optimizers.adam_update(
+            current, gradient, self.adam, self.options.learning_rate
+        )
+        return new
+
+
+class ReplayMetaGradient(MetaGradient):
+    """meta_gradient on replayed match samples (A2C, the paper's Atari agents): ∂L^ex/∂r_t from
+    the update, carried back through the reward network's saved pass by hand; RMSProp on η."""
+
+    def __init__(self, learner: Any, options: Any = None) -> None:
+        super().__init__(learner, options)
+        assert self.options.buffer_size is not None
+        seed = int(torch.randint(2**62, ()).item())  # drawn under the run's method seed
+        self.buffer = ReplayBuffer(self.options.buffer_size, np.random.default_rng(seed))
+        self.rmsprop = optimizers.RMSPropState.initial(self.named_parameters)
+        self.reward_pass: tuple[Rollout, SavedPass] | None = None  # the latest practice's
+
+    def practice_reward(self, practice: Rollout) -> torch.Tensor:
+        # The η-gradient differentiates this pass by hand (FlaggedNetwork.vjp), which spares
+        # autograd's per-call cost on every practice update; so no graph is recorded.
         with torch.no_grad():
             rewards, saved = self.reward_network.functional_saving(
                 self.named_parameters, practice.next_obs, True
@@ -155,28 +213,13 @@ class MetaGradient(RandomReward):
         return rewards.squeeze(1)
 
     def learn_from_practice(self, practice: Rollout, update: PracticeUpdate) -> None:
-        samples = self.options.match_samples
-        if samples == "replay":
-            if len(self.buffer):
-                assert self.options.batch_size is not None
-                batch = self.buffer.sample(self.options.batch_size)
-                self._descend([self._replay_gradient(practice, update, batch)])
-        elif samples == "next":
-            self.pending.append(update)
-        elif self.recent_matches:
-            self._descend([update.meta_gradient(self._match_samples(), self.parameters)])
+        if len(self.buffer):
+            assert self.options.batch_size is not None
+            batch = self.buffer.sample(self.options.batch_size)
+            self._descend([self._replay_gradient(practice, update, batch)])
 
     def learn_from_match(self, match: Rollout) -> None:
-        if self.options.match_samples == "replay":
-            self.buffer.add(match)
-            return
-        self.recent_matches.append(match)
-        if self.options.match_samples == "next":
-            samples = self._match_samples()
-            # Every gradient is taken before η moves: each update's graph holds the η it used.
-            grads = [update.meta_gradient(samples, self.parameters) for update in self.pending]
-            self.pending.clear()
-            self._descend(grads)
+        self.buffer.add(match)
 
     def _replay_gradient(
         self, practice: Rollout, update: PracticeUpdate, batch: Any
@@ -194,29 +237,12 @@ class MetaGradient(RandomReward):
             self.reward_network, self.named_parameters, saved, update.reward_gradient(batch)
         )
 
-    def _match_samples(self) -> Rollout:
-        """The latest match and up to ``replay_matches`` before it, as one rollout."""
-        return Rollout.concatenate(list(self.recent_matches))
-
-    def _descend(self, grads: list[tuple[torch.Tensor, ...]]) -> None:
-        """One step on η per gradient, in order (Adam, or RMSProp for replay)."""
-        named = self.named_parameters
-        for grad in grads:
-            for name, g in zip(named, grad, strict=True):
-                check_finite(g, self.name, f"η step {self.meta_updates + 1}", f"gradient of {name}")
-            current = {name: p.detach() for name, p in named.items()}
-            gradient = dict(zip(named, grad, strict=True))
-            assert self.options.learning_rate is not None
-            if self.options.match_samples == "replay":
-                rate = self.options.learning_rate * (1.0 - self.learner.progress)
-                new, self.rmsprop, _ = amg.rmsprop_update(
-                    current, gradient, self.rmsprop, rate, ETA_RMSPROP_DECAY, ETA_RMSPROP_EPS
-                )
-            else:
-                new, self.adam, _ = mg.adam_update(
-                    current, gradient, self.adam, self.options.learning_rate
-                )
-            with torch.no_grad():
-                for name, parameter in named.items():
-                    parameter.copy_(new[name])
-            self.meta_updates += 1
+    def _eta_step(
+        self, current: dict[str, torch.Tensor], gradient: dict[str, torch.Tensor]
+    ) -> dict[str, torch.Tensor]:
+        assert self.options.learning_rate is not None
+        rate = self.options.learning_rate * (1.0 - self.learner.progress)
+        new, self.rmsprop, _ = optimizers.rmsprop_update(
+            current, gradient, self.rmsprop, rate, ETA_RMSPROP
+        )
+        return new

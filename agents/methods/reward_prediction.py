@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import torch
+from annotated_types import Gt
 
-from .. import meta_gradient as mg
 from ..errors import check_finite
+from ..maths import optimizers
 from ..rollout import Rollout
+from ..settings import check_fields
 from .base import PracticeMethod, register_method
 
 
@@ -30,18 +33,16 @@ class RewardPrediction(PracticeMethod):
 
     @dataclass(frozen=True)
     class Options:
-        learning_rate: float = 1e-3  # Adam's step size for the predictor
+        learning_rate: Annotated[float, Gt(0)] = 1e-3  # Adam's step size for the predictor
 
         def __post_init__(self) -> None:
-            rate = self.learning_rate
-            if isinstance(rate, bool) or not isinstance(rate, int | float) or not rate > 0:
-                raise ValueError(f"learning_rate={rate!r} must be a number > 0")
+            check_fields(self)
 
     def __init__(self, learner, options=None) -> None:  # type: ignore[no-untyped-def]
         super().__init__(learner, options)
         self.options: RewardPrediction.Options
         self.predictor = learner.new_network(learner.n_actions, squash="tanh")
-        self.adam = mg.AdamState.zeros_like(dict(self.predictor.named_parameters()))
+        self.adam = optimizers.AdamState.zeros_like(dict(self.predictor.named_parameters()))
         self.updates = 0
 
     def _predict(self, rollout: Rollout) -> torch.Tensor:
@@ -59,7 +60,9 @@ class RewardPrediction(PracticeMethod):
         named = dict(self.predictor.named_parameters())
         grads = dict(zip(named, torch.autograd.grad(loss, list(named.values())), strict=True))
         current = {name: p.detach() for name, p in named.items()}
-        new, self.adam, _ = mg.adam_update(current, grads, self.adam, self.options.learning_rate)
+        new, self.adam, _ = optimizers.adam_update(
+            current, grads, self.adam, self.options.learning_rate
+        )
         with torch.no_grad():
             for name, parameter in named.items():
                 parameter.copy_(new[name])

@@ -1,12 +1,27 @@
-"""The paper's corridor world: its rules (rules.py) and one episode of it (game.py).
+"""The paper's corridor world; the manual is ``corridor_v0``'s docstring.
 
-The PettingZoo env built from them is :mod:`practice_bench.games.corridor_v0`.
+One file per role, the same in every game folder:
+
+==============  ===========================================================================
+constants.py    the geometry: 8 cells, the trash pile at X=0, the bin at X=7
+state.py        the typed state (``CorridorState``) and the agent's name
+rules.py        pure rule functions: the actions and ``next_state``
+game.py         the rules core (``CorridorGame``): one episode of a drawn length
+observation.py  the numpy observation ``[X, has_trash]``
+viewer.py       colour frames for rendering (numpy), imported only when a frame is drawn
+policies.py     scripted policies: none (one agent), so ``default_policies`` is empty
+env.py          the AEC adapter (``CorridorEnv``): arguments, agents, spaces
+==============  ===========================================================================
 """
 
 from __future__ import annotations
 
+from .constants import BIN_X, LENGTH, TRASH_X
+from .env import CorridorEnv
 from .game import CorridorGame
-from .rules import BIN_X, LEFT, LENGTH, RIGHT, TRASH_X, CorridorState, initial_state, next_state
+from .policies import default_policies
+from .rules import LEFT, RIGHT, next_state
+from .state import CorridorState, initial_state
 
 __all__ = [
     "BIN_X",
@@ -14,8 +29,10 @@ __all__ = [
     "LENGTH",
     "RIGHT",
     "TRASH_X",
+    "CorridorEnv",
     "CorridorGame",
     "CorridorState",
+    "default_policies",
     "initial_state",
     "next_state",
 ]

@@ -2,27 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from .constants import BIN_X, TRASH_X
+from .state import CorridorState
 
-LENGTH = 8  # cells, X = 0 .. 7
-TRASH_X = 0  # the trash pile: an agent here without trash picks some up one step later
-BIN_X = LENGTH - 1  # the bin: trash carried here is delivered, and gone one step later
 LEFT, RIGHT = 0, 1  # the two actions
 ACTION_MEANINGS = ("left", "right")
-
-
-@dataclass(frozen=True, slots=True)
-class CorridorState:
-    """Where the agent is and what it carries; the state scripted code and observations read."""
-
-    x: int  # the agent's cell, 0 (trash pile) .. 7 (bin)
-    has_trash: bool  # the agent carries trash
-    deliveries: int = 0  # times trash was carried into the bin this episode
-
-
-def initial_state() -> CorridorState:
-    """Every episode starts at the trash pile, holding trash."""
-    return CorridorState(x=TRASH_X, has_trash=True)
 
 
 def next_state(state: CorridorState, action: int) -> tuple[CorridorState, bool]:

@@ -1,7 +1,33 @@
-"""PacMan, the package behind :mod:`practice_bench.games.pacman_v0` (whose docstring is the manual).
+"""PacMan, after the Berkeley (CS188) game; the manual is ``pacman_v0``'s docstring.
 
-One module per role: ``layout`` (the text legend, its validation and the move tables), ``state``
-(the typed episode state), ``rules`` (moves, legal actions, collisions, scoring), ``ghosts`` (the
-scripted ghost policies), ``observation`` (numpy pixels and features), ``viewer`` (pygame colour
-frames), ``game`` (the rules core the AEC adapter drives) and ``env`` (the AEC env).
+One file per role, the same in every game folder (PacMan has no constants.py: its mazes are data):
+
+==============  ===========================================================================
+layout.py       the mazes: the text legend, its validation, the move and distance tables
+state.py        the typed episode state (``PacmanState``) and the agents' names
+rules.py        pure rule functions: moves, legal actions, collisions, scoring
+game.py         the rules core (``PacmanGame``) the AEC adapter drives
+observation.py  numpy observations: 42 x 75 grey pixels and feature channels
+viewer.py       pygame colour frames for rendering, imported only when a frame is drawn
+policies.py     scripted policies: ``RandomGhost``, ``DirectionalGhost``, and ``default_policies``
+env.py          the AEC adapter (``PacmanEnv``): arguments, agents, spaces
+==============  ===========================================================================
 """
+
+from .env import PacmanEnv
+from .game import PacmanGame
+from .layout import LayoutError, load_layout, registered_layouts
+from .policies import DirectionalGhost, RandomGhost, default_policies
+from .state import PacmanState
+
+__all__ = [
+    "DirectionalGhost",
+    "LayoutError",
+    "PacmanEnv",
+    "PacmanGame",
+    "PacmanState",
+    "RandomGhost",
+    "default_policies",
+    "load_layout",
+    "registered_layouts",
+]

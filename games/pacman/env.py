@@ -11,20 +11,20 @@ import os
 import numpy as np
 from gymnasium import spaces
 
-from ..base import OBS_TYPES, CycleAECEnv, check_choice, check_int, env_metadata
-from .game import PACMAN, PacmanGame, ghost_names
+from ..base import OBS_TYPES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
+from .game import PacmanGame
 from .layout import DIRECTION_NAMES, load_layout
 from .observation import PIXEL_SHAPE, FeatureDrawer, PixelDrawer, feature_shape
 from .rules import GHOST_ACTIONS, PACMAN_ACTIONS
+from .state import PACMAN, ghost_names
 
-VARIANTS = ("match", "practice")
 DEFAULT_NUM_GHOSTS = 2
 DEFAULT_MAX_CYCLES = {"match": 200, "practice": 100}  # the paper's match limit and practice length
 PACMAN_MEANINGS = tuple(DIRECTION_NAMES[action] for action in PACMAN_ACTIONS)
 GHOST_MEANINGS = tuple(DIRECTION_NAMES[action] for action in GHOST_ACTIONS)
 
 
-class raw_env(CycleAECEnv):
+class PacmanEnv(CycleAECEnv):
     """PacMan as an AEC env; see :mod:`practice_bench.games.pacman_v0` for the manual."""
 
     metadata = env_metadata("pacman_v0", render_fps=10)
@@ -61,9 +61,10 @@ class raw_env(CycleAECEnv):
                     f"has {starts} ghost start{'s' if starts != 1 else ''} ('G'), so at most "
                     f"{starts} ghosts"
                 )
-        if max_cycles is None:
-            max_cycles = DEFAULT_MAX_CYCLES[variant]
-        super().__init__(max_cycles=max_cycles, render_mode=render_mode)
+        super().__init__(
+            max_cycles=self.default_max_cycles(variant) if max_cycles is None else max_cycles,
+            render_mode=render_mode,
+        )
         self.possible_agents = [PACMAN, *ghost_names(self.num_ghosts)]
         if obs_type == "pixels":
             observation_space: spaces.Box = spaces.Box(0, 255, PIXEL_SHAPE, dtype=np.uint8)
@@ -81,6 +82,12 @@ class raw_env(CycleAECEnv):
             agent: spaces.Discrete(len(PACMAN_ACTIONS if agent == PACMAN else GHOST_ACTIONS))
             for agent in self.possible_agents
         }
+
+    @staticmethod
+    def default_max_cycles(variant: str) -> int:  # type: ignore[override]
+        """Cycles before truncation when max_cycles is None: the paper's match limit, or its
+        practice length."""
+        return DEFAULT_MAX_CYCLES[variant]
 
     def _new_game(self, rng: np.random.Generator) -> PacmanGame:
         # The rules have no chance in them; seeds matter through the policies that drive agents.

@@ -14,13 +14,7 @@ import numpy as np
 from .layout import Layout
 from .observation import FeatureDrawer, PixelDrawer
 from .rules import action_mask_tables, move_ghost, move_pacman
-from .state import PLAYING, initial_state
-
-PACMAN = "pacman"
-
-
-def ghost_names(count: int) -> tuple[str, ...]:
-    return tuple(f"ghost_{index}" for index in range(count))
+from .state import PACMAN, PLAYING, ghost_names, initial_state
 
 
 class PacmanGame:

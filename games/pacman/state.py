@@ -1,4 +1,4 @@
-"""The state of one PacMan episode: every field documented here, and only here."""
+"""The state of one PacMan episode and the agents' names: every field documented here, once."""
 
 from __future__ import annotations
 
@@ -7,6 +7,19 @@ from dataclasses import dataclass, field
 from .layout import STOP, Layout
 
 PLAYING, CLEARED, CAUGHT = "playing", "cleared", "caught"
+PACMAN = "pacman"  # the agent that eats; ghosts are "ghost_0", "ghost_1", ... (ghost_names)
+
+
+def ghost_names(count: int) -> tuple[str, ...]:
+    """The agent names of ``count`` ghosts, in their order within a cycle."""
+    return tuple(f"ghost_{index}" for index in range(count))
+
+
+def ghost_index(agent: str) -> int:
+    """The index of a ghost agent: "ghost_1" -> 1."""
+    if not agent.startswith("ghost_") or not agent[6:].isdigit():
+        raise ValueError(f"agent {agent!r} is not a ghost; ghosts are named ghost_0, ghost_1, ...")
+    return int(agent[6:])
 
 
 @dataclass(slots=True)

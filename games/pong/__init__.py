@@ -1,15 +1,22 @@
-"""Pong, after Atari Pong and the paper's practice-match Pong: its rules, CPU, drawing and adapter.
+"""Pong, after Atari Pong and the paper's practice-match Pong; the manual is ``pong_v0``'s doc.
 
-The versioned env is ``practice_bench.games.pong_v0`` (its docstring is the manual). Here:
-constants.py (geometry, speeds, time step), state.py (the typed state and config), rules.py (pure
-rule functions), game.py (one episode on a pymunk Space), cpu.py (the scripted CPU),
-observations.py (numpy pixels and features), drawing.py (pygame colour frames), env.py (the AEC
-adapter).
+One file per role, the same in every game folder:
+
+==============  ===========================================================================
+constants.py    the court's geometry, speeds, time step and default limits, in court units
+state.py        the typed state and config (``PongState``, ``PongConfig``) and the agents' names
+rules.py        pure rule functions: returns off a paddle, reflections, serves, paddle moves
+game.py         the rules core (``PongGame``): one episode on a pymunk Space
+observation.py  numpy observations: 84 x 84 grey pixels and 6 features
+viewer.py       pygame colour frames for rendering, imported only when a frame is drawn
+policies.py     scripted policies: ``ScriptedCPU``, and ``default_policies``
+env.py          the AEC adapter (``PongEnv``): arguments, agents, spaces
+==============  ===========================================================================
 """
 
-from .cpu import ScriptedCPU
 from .env import PongEnv
 from .game import PongGame
+from .policies import ScriptedCPU, default_policies
 from .state import PongConfig, PongState
 
-__all__ = ["PongConfig", "PongEnv", "PongGame", "PongState", "ScriptedCPU"]
+__all__ = ["PongConfig", "PongEnv", "PongGame", "PongState", "ScriptedCPU", "default_policies"]

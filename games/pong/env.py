@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ..base import OBS_TYPES, CycleAECEnv, check_choice, check_int, env_metadata
+from ..base import OBS_TYPES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
 from .constants import (
     DEFAULT_MATCH_MAX_CYCLES,
     DEFAULT_POINTS_TO_WIN,
@@ -17,9 +17,9 @@ from .constants import (
     PHYSICS_HZ,
 )
 from .game import PongGame
-from .observations import features_space, pixels_space
+from .observation import features_space, pixels_space
 from .rules import ACTION_MEANINGS
-from .state import OPPONENTS, VARIANTS, PongConfig
+from .state import OPPONENTS, PongConfig
 
 ENV_NAME = "pong_v0"
 
@@ -50,18 +50,16 @@ class PongEnv(CycleAECEnv):
                         f"{name}={value!r} is not allowed with variant='practice': the practice "
                         f"court has a wall instead of an opponent and no score; leave {name} unset"
                     )
-            default_max_cycles = DEFAULT_PRACTICE_MAX_CYCLES
         else:
             opponent = "cpu" if opponent is None else opponent
             check_choice("opponent", opponent, OPPONENTS)
             if points_to_win is None:
                 points_to_win = DEFAULT_POINTS_TO_WIN
             points_to_win = check_int("points_to_win", points_to_win, 1)
-            default_max_cycles = DEFAULT_MATCH_MAX_CYCLES
         check_choice("obs_type", obs_type, OBS_TYPES)
         frame_skip = check_int("frame_skip", frame_skip, 1)
         super().__init__(
-            max_cycles=default_max_cycles if max_cycles is None else max_cycles,
+            max_cycles=self.default_max_cycles(variant) if max_cycles is None else max_cycles,
             render_mode=render_mode,
         )
         self.config = PongConfig(
@@ -77,6 +75,12 @@ class PongEnv(CycleAECEnv):
         self.action_spaces = {
             agent: spaces.Discrete(len(ACTION_MEANINGS)) for agent in self.possible_agents
         }
+
+    @staticmethod
+    def default_max_cycles(variant: str) -> int:  # type: ignore[override]
+        """Decisions before truncation when max_cycles is None: ALE Pong's limit in a match, the
+        paper's practice period in practice."""
+        return DEFAULT_PRACTICE_MAX_CYCLES if variant == "practice" else DEFAULT_MATCH_MAX_CYCLES
 
     def _new_game(self, rng: np.random.Generator) -> PongGame:
         return PongGame(self.config, rng)

@@ -31,8 +31,8 @@ from .constants import (
     PRACTICE_WALL_X,
     WALL_THICKNESS,
 )
-from .cpu import ScriptedCPU
-from .observations import FeatureEncoder, PixelPainter
+from .observation import FeatureEncoder, PixelPainter
+from .policies import ScriptedCPU
 from .state import OPPONENT, PLAYER, PongConfig, PongState
 
 # pymunk collision types of the shapes in a Pong space.
@@ -349,6 +349,6 @@ class PongGame:
         raise NotImplementedError
 
     def render_rgb(self) -> np.ndarray:
-        from .drawing import draw_frame
+        from .viewer import draw_frame
 
         return draw_frame(self.state, self.config)

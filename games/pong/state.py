@@ -1,10 +1,9 @@
-"""Pong's typed state and configuration: every field documented here, once."""
+"""Pong's typed state and configuration and its agents' names: every field documented once."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-VARIANTS = ("match", "practice")
 OPPONENTS = ("cpu", "agent")
 PLAYER = "player"  # the right paddle; the learner
 OPPONENT = "opponent"  # the left paddle, when it is an agent (opponent="agent")

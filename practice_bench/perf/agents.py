@@ -59,8 +59,8 @@ def _problem(kind: str, dtype: Any, replay: int, seed: int = 0) -> dict[str, Any
     import torch
     from torch.func import functional_call
 
-    from practice_bench.agents import a2c_meta_gradient as amg
-    from practice_bench.agents.meta_gradient import discounted_returns
+    from practice_bench.agents.maths import losses, optimizers, samples
+    from practice_bench.agents.maths.returns import discounted_returns
     from practice_bench.agents.networks import ActorCritic, FlaggedNetwork
 
     torch.manual_seed(seed)
@@ -93,22 +93,24 @@ def _problem(kind: str, dtype: Any, replay: int, seed: int = 0) -> dict[str, Any
     bootstrap = torch.randn(n, generator=generator).to(dtype)
     actions = torch.randint(0, 3, (n,), generator=generator)
     params = {name: p.detach() for name, p in network.named_parameters()}
-    state = amg.RMSPropState(
+    state = optimizers.RMSPropState(
         {
             name: torch.rand(p.shape, generator=generator).to(dtype) * 1e-3
             for name, p in params.items()
         }
     )
-    coefficients = amg.LossCoefficients(0.5, 0.01)
+    coefficients = losses.LossCoefficients(0.5, 0.01)
     with torch.no_grad():
         r_t = reward(next_obs, True).squeeze(1)
     returns = discounted_returns(r_t, discount, continues, bootstrap)
     leaves = {name: p.clone().requires_grad_(True) for name, p in params.items()}
     logits, values, saved = network.functional_saving(leaves, obs, True)  # as A2C's update
-    loss = amg.a2c_loss(logits, values, actions, returns, coefficients)
+    loss = losses.a2c_loss(logits, values, actions, returns, coefficients)
     grads = dict(zip(leaves, torch.autograd.grad(loss.total, list(leaves.values())), strict=True))
-    step, _ = amg.clipped_rmsprop_step(params, grads, state, 7e-4, 0.99, 1e-5, 0.5)
-    match = amg.ReplaySamples(
+    step, _ = optimizers.clipped_rmsprop_step(
+        params, grads, state, 7e-4, optimizers.RMSPropSettings(0.99, 1e-5, 0.5)
+    )
+    match = samples.MatchSamples(
         observations(replay),
         torch.randint(0, 3, (replay,), generator=generator),
         torch.log(torch.rand(replay, generator=generator) * 0.5 + 0.2).to(dtype),
@@ -136,16 +138,16 @@ def _problem(kind: str, dtype: Any, replay: int, seed: int = 0) -> dict[str, Any
 
 
 def _practice_batch(problem: dict[str, Any], r_t: Any) -> Any:
-    from practice_bench.agents import a2c_meta_gradient as amg
+    from practice_bench.agents.maths import samples
 
-    return amg.PracticeBatch(
+    return samples.PracticeSamples(
         problem["obs"],
         problem["actions"],
         r_t,
         problem["discount"],
         problem["continues"],
         problem["bootstrap"],
-        problem["saved"],
+        saved=problem["saved"],
     )
 
 
@@ -164,7 +166,7 @@ def _reward_pass(problem: dict[str, Any]) -> tuple[Any, Any]:
 def _eta_gradient(problem: dict[str, Any], reward_pass: tuple[Any, Any]) -> tuple[Any, ...]:
     """What meta_gradient adds to a practice update (agents/methods/meta_gradient.py):
     ∂L^ex/∂r_t, then the reward network's backward from the saved pass."""
-    from practice_bench.agents import a2c_meta_gradient as amg
+    from practice_bench.agents.maths import a2c_meta_gradient as amg
     from practice_bench.agents.methods.meta_gradient import through_saved_pass
 
     r_t, saved = reward_pass
@@ -184,16 +186,15 @@ def _fast(problem: dict[str, Any]) -> tuple[Any, ...]:
 
 
 def _reference(problem: dict[str, Any]) -> tuple[Any, ...]:
-    from practice_bench.agents import a2c_meta_gradient as amg
+    from practice_bench.agents.maths import a2c_meta_gradient as amg
+    from practice_bench.agents.maths.optimizers import RMSPropSettings
 
     return amg.reference_a2c_meta_gradient(
         problem["module_forward"],
         problem["params"],
         problem["state"],
         7e-4,
-        0.99,
-        1e-5,
-        0.5,
+        RMSPropSettings(0.99, 1e-5, 0.5),
         _practice_batch(problem, problem["reward"](problem["next_obs"], True).squeeze(1)),
         problem["match"],
         problem["coefficients"],
@@ -202,7 +203,7 @@ def _reference(problem: dict[str, Any]) -> tuple[Any, ...]:
 
 
 def _floor(problem: dict[str, Any]) -> None:
-    from practice_bench.agents import a2c_meta_gradient as amg
+    from practice_bench.agents.maths import a2c_meta_gradient as amg
 
     amg.outer_gradient(
         problem["forward"], problem["step"].params_after, problem["match"], problem["coefficients"]
@@ -219,7 +220,7 @@ def _timed(fn: Any, *args: Any) -> float:
 def meta_gradient_maths(seconds: float) -> list[Figure]:
     import torch
 
-    from practice_bench.training import set_torch_threads
+    from practice_bench.threads import set_torch_threads
 
     set_torch_threads()
     figures = []
@@ -310,7 +311,8 @@ def _features(schedule: Any) -> Any:
 
 
 def _step_cost_settings() -> dict[str, tuple[Any, int]]:
-    from practice_bench.schedule import Budget, EnvConfig, paper_schedule
+    from practice_bench.schedule import Budget, EnvConfig
+    from practice_bench.suites import paper_schedule
 
     pong = paper_schedule("pong", 32)
     paper = pong.replace(
@@ -403,7 +405,8 @@ def a2c_speed(seconds: float) -> list[Figure]:
     import warnings
 
     from practice_bench.schedule import EnvConfig, Schedule
-    from practice_bench.training import RunConfig, Session, set_torch_threads
+    from practice_bench.threads import set_torch_threads
+    from practice_bench.training import RunConfig, Session
 
     try:
         import stable_baselines3  # noqa: F401

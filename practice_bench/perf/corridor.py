@@ -19,7 +19,7 @@ COST_RATIO_TARGET = 2.0  # the meta-gradient may at most double the cost of prac
 
 
 def _seconds_per_step(method: str, matches: int) -> float:
-    from practice_bench.schedule import paper_schedule
+    from practice_bench.suites import paper_schedule
     from practice_bench.training import RunConfig, run
 
     start = time.perf_counter()

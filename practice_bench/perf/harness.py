@@ -148,7 +148,7 @@ def main(
     rounds: int = 1,
 ) -> None:
     """Print the harness figures for a sweep of SUITE (default: the quick suite's corridor)."""
-    from practice_bench.runner import parse_names, parse_seeds
+    from practice_bench.cli import parse_names, parse_seeds
 
     measured = measure(suite, parse_names(games, "games"), parse_seeds(seeds), matches, rounds)
     note = f"{suite} suite, {games}, {int(measured['runs'])} runs, {rounds} round(s)"

@@ -34,8 +34,8 @@ def make_ale_mspacman() -> Any:
 
 def bare_rules_cycles_per_second(seconds: float, seed: int = 0) -> float:
     """Cycles per second of the rules alone: a random pacman move and two DirectionalGhost moves."""
-    from practice_bench.games.pacman.ghosts import DirectionalGhost
     from practice_bench.games.pacman.layout import load_layout
+    from practice_bench.games.pacman.policies import DirectionalGhost
     from practice_bench.games.pacman.rules import move_ghost, move_pacman
     from practice_bench.games.pacman.state import PLAYING, initial_state
 
@@ -66,7 +66,7 @@ def bare_rules_cycles_per_second(seconds: float, seed: int = 0) -> float:
 def make_pacman(obs_type: str) -> Any:
     """A match on "medium" with two DirectionalGhosts (default arguments), seen by pacman."""
     from practice_bench.games import learner_env
-    from practice_bench.games.pacman.ghosts import DirectionalGhost
+    from practice_bench.games.pacman.policies import DirectionalGhost
 
     ghosts = {"ghost_0": DirectionalGhost(), "ghost_1": DirectionalGhost()}
     return learner_env("pacman", policies=ghosts, num_ghosts=2, obs_type=obs_type)

@@ -9,9 +9,9 @@ import pytest
 import torch
 
 from practice_bench.agents import NonFiniteLossError
-from practice_bench.agents import a2c_meta_gradient as amg
 from practice_bench.agents.a2c import A2C, A2CConfig, a2c_from_env
 from practice_bench.agents.env_copies import EnvCopies
+from practice_bench.agents.maths import optimizers
 from practice_bench.agents.methods import PracticeMethod, get_method, make_options
 from practice_bench.agents.networks import ActorCritic, NumpyActorCritic
 from practice_bench.agents.rollout import Rollout
@@ -174,8 +174,20 @@ def test_bad_settings_are_named() -> None:
         ({"learning_rate": -1.0}, "learning_rate=-1.0 is not allowed"),
         ({"lr_schedule": "cosine"}, "lr_schedule='cosine' is not allowed"),
         ({"discount": 1.5}, "discount=1.5 is not allowed"),
-        ({"hidden_sizes": ()}, r"hidden_sizes=\(\) must be"),
-        ({"clip_rewards": "yes"}, "clip_rewards='yes' must be true or false"),
+        ({"hidden_sizes": ()}, r"hidden_sizes=\(\) is not allowed: tuple should have at least 1"),
+        (
+            {"hidden_sizes": (64, 0)},
+            r"hidden_sizes=\(64, 0\) is not allowed: input should be greater",
+        ),
+        (
+            {"clip_rewards": "yes"},
+            "clip_rewards='yes' is not allowed: input should be a valid bool",
+        ),
+        ({"n_steps": 5.0}, "n_steps=5.0 is not allowed: input should be a valid integer"),
+        (
+            {"learning_rate": float("nan")},
+            "learning_rate=nan is not allowed: input should be a finite",
+        ),
     ]:
         with pytest.raises(ValueError, match=message):
             A2CConfig(**change)
@@ -205,7 +217,7 @@ def test_the_learners_practice_update_gives_the_reference_meta_gradient(obs_type
     kwargs = {"variant": "match", "obs_type": obs_type}
     learner, env = learner_and_env("pacman", kwargs, num_envs=2)
     learner.network.double()  # float64, so that the two can agree closely
-    learner.rmsprop = amg.RMSPropState.initial(learner.params)
+    learner.rmsprop = optimizers.RMSPropState.initial(learner.params)
     learner._numpy = None  # the numpy view reads float32; act through torch
     rng = np.random.default_rng(0)
     seen: list = []

@@ -12,12 +12,17 @@ import pytest
 import torch
 from torch.func import functional_call
 
-from practice_bench.agents import a2c_meta_gradient as amg
-from practice_bench.agents.meta_gradient import discounted_returns
+from practice_bench.agents.maths import a2c_meta_gradient as amg
+from practice_bench.agents.maths import autodiff, losses, optimizers, samples
+from practice_bench.agents.maths.returns import discounted_returns
 from practice_bench.agents.networks import ActorCritic, FlaggedNetwork
 
-COEFFICIENTS = amg.LossCoefficients(value=0.5, entropy=0.01)
+COEFFICIENTS = losses.LossCoefficients(value=0.5, entropy=0.01)
 LR, ALPHA, EPS = 0.05, 0.99, 1e-5
+
+
+def SETTINGS(max_grad_norm: float) -> optimizers.RMSPropSettings:
+    return optimizers.RMSPropSettings(ALPHA, EPS, max_grad_norm)
 
 
 def tensor(values: list[float]) -> torch.Tensor:
@@ -27,7 +32,7 @@ def tensor(values: list[float]) -> torch.Tensor:
 def test_a2c_loss_by_hand() -> None:
     logits = torch.log(tensor([[0.25, 0.75], [0.5, 0.5]]))
     values, returns, actions = tensor([1.0, -1.0]), tensor([2.0, 0.0]), torch.tensor([1, 0])
-    loss = amg.a2c_loss(logits, values, actions, returns, COEFFICIENTS)
+    loss = losses.a2c_loss(logits, values, actions, returns, COEFFICIENTS)
     policy = -((2 - 1) * math.log(0.75) + (0 + 1) * math.log(0.5)) / 2
     value = ((1 - 2) ** 2 + (-1 - 0) ** 2) / 2
     entropy = (-(0.25 * math.log(0.25) + 0.75 * math.log(0.75)) + math.log(2)) / 2
@@ -36,7 +41,7 @@ def test_a2c_loss_by_hand() -> None:
     assert loss.entropy.item() == pytest.approx(entropy)
     assert loss.total.item() == pytest.approx(policy + 0.5 * value - 0.01 * entropy)
     behaviour = torch.log(tensor([0.5, 0.25]))  # ratios 0.75/0.5 and 0.5/0.25
-    weighted = amg.a2c_loss(logits, values, actions, returns, COEFFICIENTS, behaviour)
+    weighted = losses.a2c_loss(logits, values, actions, returns, COEFFICIENTS, behaviour)
     assert weighted.policy.item() == pytest.approx(-(1.5 * 1 + 2.0 * 1) / 2)
 
 
@@ -44,8 +49,12 @@ def test_rmsprop_is_tensorflows_and_the_clip_is_tf_clip_by_global_norm() -> None
     """v starts at ones, ε sits inside the square root; clipping scales by m / max(‖g‖, m)."""
     params = {"w": tensor([1.0, 2.0])}
     grads = {"w": tensor([3.0, 4.0])}  # norm 5
-    step, state = amg.clipped_rmsprop_step(
-        params, grads, amg.RMSPropState.initial(params), 0.1, 0.9, 1e-5, 1.0
+    step, state = optimizers.clipped_rmsprop_step(
+        params,
+        grads,
+        optimizers.RMSPropState.initial(params),
+        0.1,
+        optimizers.RMSPropSettings(0.9, 1e-5, 1.0),
     )
     clipped = [0.6, 0.8]
     v = [0.9 + 0.1 * c**2 for c in clipped]
@@ -56,10 +65,14 @@ def test_rmsprop_is_tensorflows_and_the_clip_is_tf_clip_by_global_norm() -> None
     assert state.square_average["w"].tolist() == pytest.approx(v)
     assert step.clip_scale == pytest.approx(0.2) and step.grad_norm == pytest.approx(5.0)
     assert params["w"].tolist() == [1.0, 2.0] and step.params_before["w"].tolist() == [1.0, 2.0]
-    unclipped, _ = amg.clipped_rmsprop_step(params, grads, state, 0.1, 0.9, 1e-5, 10.0)
+    unclipped, _ = optimizers.clipped_rmsprop_step(
+        params, grads, state, 0.1, optimizers.RMSPropSettings(0.9, 1e-5, 10.0)
+    )
     assert unclipped.clip_scale == 1.0
     g = tensor([3.0, 4.0]).requires_grad_(True)
-    new, _, jacobian = amg.rmsprop_update(params, {"w": g}, state, 0.1, 0.9, 1e-5)
+    new, _, jacobian = optimizers.rmsprop_update(
+        params, {"w": g}, state, 0.1, optimizers.RMSPropSettings(0.9, 1e-5)
+    )
     (derivative,) = torch.autograd.grad(new["w"].sum(), g)  # v is held constant
     assert torch.allclose(derivative, jacobian["w"]) and (jacobian["w"] < 0).all()
 
@@ -98,9 +111,9 @@ def _problem(kind: str, seed: int, max_grad_norm: float):  # type: ignore[no-unt
     discount[4] = 0.0  # the first piece terminated
     bootstrap = torch.randn(n, generator=generator, dtype=torch.float64)
     r_t = reward(next_obs, practice=True).squeeze(1)
-    practice = amg.PracticeBatch(obs, actions, r_t, discount, continues, bootstrap)
+    practice = samples.PracticeSamples(obs, actions, r_t, discount, continues, bootstrap)
     params = {name: p.detach() for name, p in network.named_parameters()}
-    state = amg.RMSPropState(
+    state = optimizers.RMSPropState(
         {
             name: torch.rand(p.shape, generator=generator, dtype=torch.float64) * 1e-3
             for name, p in params.items()
@@ -110,13 +123,13 @@ def _problem(kind: str, seed: int, max_grad_norm: float):  # type: ignore[no-unt
     returns = discounted_returns(r_t.detach(), discount, continues, bootstrap)
     leaves = {name: p.clone().requires_grad_(True) for name, p in params.items()}
     logits, values = forward(leaves, obs, True)
-    loss = amg.a2c_loss(logits, values, actions, returns, COEFFICIENTS)
+    loss = losses.a2c_loss(logits, values, actions, returns, COEFFICIENTS)
     grads = dict(zip(leaves, torch.autograd.grad(loss.total, list(leaves.values())), strict=True))
-    step, _ = amg.clipped_rmsprop_step(params, grads, state, LR, ALPHA, EPS, max_grad_norm)
+    step, _ = optimizers.clipped_rmsprop_step(params, grads, state, LR, SETTINGS(max_grad_norm))
     match_obs = _observations(kind, m, generator)
     match_actions = torch.randint(0, 4, (m,), generator=generator)
     behaviour = torch.log(torch.rand(m, generator=generator, dtype=torch.float64) * 0.5 + 0.2)
-    match = amg.ReplaySamples(
+    match = samples.MatchSamples(
         match_obs,
         match_actions,
         behaviour,
@@ -149,8 +162,8 @@ def test_fast_meta_gradient_agrees_with_double_backward(
     )
     assert (step.grad_norm > step.max_grad_norm) == clipped
     reference = amg.reference_a2c_meta_gradient(
-        forward, params, state, LR, ALPHA, EPS, step.max_grad_norm, practice, match,
-        COEFFICIENTS, eta,
+        forward, params, state, LR, SETTINGS(step.max_grad_norm), practice, match, COEFFICIENTS,
+        eta,
     )  # fmt: skip
     assert max(r.abs().max().item() for r in reference) > 1e-8  # the check is not vacuous
     for jvp in (fast.jvp, None):  # the network's JVP, and torch's forward-mode AD
@@ -181,8 +194,8 @@ def test_holding_the_clip_factor_constant_would_be_caught() -> None:
     the clip's derivative (the rank-one term), which the fast form includes."""
     forward, fast, params, state, step, practice, match, eta = _problem("features", 0, 1e-3)
     reference = amg.reference_a2c_meta_gradient(
-        forward, params, state, LR, ALPHA, EPS, step.max_grad_norm, practice, match,
-        COEFFICIENTS, eta,
+        forward, params, state, LR, SETTINGS(step.max_grad_norm), practice, match, COEFFICIENTS,
+        eta,
     )  # fmt: skip
     scale = step.clip_scale
     constant_clip = dataclasses.replace(
@@ -296,7 +309,7 @@ def test_the_jvp_reuses_the_practice_updates_forward_pass(kind: str) -> None:
 
 def test_the_flat_buffer_fills_views_shaped_like_the_parameters() -> None:
     params = {"w": torch.zeros(2, 3), "b": torch.zeros(3)}
-    buffer = amg.FlatBuffer(params)
+    buffer = autodiff.FlatBuffer(params)
     flat = buffer.fill({"w": torch.arange(6.0).view(2, 3), "b": torch.tensor([6.0, 7.0, 8.0])})
     assert flat.tolist() == [float(i) for i in range(9)]
     flat.mul_(2)  # the views see the flat vector's ops
@@ -314,8 +327,8 @@ def test_reward_gradient_carried_through_the_rewards_is_the_meta_gradient(kind: 
     double-backward reference; so is the meta-gradient method's own path (vjp by hand)."""
     forward, fast, params, state, step, practice, match, eta = _problem(kind, 2, 1e-3)
     reference = amg.reference_a2c_meta_gradient(
-        forward, params, state, LR, ALPHA, EPS, step.max_grad_norm, practice, match,
-        COEFFICIENTS, eta,
+        forward, params, state, LR, SETTINGS(step.max_grad_norm), practice, match, COEFFICIENTS,
+        eta,
     )  # fmt: skip
     weights, _ = amg.a2c_reward_gradient(
         fast.forward, step, practice, match, COEFFICIENTS, fast.jvp
@@ -346,7 +359,15 @@ def test_gradients_through_rewards_without_a_graph_are_refused_not_zero() -> Non
     plain = dataclasses.replace(practice, r_t=practice.r_t.detach())
     with pytest.raises(ValueError, match="do not depend on any parameters"):
         amg.reference_a2c_meta_gradient(
-            forward, params, state, LR, ALPHA, EPS, 1.0, plain, match, COEFFICIENTS, eta
+            forward,
+            params,
+            state,
+            LR,
+            SETTINGS(1.0),
+            plain,
+            match,
+            COEFFICIENTS,
+            eta,
         )
     with pytest.raises(ValueError, match="do not depend on any parameters"):
         amg.a2c_meta_gradient(fast.forward, step, plain, match, COEFFICIENTS, eta, fast.jvp)
@@ -359,14 +380,14 @@ def test_a_step_refuses_a_buffer_laid_out_otherwise() -> None:
     _, _, params, _, step, _, _, _ = _problem("features", 1, 1e-3)
     reversed_order = dict(reversed(list(params.items())))
     with pytest.raises(ValueError, match="tangent buffer does not fit these parameters"):
-        dataclasses.replace(step, buffer=amg.FlatBuffer(reversed_order))
+        dataclasses.replace(step, buffer=autodiff.FlatBuffer(reversed_order))
 
 
 def test_a_shared_tangent_buffer_is_used_and_gives_the_same_gradient() -> None:
     """A learner hands every step one buffer: the η-gradient builds its tangent there, and the
     result is that of a step with a buffer of its own."""
     _, fast, params, _, step, practice, match, eta = _problem("features", 1, 1e-3)
-    shared = amg.FlatBuffer(params)
+    shared = autodiff.FlatBuffer(params)
     with_shared = dataclasses.replace(step, buffer=shared)
     assert with_shared.tangent_buffer is shared and step.tangent_buffer is not shared
     before = shared.flat.clone()

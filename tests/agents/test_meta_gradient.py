@@ -8,7 +8,9 @@ import pytest
 import torch
 from torch.func import functional_call
 
-from practice_bench.agents import meta_gradient as mg
+from practice_bench.agents.maths import autodiff, losses, optimizers, samples
+from practice_bench.agents.maths import reinforce_meta_gradient as rmg
+from practice_bench.agents.maths.returns import discounted_returns, returns_vjp
 from practice_bench.agents.networks import FlaggedMLP
 
 
@@ -20,43 +22,46 @@ def tensor(values: list[float]) -> torch.Tensor:
 
 
 def test_returns_of_one_episode_by_hand() -> None:
-    g = mg.discounted_returns(tensor([1, 2, 3]), tensor([0.5] * 3), tensor([1, 1, 0]))
+    g = discounted_returns(tensor([1, 2, 3]), tensor([0.5] * 3), tensor([1, 1, 0]))
     assert g.tolist() == [1 + 0.5 * (2 + 0.5 * 3), 2 + 0.5 * 3, 3]
 
 
 def test_returns_restart_at_each_episode_and_bootstrap_only_where_cut() -> None:
     r, discount = tensor([1, 2, 3, 4]), tensor([0.5, 0.5, 0.5, 0.5])
     continues = tensor([1, 0, 1, 0])
-    assert mg.discounted_returns(r, discount, continues).tolist() == [2.0, 2.0, 5.0, 4.0]
+    assert discounted_returns(r, discount, continues).tolist() == [2.0, 2.0, 5.0, 4.0]
     bootstrap = tensor([100, 10, 100, 20])  # read only after the cut steps 1 and 3
-    g = mg.discounted_returns(r, discount, continues, bootstrap)
+    g = discounted_returns(r, discount, continues, bootstrap)
     assert g.tolist() == [1 + 0.5 * 7, 2 + 0.5 * 10, 3 + 0.5 * 14, 4 + 0.5 * 20]
     terminated = tensor([0.5, 0.0, 0.5, 0.5])  # episode 1 terminated: no bootstrap after step 1
-    assert mg.discounted_returns(r, terminated, continues, bootstrap)[:2].tolist() == [2.0, 2.0]
+    assert discounted_returns(r, terminated, continues, bootstrap)[:2].tolist() == [
+        2.0,
+        2.0,
+    ]
 
 
 def test_returns_vjp_by_hand_and_against_autograd() -> None:
-    weights = mg.returns_vjp(tensor([1, 1, 1]), tensor([0.5] * 3), tensor([1, 1, 0]))
+    weights = returns_vjp(tensor([1, 1, 1]), tensor([0.5] * 3), tensor([1, 1, 0]))
     assert weights.tolist() == [1.0, 1.5, 1.75]  # Σ_t G_t = r_0 + 1.5 r_1 + 1.75 r_2
     torch.manual_seed(0)
     r = torch.randn(7, dtype=torch.float64, requires_grad=True)
     discount = torch.rand(7, dtype=torch.float64)
     continues = tensor([1, 1, 0, 1, 0, 1, 0])
     assert torch.autograd.gradcheck(
-        lambda rewards: mg.discounted_returns(rewards, discount, continues), (r,)
+        lambda rewards: discounted_returns(rewards, discount, continues), (r,)
     )
     w = torch.randn(7, dtype=torch.float64)
-    (expected,) = torch.autograd.grad((w * mg.discounted_returns(r, discount, continues)).sum(), r)
-    assert torch.allclose(mg.returns_vjp(w, discount, continues), expected)
+    (expected,) = torch.autograd.grad((w * discounted_returns(r, discount, continues)).sum(), r)
+    assert torch.allclose(returns_vjp(w, discount, continues), expected)
 
 
 def test_returns_check_shapes() -> None:
     with pytest.raises(ValueError, match=r"r_t must be 1-D \[T\]"):
-        mg.discounted_returns(torch.zeros(2, 3), torch.zeros(2), torch.zeros(2))
+        discounted_returns(torch.zeros(2, 3), torch.zeros(2), torch.zeros(2))
     with pytest.raises(ValueError, match="discount_t has 2 steps, expected 3"):
-        mg.discounted_returns(torch.zeros(3), torch.zeros(2), torch.zeros(3))
+        discounted_returns(torch.zeros(3), torch.zeros(2), torch.zeros(3))
     with pytest.raises(ValueError, match=r"continues_t\[-1\] must be 0"):
-        mg.discounted_returns(torch.zeros(2), torch.zeros(2), torch.ones(2))
+        discounted_returns(torch.zeros(2), torch.zeros(2), torch.ones(2))
 
 
 # -- losses ------------------------------------------------------------------------------------
@@ -64,19 +69,19 @@ def test_returns_check_shapes() -> None:
 
 def test_policy_gradient_losses_by_hand() -> None:
     log_pi, advantage = tensor([math.log(0.5), math.log(0.25)]), tensor([2.0, -1.0])
-    assert mg.policy_gradient_loss(log_pi, advantage).item() == pytest.approx(
+    assert losses.policy_gradient_loss(log_pi, advantage).item() == pytest.approx(
         -(2 * math.log(0.5) - math.log(0.25)) / 2
     )
     behaviour = tensor([math.log(0.25), math.log(0.5)])
-    loss = mg.importance_weighted_policy_gradient_loss(log_pi, behaviour, advantage)
+    loss = losses.importance_weighted_policy_gradient_loss(log_pi, behaviour, advantage)
     assert loss.item() == pytest.approx(-(2.0 * 2 + 0.5 * -1) / 2)  # ratios 2 and 0.5
 
 
 def test_importance_weighted_gradient_equals_the_policy_gradient_on_policy() -> None:
     log_pi = torch.log(tensor([0.3, 0.6, 0.8])).requires_grad_(True)
     advantage = tensor([1.0, -2.0, 0.5])
-    (on_policy,) = torch.autograd.grad(mg.policy_gradient_loss(log_pi, advantage), log_pi)
-    weighted = mg.importance_weighted_policy_gradient_loss(log_pi, log_pi.detach(), advantage)
+    (on_policy,) = torch.autograd.grad(losses.policy_gradient_loss(log_pi, advantage), log_pi)
+    weighted = losses.importance_weighted_policy_gradient_loss(log_pi, log_pi.detach(), advantage)
     (same,) = torch.autograd.grad(weighted, log_pi)
     assert torch.allclose(on_policy, same)
 
@@ -89,16 +94,16 @@ def test_adam_update_matches_torch_adam_and_its_jacobian_is_exact() -> None:
     weight = torch.randn(3, 2, dtype=torch.float64)
     reference = weight.clone().requires_grad_(True)
     optimiser = torch.optim.Adam([reference], lr=0.01)
-    state = mg.AdamState.zeros_like({"w": weight})
+    state = optimizers.AdamState.zeros_like({"w": weight})
     params = {"w": weight}
     for _ in range(4):
         grad = torch.randn(3, 2, dtype=torch.float64)
         reference.grad = grad.clone()
         optimiser.step()
-        params, state, _ = mg.adam_update(params, {"w": grad}, state, 0.01)
+        params, state, _ = optimizers.adam_update(params, {"w": grad}, state, 0.01)
         assert torch.allclose(params["w"], reference.detach(), atol=1e-12)
     grad = torch.randn(3, 2, dtype=torch.float64, requires_grad=True)
-    new, _, jacobian = mg.adam_update(params, {"w": grad}, state, 0.01)
+    new, _, jacobian = optimizers.adam_update(params, {"w": grad}, state, 0.01)
     (derivative,) = torch.autograd.grad(new["w"].sum(), grad)  # v is held constant
     assert torch.allclose(derivative, jacobian["w"])
     assert (jacobian["w"] < 0).all()
@@ -106,7 +111,7 @@ def test_adam_update_matches_torch_adam_and_its_jacobian_is_exact() -> None:
 
 def test_sgd_update_and_its_jacobian() -> None:
     grad = tensor([1.0, -2.0]).requires_grad_(True)
-    new, jacobian = mg.sgd_update({"w": tensor([0.5, 0.5])}, {"w": grad}, 0.1)
+    new, jacobian = optimizers.sgd_update({"w": tensor([0.5, 0.5])}, {"w": grad}, 0.1)
     assert new["w"].tolist() == pytest.approx([0.4, 0.7])
     (derivative,) = torch.autograd.grad(new["w"].sum(), grad)
     assert torch.equal(derivative, jacobian["w"]) and jacobian["w"].tolist() == [-0.1, -0.1]
@@ -126,7 +131,7 @@ def test_meta_gradient_by_hand_on_a_two_action_bandit() -> None:
         ]
 
     eta_tensor = torch.tensor(eta, dtype=torch.float64, requires_grad=True)
-    practice = mg.PracticeSamples(
+    practice = samples.PracticeSamples(
         obs=torch.zeros(1, 1),
         actions=torch.tensor([0]),
         r_t=(2 * eta_tensor)[None],
@@ -135,8 +140,12 @@ def test_meta_gradient_by_hand_on_a_two_action_bandit() -> None:
         bootstrap_t=tensor([0.0]),
         baseline_t=tensor([baseline]),
     )
-    match = mg.MatchSamples(
-        torch.zeros(1, 1), torch.tensor([1]), tensor([math.log(mu)]), tensor([match_advantage])
+    match = samples.MatchSamples(  # returns minus a zero baseline: the advantage
+        torch.zeros(1, 1),
+        torch.tensor([1]),
+        tensor([math.log(mu)]),
+        returns=tensor([match_advantage]),
+        baseline=tensor([0.0]),
     )
     # By hand: the inner gradient g, Adam's first step (v̂ = g²), the outer gradient u at θ''.
     p0 = math.exp(w0) / (math.exp(w0) + math.exp(w1))
@@ -152,17 +161,17 @@ def test_meta_gradient_by_hand_on_a_two_action_bandit() -> None:
 
     before = {"w": tensor([w0, w1])}
     grads = {"w": tensor(g)}
-    params_after, _, step_jacobian = mg.adam_update(
-        before, grads, mg.AdamState.zeros_like(before), lr, eps=eps
+    params_after, _, step_jacobian = optimizers.adam_update(
+        before, grads, optimizers.AdamState.zeros_like(before), lr, eps=eps
     )
     assert params_after["w"].tolist() == pytest.approx(after)
-    weights = mg.reward_gradient(log_prob, before, params_after, step_jacobian, practice, match)
-    (fast,) = mg.through_rewards(weights, practice.r_t, [eta_tensor])
-    fresh = mg.AdamState.zeros_like(before)
-    (reference,) = mg.reference_meta_gradient(
+    weights = rmg.reward_gradient(log_prob, before, params_after, step_jacobian, practice, match)
+    (fast,) = autodiff.through_rewards(weights, practice.r_t, [eta_tensor])
+    fresh = optimizers.AdamState.zeros_like(before)
+    (reference,) = rmg.reference_meta_gradient(
         log_prob,
         before,
-        lambda params, grads: mg.adam_update(params, grads, fresh, lr, eps=eps)[0],
+        lambda params, grads: optimizers.adam_update(params, grads, fresh, lr, eps=eps)[0],
         practice,
         match,
         [eta_tensor],
@@ -203,15 +212,15 @@ def test_meta_gradient_agrees_with_double_backward(seed: int, on_policy: bool, i
     discount = torch.full((n,), 0.95, dtype=torch.float64)
     discount[6] = 0.0  # the first episode terminated
     before = {name: p.detach() for name, p in policy.named_parameters()}
-    state = mg.AdamState.zeros_like(before)
+    state = optimizers.AdamState.zeros_like(before)
     for _ in range(3):  # Adam's moments as after a few earlier updates
         fake = {
             k: torch.randn(v.shape, generator=generator, dtype=torch.float64)
             for k, v in before.items()
         }
-        _, state, _ = mg.adam_update(before, fake, state, 0.01)
+        _, state, _ = optimizers.adam_update(before, fake, state, 0.01)
     eta = list(reward.parameters())
-    practice = mg.PracticeSamples(
+    practice = samples.PracticeSamples(
         obs=obs_p,
         actions=actions_p,
         r_t=reward(next_p, practice=True).squeeze(1),
@@ -220,37 +229,39 @@ def test_meta_gradient_agrees_with_double_backward(seed: int, on_policy: bool, i
         bootstrap_t=torch.rand(n, generator=generator, dtype=torch.float64),
         baseline_t=torch.rand(n, generator=generator, dtype=torch.float64),
     )
-    returns = mg.discounted_returns(
-        practice.r_t.detach(), discount, continues, practice.bootstrap_t
-    )
+    returns = discounted_returns(practice.r_t.detach(), discount, continues, practice.bootstrap_t)
     params = {k: v.clone().requires_grad_(True) for k, v in before.items()}
-    inner = mg.policy_gradient_loss(
+    inner = losses.policy_gradient_loss(
         log_prob(params, obs_p, actions_p, True), returns - practice.baseline_t
     )
     grads = dict(zip(params, torch.autograd.grad(inner, list(params.values())), strict=True))
     if inner == "adam":
-        after, _, jacobian = mg.adam_update(before, grads, state, 0.01)
+        after, _, jacobian = optimizers.adam_update(before, grads, state, 0.01)
 
         def update(params, grads):  # type: ignore[no-untyped-def]
-            return mg.adam_update(params, grads, state, 0.01)[0]
+            return optimizers.adam_update(params, grads, state, 0.01)[0]
     else:
-        after, jacobian = mg.sgd_update(before, grads, 0.5)
+        after, jacobian = optimizers.sgd_update(before, grads, 0.5)
 
         def update(params, grads):  # type: ignore[no-untyped-def]
-            return mg.sgd_update(params, grads, 0.5)[0]
+            return optimizers.sgd_update(params, grads, 0.5)[0]
 
     obs_m = torch.rand(m, 3, generator=generator, dtype=torch.float64)
     actions_m = torch.randint(0, 4, (m,), generator=generator)
     played_by = after if on_policy else before
     with torch.no_grad():
         behaviour = log_prob(played_by, obs_m, actions_m, False)
-    match = mg.MatchSamples(
-        obs_m, actions_m, behaviour, torch.randn(m, generator=generator, dtype=torch.float64)
+    match = samples.MatchSamples(
+        obs_m,
+        actions_m,
+        behaviour,
+        returns=torch.randn(m, generator=generator, dtype=torch.float64),
+        baseline=torch.randn(m, generator=generator, dtype=torch.float64),
     )
 
-    weights = mg.reward_gradient(log_prob, before, after, jacobian, practice, match)
-    fast = mg.through_rewards(weights, practice.r_t, eta)
-    reference = mg.reference_meta_gradient(log_prob, before, update, practice, match, eta)
+    weights = rmg.reward_gradient(log_prob, before, after, jacobian, practice, match)
+    fast = autodiff.through_rewards(weights, practice.r_t, eta)
+    reference = rmg.reference_meta_gradient(log_prob, before, update, practice, match, eta)
     for f, r in zip(fast, reference, strict=True):
         assert torch.allclose(f, r, rtol=1e-7, atol=1e-12), (f - r).abs().max()
     assert max(r.abs().max().item() for r in reference) > 1e-6  # the check is not vacuous

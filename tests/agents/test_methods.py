@@ -18,9 +18,11 @@ from practice_bench.agents.methods import (
     make_options,
     register_method,
 )
+from practice_bench.agents.methods.meta_gradient import ReplayMetaGradient
 from practice_bench.agents.replay import ReplayBuffer
 from practice_bench.agents.rollout import Rollout
-from practice_bench.schedule import Budget, EnvConfig, Schedule, paper_schedule
+from practice_bench.schedule import Budget, EnvConfig, Schedule
+from practice_bench.suites import paper_schedule
 from practice_bench.training import RunConfig, Session, run
 
 
@@ -175,7 +177,10 @@ def test_meta_gradient_replays_earlier_matches() -> None:
     config = RunConfig(paper_schedule("corridor", 4), "meta_gradient", 0, {"replay_matches": 2})
     session, _ = play(config)
     assert len(session.method.recent_matches) == 3  # the latest match and the 2 before it
-    with pytest.raises(ValueError, match="replay_matches=-1 must be an integer >= 0"):
+    with pytest.raises(
+        ValueError,
+        match="replay_matches=-1 is not allowed: input should be greater than or equal to 0",
+    ):
         RunConfig(paper_schedule("corridor"), "meta_gradient", 0, {"replay_matches": -1})
 
 
@@ -213,10 +218,12 @@ def test_unknown_methods_and_options_list_the_known_ones() -> None:
         get_method("nope")
     with pytest.raises(
         ValueError,
-        match=r"its options: \['batch_size', 'buffer_size', 'learning_rate', 'match_samples', "
-        r"'replay_matches'\]",
+        match=r"unknown options 'step' for method 'meta_gradient'; its options: batch_size, "
+        r"buffer_size, learning_rate, match_samples, replay_matches",
     ):
         make_options(get_method("meta_gradient"), {"step": 1})
+    with pytest.raises(ValueError, match=r"'bufer_size' \(did you mean 'buffer_size'\?\)"):
+        make_options(get_method("meta_gradient"), {"bufer_size": 1})
     with pytest.raises(ValueError, match="its options: none"):
         make_options(get_method("random_reward"), {"scale": 2})
 
@@ -270,10 +277,9 @@ def test_meta_gradient_with_a2c_gets_the_double_backward_gradient_by_hand(regist
     """The method's own path (no reward graph: ∂L^ex/∂r_t, then the reward network's vjp from
     the pass practice_reward saved) against double backward through the same practice step."""
     errors: list[float] = []
-    meta_gradient = get_method("meta_gradient")
 
     @registered
-    class Checked(meta_gradient):  # type: ignore[misc, valid-type]
+    class Checked(ReplayMetaGradient):
         name = "meta_gradient_checked"
 
         def learn_from_practice(self, practice, update) -> None:  # type: ignore[no-untyped-def]
@@ -320,7 +326,11 @@ def test_meta_gradient_options_follow_the_learner_and_the_game() -> None:
         ({"match_samples": "replay"}, "reinforce", "match_samples='replay' needs the a2c"),
         ({"buffer_size": 10}, "reinforce", "buffer_size applies to match_samples='replay'"),
         ({"replay_matches": 2}, "a2c", "replay_matches applies to 'next' and 'previous'"),
-        ({"batch_size": 0}, "a2c", "batch_size=0 must be an integer >= 1"),
+        (
+            {"batch_size": 0},
+            "a2c",
+            "batch_size=0 is not allowed: input should be greater than or equal to 1",
+        ),
     ]:
         with pytest.raises(ValueError, match=message):
             make_options(get_method("meta_gradient"), values, learner, "pong_v0")
@@ -351,8 +361,8 @@ def test_the_replay_buffer_keeps_the_latest_samples_and_draws_distinct_ones() ->
     buffer.add(window(3, 4))  # 7 samples into 5 places: 0 and 1 are overwritten
     batch = buffer.sample(10)
     assert sorted(batch.obs[:, 0].tolist()) == [2.0, 3.0, 4.0, 5.0, 6.0]
-    assert torch.equal(batch.returns_t, batch.obs[:, 0] * 10)  # each sample keeps its return
-    assert torch.equal(batch.behaviour_log_pi_t, -batch.obs[:, 0])  # and its log μ
+    assert torch.equal(batch.returns, batch.obs[:, 0] * 10)  # each sample keeps its return
+    assert torch.equal(batch.behaviour_log_probs, -batch.obs[:, 0])  # and its log μ
     assert len(set(buffer.sample(3).obs[:, 0].tolist())) == 3
     with pytest.raises(ValueError, match="need their returns"):
         buffer.add(dataclasses.replace(window(0, 1), returns=None))

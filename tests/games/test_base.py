@@ -1,4 +1,5 @@
-"""The shared AEC adapter and learner view, on a toy game with hand-checkable rules."""
+"""The shared AEC adapter and learner view, on a toy game with hand-checkable rules (and on the
+corridor, whose rewards and episode lengths vary, for Gymnasium's vector wrappers)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,12 @@ import types
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from gymnasium.wrappers.vector import RecordEpisodeStatistics
 from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, seed_test
 
 from practice_bench.games import learner_env, learner_vector_env
+from practice_bench.games.corridor import LEFT, RIGHT
 
 from . import toy_game
 from .toy_game import SPEC, CoinPolicy
@@ -41,6 +45,17 @@ def test_rewards_arrive_after_the_cycle_and_accumulate_per_agent() -> None:
     env.step(1)
     assert env._cumulative_rewards["left"] == 0.0  # reset once left acted
     assert env._cumulative_rewards["right"] == -1.0  # right has not acted since
+
+
+def test_public_accessors_read_the_cumulative_reward_and_the_game_state() -> None:
+    env = toy_game.raw_env(target=100, max_cycles=9)
+    env.reset(seed=1)
+    env.step(1)
+    env.step(0)
+    assert env.cumulative_reward("left") == env.last()[1] == 1.0
+    assert env.cumulative_reward("right") == -1.0
+    assert env.game_state is env.game.state and env.game_state.cycle == 1
+    assert learner_env(SPEC, max_cycles=9).max_cycles == 9
 
 
 def test_termination_then_dead_steps_remove_every_agent() -> None:
@@ -123,20 +138,52 @@ def test_learner_env_can_play_the_other_side() -> None:
 
 def test_vector_env_autoresets_in_the_same_step() -> None:
     vec = learner_vector_env(SPEC, num_envs=3, policies={"right": CoinPolicy(p=0.0)}, target=2)
+    assert isinstance(vec, SyncVectorEnv)
+    assert vec.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
     obs, _ = vec.reset(seed=10)
     assert obs.shape == (3, 2)
     finished = np.zeros(3, dtype=bool)
     for _ in range(3):
         obs, rewards, terminations, truncations, infos = vec.step(np.ones(3, dtype=np.int64))
         assert (rewards == 1.0).all()
-        if infos:
-            done = infos["_episode"]
+        if "_final_obs" in infos:
+            done = infos["_final_obs"]
             finished |= done
-            assert (infos["final_obs"][done][:, 0] >= 2).all()  # the last obs shows the target
+            final_obs = np.stack(infos["final_obs"][done])  # Gymnasium keeps one obs per copy
+            assert (final_obs[:, 0] >= 2).all()  # the last obs shows the target
+            assert (infos["final_info"]["score"][done] >= 2).all()
             assert (obs[done][:, 1] == 0).all()  # the returned obs starts a new episode
-            assert (infos["episode_return"][done] == infos["episode_length"][done]).all()
             assert (terminations == done).all() and not truncations.any()
     assert finished.all()
+
+
+def test_vector_env_copies_get_their_own_policies() -> None:
+    policy = CoinPolicy(p=0.0)
+    vec = learner_vector_env(SPEC, num_envs=2, policies={"right": policy})
+    copies = [copy.policies["right"] for copy in vec.envs]
+    assert policy not in copies and copies[0] is not copies[1]
+
+
+def test_gymnasiums_episode_statistics_wrapper_reports_the_summed_rewards() -> None:
+    vec = RecordEpisodeStatistics(learner_vector_env("corridor", num_envs=2))
+    obs, _ = vec.reset(seed=3)
+    returns, lengths, episodes = np.zeros(2), np.zeros(2, dtype=np.int64), 0
+    while episodes < 4:
+        # Carry the trash right to the bin, walk back left: a delivery every 14 steps.
+        actions = np.where(obs[:, 1] == 1.0, RIGHT, LEFT)
+        obs, rewards, terminations, truncations, infos = vec.step(actions)
+        returns += rewards
+        lengths += 1
+        if "episode" in infos:
+            done = infos["_episode"]
+            assert ((terminations | truncations) == done).all()
+            np.testing.assert_array_equal(infos["episode"]["r"][done], returns[done])
+            np.testing.assert_array_equal(infos["episode"]["l"][done], lengths[done])
+            lengths_drawn = infos["final_info"]["episode_length"][done]
+            np.testing.assert_array_equal(infos["episode"]["l"][done], lengths_drawn)
+            assert (returns[done] >= 3).all()
+            returns[done], lengths[done] = 0.0, 0
+            episodes += int(done.sum())
 
 
 def test_vector_env_seeds_each_env_differently_and_reproducibly() -> None:

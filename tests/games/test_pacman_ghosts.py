@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from practice_bench.games import learner_env, pacman_v0
-from practice_bench.games.pacman.ghosts import ghost_index
 from practice_bench.games.pacman.layout import STOP, load_layout
-from practice_bench.games.pacman.state import initial_state
+from practice_bench.games.pacman.state import ghost_index, initial_state
 
 from .pacman_helpers import cell_of
 

@@ -11,7 +11,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from practice_bench.games import learner_env, pong_v0
-from practice_bench.games.pong import observations, rules
+from practice_bench.games.pong import observation, rules
 from practice_bench.games.pong.constants import (
     COURT_HEIGHT,
     COURT_WIDTH,
@@ -21,7 +21,7 @@ from practice_bench.games.pong.constants import (
     PADDLE_MIN_Y,
     SERVE_SPEED,
 )
-from practice_bench.games.pong.drawing import FRAME_HEIGHT, FRAME_WIDTH, PLAYER_COLOUR
+from practice_bench.games.pong.viewer import FRAME_HEIGHT, FRAME_WIDTH, PLAYER_COLOUR
 
 STAY, UP, DOWN = rules.STAY, rules.UP, rules.DOWN
 
@@ -80,18 +80,18 @@ def test_pixels_draw_the_ball_and_paddles_where_they_are() -> None:
     env.reset(seed=0)
     env.game.place(ball=(40.0, 90.0, -80.0, 0.0), player_y=30.0, opponent_y=100.0)
     obs = env.observe("player")
-    rows, cols = pixels_of(obs, observations.BALL_GREY)
+    rows, cols = pixels_of(obs, observation.BALL_GREY)
     assert 18 <= cols.mean() <= 24 and 60 <= rows.mean() <= 64  # (40, 90) of (160, 128)
-    rows, cols = pixels_of(obs, observations.OWN_GREY)
+    rows, cols = pixels_of(obs, observation.OWN_GREY)
     assert cols.min() > 70 and abs(rows.mean() - (30 + 4) * 84 / 128) < 1.5
-    rows, cols = pixels_of(obs, observations.FAR_GREY)
+    rows, cols = pixels_of(obs, observation.FAR_GREY)
     assert cols.max() < 14 and abs(rows.mean() - (100 + 4) * 84 / 128) < 1.5
-    assert (obs[0] == observations.WALL_GREY).all() and (obs[-1] == observations.WALL_GREY).all()
+    assert (obs[0] == observation.WALL_GREY).all() and (obs[-1] == observation.WALL_GREY).all()
     # The opponent sees the same court mirrored, with its own paddle on the right.
     mirrored = env.observe("opponent")[:, ::-1]
     swapped = obs.copy()
-    swapped[obs == observations.OWN_GREY] = observations.FAR_GREY
-    swapped[obs == observations.FAR_GREY] = observations.OWN_GREY
+    swapped[obs == observation.OWN_GREY] = observation.FAR_GREY
+    swapped[obs == observation.FAR_GREY] = observation.OWN_GREY
     np.testing.assert_array_equal(mirrored, swapped)
 
 
@@ -100,9 +100,9 @@ def test_practice_pixels_show_the_wall_instead_of_a_paddle() -> None:
     for env in (match, practice):
         env.reset(seed=0)
     wall_column = practice.observe("player")[40:44, 6]
-    assert (wall_column == observations.FAR_GREY).all()
-    assert (practice.observe("player")[:, 6] != observations.BACKGROUND).all()
-    assert (match.observe("player")[:, 6] == observations.BACKGROUND).sum() > 60
+    assert (wall_column == observation.FAR_GREY).all()
+    assert (practice.observe("player")[:, 6] != observation.BACKGROUND).all()
+    assert (match.observe("player")[:, 6] == observation.BACKGROUND).sum() > 60
 
 
 def test_frame_skip_sets_the_physics_frames_per_decision() -> None:

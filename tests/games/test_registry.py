@@ -43,3 +43,76 @@ def test_unknown_game_lists_the_known_ones() -> None:
         get_game("chess")
     for name in GAMES:
         assert name in str(error.value)
+
+
+@pytest.mark.parametrize(
+    ("name", "kwargs"),
+    [(name, dict(kwargs)) for name, spec in GAMES.items() for kwargs in (*spec.configurations, {})]
+    + [
+        ("pong", {"variant": "practice", "max_cycles": 17}),
+        ("pong", {"opponent": "agent", "max_cycles": None}),
+        ("pacman", {"variant": "practice", "max_cycles": 7, "obs_type": "features"}),
+        ("pacman", {"layout": "small", "num_ghosts": 1}),
+        ("corridor", {"min_length": 3, "max_length": 9}),
+        ("corridor", {"max_length": 60, "max_cycles": 12}),
+    ],
+)
+def test_episode_steps_is_the_max_cycles_of_the_env_it_describes(name: str, kwargs: dict) -> None:
+    spec = GAMES[name]
+    env = spec.load().raw_env(**kwargs)
+    assert spec.episode_steps(kwargs) == env.max_cycles
+    assert type(spec.episode_steps(kwargs)) is int
+    env.close()
+
+
+def test_episode_steps_follows_the_arguments_it_depends_on() -> None:
+    assert GAMES["pong"].episode_steps({}) == 27_000
+    assert GAMES["pong"].episode_steps({"variant": "practice"}) == 3_000
+    assert GAMES["pacman"].episode_steps({"variant": "practice"}) == 100
+    assert GAMES["corridor"].episode_steps({"max_length": 60}) == 60
+    assert GAMES["corridor"].episode_steps({"max_cycles": 5}) == 5
+
+
+def test_episode_steps_builds_no_env(monkeypatch: pytest.MonkeyPatch) -> None:
+    def refuse(*args: object) -> None:
+        raise AssertionError("episode_steps built an env")
+
+    # Building a PacMan env loads its layout first; episode_steps must not get that far.
+    monkeypatch.setattr("practice_bench.games.pacman.env.load_layout", refuse)
+    assert GAMES["pacman"].episode_steps({"variant": "practice"}) == 100
+    with pytest.raises(AssertionError, match="built an env"):
+        GAMES["pacman"].load().raw_env(variant="practice")
+
+
+@pytest.mark.parametrize("name", list(GAMES))
+def test_check_kwargs_accepts_every_registered_configuration(name: str) -> None:
+    spec = GAMES[name]
+    for kwargs in spec.configurations:
+        spec.check_kwargs(kwargs)
+
+
+@pytest.mark.parametrize("name", list(GAMES))
+def test_check_kwargs_names_an_unknown_argument_and_lists_the_allowed_ones(name: str) -> None:
+    spec = GAMES[name]
+    with pytest.raises(ValueError, match=rf"{spec.env_id} has no argument 'speed'") as error:
+        spec.check_kwargs({"variant": "match", "speed": 2})
+    for allowed in ("variant", "max_cycles", "render_mode"):
+        assert allowed in str(error.value)
+
+
+@pytest.mark.parametrize(
+    ("name", "kwargs", "named"),
+    [
+        ("pong", {"variant": "friendly"}, "variant='friendly'"),
+        ("pong", {"variant": "practice", "opponent": "cpu"}, "opponent='cpu'"),
+        ("pacman", {"num_ghosts": 9}, "num_ghosts=9"),
+        ("pacman", {"layout": 3}, "layout=3"),  # a TypeError in the env, a ValueError here
+        ("corridor", {"max_cycles": 0}, "max_cycles=0"),
+        ("corridor", {"min_length": 10, "max_length": 5}, "max_length=5"),
+    ],
+)
+def test_check_kwargs_names_the_game_and_the_bad_value(name: str, kwargs: dict, named: str) -> None:
+    spec = GAMES[name]
+    with pytest.raises(ValueError, match="bad arguments for") as error:
+        spec.check_kwargs(kwargs)
+    assert spec.env_id in str(error.value) and named in str(error.value)

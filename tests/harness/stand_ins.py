@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import time
 
-from practice_bench.runner import Job, Outcome, ProgressFn, execute_job
+from practice_bench.backends import Job, Outcome, ProgressFn, execute_job
 
 
 def dies_on_seed_1(job: Job, report: ProgressFn, interval: float) -> Outcome:

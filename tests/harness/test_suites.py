@@ -7,7 +7,6 @@ from pathlib import Path
 
 import pytest
 
-from practice_bench.schedule import paper_schedule
 from practice_bench.suites import (
     ALL_METHODS,
     RELEASED,
@@ -16,6 +15,7 @@ from practice_bench.suites import (
     SuiteError,
     get_suite,
     known_suites,
+    paper_schedule,
     shipped_suites,
 )
 
@@ -138,9 +138,9 @@ def test_a_suite_file_runs_like_a_shipped_one(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (lambda d: d.update(version=0), "version=0 must be an integer >= 1"),
+        (lambda d: d.update(version=0), "version=0 is not allowed: input should be greater"),
         (lambda d: d.update(seeds=[1, 1]), "repeat"),
-        (lambda d: d.update(seeds=[-1]), "must be integers >= 0"),
+        (lambda d: d.update(seeds=[-1]), "seeds=(-1,) is not allowed: input should be greater"),
         (lambda d: d.update(methods=[]), "must be distinct, >= 1"),
         (lambda d: d.update(colour="red"), "unknown ['colour']"),
         (lambda d: d.pop("games"), "missing ['games']"),

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from practice_bench.backends import BackendError, LocalBackend, RayBackend, make_backend
+from practice_bench.provenance import source_digest
 from practice_bench.results import (
     COMPLETE_FILE,
     FAILED_FILE,
@@ -19,8 +20,8 @@ from practice_bench.results import (
     load_results,
     load_status,
 )
-from practice_bench.runner import Plan, plan_sweep, run_sweep, source_digest
-from practice_bench.suites import get_suite
+from practice_bench.runner import Plan, plan_sweep, run_sweep
+from practice_bench.suites import Suite, get_suite
 from practice_bench.training import RunConfig, run
 
 from .stand_ins import dies_on_seed_1, raises_on_seed_1
@@ -239,7 +240,7 @@ def test_a_directory_without_a_suite_record_is_refused(tmp_path: Path) -> None:
 
 
 def test_backend_settings_are_checked() -> None:
-    with pytest.raises(BackendError, match="--workers 0 is not allowed"):
+    with pytest.raises(BackendError, match="--workers=0 is not allowed"):
         LocalBackend(0)
     with pytest.raises(BackendError, match="unknown backend 'slurm'; known backends: local, ray"):
         make_backend("slurm", None, None)
@@ -302,3 +303,12 @@ def test_runs_made_by_other_code_are_kept_and_named(tmp_path: Path) -> None:
     assert "note: 1 complete runs were made with other code or libraries" in " ".join(
         result.output.split()
     )
+
+
+def test_a_bad_env_argument_is_refused_when_the_sweep_is_planned(tmp_path: Path) -> None:
+    data = json.loads(get_suite("smoke").to_json())
+    data["games"]["corridor"]["schedule"]["match_env"]["kwargs"]["max_length"] = 3
+    suite = Suite.from_dict(data)  # builds no env
+    with pytest.raises(ValueError, match="corridor_v0: max_length=3 is not allowed"):
+        plan_sweep(suite, tmp_path / "out", ["corridor"])
+    assert not (tmp_path / "out").exists()

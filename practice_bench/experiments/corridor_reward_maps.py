@@ -8,7 +8,7 @@ same seed) for that many matches, pauses its policy (the value baselines keep le
 playing the schedule's blocks so that η keeps learning, and reads r_η over the 16 states once the
 map stops changing. Run it as::
 
-    python -m practice_bench.reward_maps --out DIR --seeds 0-2 --learning-rate 0.0003
+    practice-bench experiment corridor-reward-maps --out DIR --seeds 0-2 --learning-rate 0.0003
 
 It writes DIR/corridor_reward_maps.png (a heatmap per seed and point: top row carrying trash,
 bottom row not, X = 0 .. 7; black lowest, white highest) and DIR/corridor_reward_maps.json (the
@@ -22,14 +22,13 @@ import dataclasses
 import json
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
 import torch
-import typer
 
 from practice_bench.games.corridor import LENGTH
-from practice_bench.schedule import paper_schedule
+from practice_bench.suites import paper_schedule
 from practice_bench.training import RunConfig, Session
 
 # The 16 corridor states as observations [X, has_trash]: the trash row first, as the paper draws.
@@ -168,68 +167,55 @@ def _to_json(maps: Sequence[RewardMap], settings: dict[str, Any]) -> dict[str, A
     }
 
 
-def main(
-    out: Annotated[Path, typer.Option(help="Folder for the PNG and the JSON.")],
-    seeds: Annotated[
-        str, typer.Option(help='Seeds of the meta_gradient runs: "0-2", "0,5".')
-    ] = "0",
-    at: Annotated[str, typer.Option(help="Comma-separated match counts to pause at.")] = "1,200",
-    check_every: Annotated[int, typer.Option(min=1, help="Paused blocks between checks.")] = 200,
-    tolerance: Annotated[float, typer.Option(min=0.0, help="Convergence tolerance.")] = 0.01,
-    max_blocks: Annotated[int, typer.Option(min=1, help="Most paused blocks per point.")] = 3000,
-    learning_rate: Annotated[
-        float | None, typer.Option(help="η's step size while paused (default: the method's).")
-    ] = None,
-    match_samples: Annotated[str, typer.Option(help="meta_gradient's match_samples.")] = "next",
-) -> None:
-    """Map the corridor's learned practice reward at the given points of learning."""
-    from practice_bench.runner import parse_seeds
+def map_rewards(
+    out: Path,
+    seeds: Sequence[int],
+    points: Sequence[int],
+    check_every: int = 200,
+    tolerance: float = 0.01,
+    max_blocks: int = 3000,
+    learning_rate: float | None = None,
+    match_samples: str = "next",
+    say: Any = print,
+) -> list[Path]:
+    """Map the corridor's learned practice reward of meta_gradient runs at ``points`` (matches
+    played before the pause) for each seed; write the PNG and the JSON into ``out``, saying each
+    map as it is made through ``say``."""
+    if any(point < 0 for point in points):
+        raise ValueError(f"points {list(points)}: match counts must be >= 0")
 
-    try:
-        seed_list = parse_seeds(seeds)
-        points = [int(p) for p in at.split(",")]
-        if any(p < 0 for p in points):
-            raise ValueError(f"--at {at!r}: match counts must be >= 0")
-    except ValueError as error:
-        raise typer.BadParameter(str(error)) from None
-    maps = []
-    for seed in seed_list:
-        config = RunConfig(
+    def config(seed: int) -> RunConfig:
+        return RunConfig(
             paper_schedule("corridor", max(points)),
             "meta_gradient",
             seed,
             {"match_samples": match_samples},
         )
+
+    maps = []
+    for seed in seeds:
         for point in points:
             entry = converged_reward_map(
-                config, point, check_every, tolerance, max_blocks, learning_rate
+                config(seed), point, check_every, tolerance, max_blocks, learning_rate
             )
             maps.append(entry)
-            typer.echo(
+            say(
                 f"seed {seed}, match {point}: {entry.blocks} paused blocks, "
                 f"converged={entry.did_converge}, paused match return {entry.match_return:.2f}"
             )
             for label, row in zip(("trash   ", "no trash"), entry.converged, strict=True):
-                typer.echo(f"  {label} " + " ".join(f"{v:+.2f}" for v in row))
+                say(f"  {label} " + " ".join(f"{v:+.2f}" for v in row))
     png = plot_reward_maps(maps, out / "corridor_reward_maps.png", "meta_gradient practice reward")
     settings = {
-        "seeds": seed_list,
-        "at": points,
+        "seeds": list(seeds),
+        "at": list(points),
         "check_every": check_every,
         "tolerance": tolerance,
         "max_blocks": max_blocks,
         "learning_rate": learning_rate,
         "match_samples": match_samples,
-        "config": RunConfig(
-            paper_schedule("corridor", max(points)),
-            "meta_gradient",
-            0,
-            {"match_samples": match_samples},
-        ).to_dict(),
+        "config": config(0).to_dict(),
     }
-    (out / "corridor_reward_maps.json").write_text(json.dumps(_to_json(maps, settings), indent=2))
-    typer.echo(f"wrote {png} and {out / 'corridor_reward_maps.json'}")
-
-
-if __name__ == "__main__":
-    typer.run(main)
+    table = out / "corridor_reward_maps.json"
+    table.write_text(json.dumps(_to_json(maps, settings), indent=2))
+    return [png, table]

@@ -1,4 +1,7 @@
-"""Pong's colour frames for render_mode "rgb_array" and "human": pygame draws, and only here."""
+"""Pong's colour frames for render_mode "rgb_array" and "human": pygame draws, and only here.
+
+The game imports this module only when a frame is asked for.
+"""
 
 from __future__ import annotations
 

@@ -1,27 +1,23 @@
-"""Scripted ghost policies: callables on the game state, as the Berkeley (CS188) ghosts.
+"""PacMan's scripted policies: ghosts that are callables on the game state, as the Berkeley (CS188)
+ghosts, and the policies ``learner_env`` gives the ghosts by default.
 
-Both follow :class:`practice_bench.games.base.ScriptedPolicy`: ``reset(rng)`` at the start of every
-episode, then ``policy(state, "ghost_i") -> action``. They draw randomness only from the generator
-given to ``reset``, so a seeded episode replays exactly. They only ever choose legal directions
-(never stop, never reverse except at a dead end).
+Both ghosts follow :class:`practice_bench.games.base.ScriptedPolicy`: ``reset(rng)`` at the start
+of every episode, then ``policy(state, "ghost_i") -> action``. They draw randomness only from the
+generator given to ``reset``, so a seeded episode replays exactly. They only ever choose legal
+directions (never stop, never reverse except at a dead end).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..base import check_choice
-from .state import PacmanState
+from .state import PacmanState, ghost_index
 
 DISTANCES = ("maze", "manhattan")
 _UNIFORM_BATCH = 256  # uniforms drawn from the generator at a time; the stream is the same
-
-
-def ghost_index(agent: str) -> int:
-    """The index of a ghost agent: "ghost_1" -> 1."""
-    if not agent.startswith("ghost_") or not agent[6:].isdigit():
-        raise ValueError(f"agent {agent!r} is not a ghost; ghosts are named ghost_0, ghost_1, ...")
-    return int(agent[6:])
 
 
 def _check_probability(name: str, value: object) -> float:
@@ -135,3 +131,10 @@ class DirectionalGhost(_SeededPolicy):
             f"DirectionalGhost(prob_attack={self.prob_attack}, "
             f"prob_scared_flee={self.prob_scared_flee}, distance={self.distance!r})"
         )
+
+
+def default_policies(aec: Any) -> dict[str, DirectionalGhost]:
+    """A DirectionalGhost (default arguments) for each ghost agent of ``aec``."""
+    return {
+        agent: DirectionalGhost() for agent in aec.possible_agents if agent.startswith("ghost_")
+    }

@@ -1,8 +1,10 @@
-"""The scripted CPU paddle: it tracks the ball late and slowly, like Atari Pong's computer."""
+"""Pong's scripted policies: the CPU paddle, which tracks the ball late and slowly like Atari
+Pong's computer, and the policies ``learner_env`` gives the agents it does not train."""
 
 from __future__ import annotations
 
 from collections import deque
+from typing import Any
 
 import numpy as np
 
@@ -59,3 +61,8 @@ class ScriptedCPU:
             return STAY
         self._budget = budget - 1.0
         return DOWN if gap > 0.0 else UP
+
+
+def default_policies(aec: Any) -> dict[str, ScriptedCPU]:
+    """A fresh ScriptedCPU for every agent: learner_env drives the agents it does not train."""
+    return {agent: ScriptedCPU() for agent in aec.possible_agents}

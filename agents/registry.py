@@ -2,14 +2,13 @@
 
 ::
 
-    get_learner("a2c").config            # A2CConfig, the dataclass of its settings
-    learner_config_fields("a2c")         # {"num_envs": 16, "n_steps": 5, ...}: names and defaults
-    make_learner_config("a2c", {"num_envs": 4})   # A2CConfig(num_envs=4, ...), validated
-    default_learner("pong")              # "a2c" (the corridor's is "reinforce")
+    get_learner("a2c").config                        # A2CConfig, the dataclass of its settings
+    get_learner("a2c").make_config({"num_envs": 4})  # A2CConfig(num_envs=4, ...), validated
+    default_learner("pong")                          # "a2c" (the corridor's is "reinforce")
 
 A learner plays an env of its own making (REINFORCE: one learner_env; A2C: ``num_envs`` copies
 with stacked frames for pixels) through ``play(env, budget, practice, method, rng, seed,
-copies)`` and offers methods what agents/methods/base.py's ``Learner`` lists.
+copies)`` and offers methods what agents/base.py's ``Learner`` lists.
 """
 
 from __future__ import annotations
@@ -104,19 +103,9 @@ def known_learners() -> str:
 
 def get_learner(name: str) -> LearnerSpec:
     """The learner registered as ``name``; a ValueError listing the known ones otherwise."""
-    if name not in LEARNERS:
+    if not isinstance(name, str) or name not in LEARNERS:
         raise ValueError(f"unknown learner {name!r}; known learners: {known_learners()}")
     return LEARNERS[name]
-
-
-def learner_config_fields(name: str) -> dict[str, Any]:
-    """The learner's settings and their defaults, by name."""
-    spec = get_learner(name)
-    return spec.config_to_dict(spec.config())
-
-
-def make_learner_config(name: str, options: Mapping[str, Any] | None = None) -> Any:
-    return get_learner(name).make_config(options)
 
 
 def default_learner(game: str) -> str:

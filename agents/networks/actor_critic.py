@@ -1,0 +1,205 @@
+"""Networks on a flagged trunk: the actor-critic A2C learns, and one-head networks for methods.
+
+:class:`ActorCritic` puts a policy and a value head on one :class:`~.trunks.FlaggedTrunk` (A2C
+shares it); :class:`FlaggedNetwork` puts one head on a trunk of the same shape (the practice
+reward, a reward predictor). Heads are initialised as OpenAI baselines' A2C does: orthogonal, gain
+0.01 on the policy head, 1 on value and other heads, biases 0.
+
+They compute as pure functions of a parameter mapping, ``network.functional(params, obs,
+practice)`` (names as in ``named_parameters()``; calling the module uses its own): that is what
+the meta-gradient needs (the loss at θ'' and a forward-mode pass at θ'), without swapping
+parameters into the module (torch.func.functional_call) on every call, which costs as much as the
+arithmetic for a small MLP. ``functional_saving`` keeps the pass for the hand-written derivatives:
+``ActorCritic.tangent`` (forward mode along parameter tangents) and ``FlaggedNetwork.vjp``
+(reverse mode to the parameters).
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium
+import numpy as np
+import torch
+from torch import nn
+
+from .layers import Params, linear, linear_tangent, linear_vjp, orthogonal
+from .trunks import FlaggedTrunk, MLPTrunk, make_trunk
+
+
+@dataclass(frozen=True)
+class SavedPass:
+    """A forward pass of a flagged network, kept so that it can be differentiated by hand."""
+
+    practice: bool
+    trunk: tuple[torch.Tensor, ...]  # the trunk's functional_saving
+    features: torch.Tensor  # the flagged trunk's output, the heads' input
+    outputs: tuple[torch.Tensor, ...]  # (logits, values) of an ActorCritic, (out,) otherwise
+
+    def detached(self) -> SavedPass:
+        """The same pass without its autograd graph (it may have been made with one)."""
+        return SavedPass(
+            self.practice,
+            tuple(t.detach() for t in self.trunk),
+            self.features.detach(),
+            tuple(t.detach() for t in self.outputs),
+        )
+
+
+class _Functional(nn.Module):
+    """A module computed by ``functional(params, obs, practice)``; calling it uses its own.
+
+    Its own are read through attributes at each call, so that torch.func.functional_call, which
+    swaps them, sees the module compute with the swapped ones.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._names: list[list[str]] | None = None
+
+    def own_parameters(self) -> dict[str, torch.Tensor]:
+        if self._names is None:
+            self._names = [name.split(".") for name, _ in self.named_parameters()]
+        own: Any = self
+        return {".".join(path): functools.reduce(getattr, path, own) for path in self._names}
+
+
+class ActorCritic(_Functional):
+    """Policy logits and value from one flagged trunk (A2C's shared torso), two linear heads."""
+
+    def __init__(self, space: gymnasium.spaces.Box, n_actions: int, hidden_sizes: Sequence[int]):
+        super().__init__()
+        self.body = FlaggedTrunk(make_trunk(space, hidden_sizes))
+        self.policy_head = orthogonal(nn.Linear(self.body.width, n_actions), 0.01)
+        self.value_head = orthogonal(nn.Linear(self.body.width, 1), 1.0)
+
+    def functional(
+        self, params: Params, obs: torch.Tensor, practice: bool
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """``obs`` [B, ...] -> (logits [B, n_actions], values [B]) at ``params``."""
+        logits, values, _ = self.functional_saving(params, obs, practice)
+        return logits, values
+
+    def functional_saving(
+        self, params: Params, obs: torch.Tensor, practice: bool
+    ) -> tuple[torch.Tensor, torch.Tensor, SavedPass]:
+        """:meth:`functional`, and the pass kept for :meth:`tangent`."""
+        features, saved = self.body.functional_saving(params, "body.", obs, practice)
+        logits = linear(params, "policy_head", features)
+        values = linear(params, "value_head", features).squeeze(1)
+        return logits, values, SavedPass(practice, saved, features, (logits, values))
+
+    def tangent(
+        self, params: Params, tangents: Params, saved: SavedPass
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The derivatives of the saved pass's (logits, values) along the parameters'
+        ``tangents`` (forward mode, written out; the tests hold it to torch's forward-mode AD)."""
+        features = saved.features
+        dx = self.body.tangent(params, tangents, "body.", saved.trunk, saved.practice)
+        d_logits = linear_tangent(params, tangents, "policy_head", features, dx)
+        d_values = linear_tangent(params, tangents, "value_head", features, dx)
+        return d_logits, d_values.squeeze(1)
+
+    def functional_jvp(
+        self,
+        params: Params,
+        tangents: Params,
+        obs: torch.Tensor,
+        practice: bool,
+        saved: SavedPass | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(logits, values) at ``params`` and their derivatives along ``tangents``; ``saved``,
+        this network's pass on ``obs`` at ``params`` with this flag, spares the forward pass."""
+        if saved is None:
+            saved = self.functional_saving(params, obs, practice)[2].detached()
+        elif saved.practice != practice or saved.features.shape[0] != obs.shape[0]:
+            raise ValueError("the saved pass was made on other observations or another flag")
+        logits, values = saved.outputs
+        return (logits, values, *self.tangent(params, tangents, saved))
+
+    def forward(self, obs: torch.Tensor, practice: bool) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.functional(self.own_parameters(), obs, practice)
+
+
+class FlaggedNetwork(_Functional):
+    """One linear head (tanh-squashed or not) on a flagged trunk shaped like the policy's."""
+
+    def __init__(
+        self,
+        space: gymnasium.spaces.Box,
+        out_size: int,
+        hidden_sizes: Sequence[int],
+        squash: str | None = None,
+    ) -> None:
+        super().__init__()
+        if squash not in (None, "tanh"):
+            raise ValueError(f"squash={squash!r} is not allowed; choose None or 'tanh'")
+        self.body = FlaggedTrunk(make_trunk(space, hidden_sizes))
+        self.head = orthogonal(nn.Linear(self.body.width, out_size), 1.0)
+        self.squash = squash
+
+    def functional(self, params: Params, obs: torch.Tensor, practice: bool) -> torch.Tensor:
+        """``obs`` [B, ...] -> [B, out_size] at ``params``."""
+        return self.functional_saving(params, obs, practice)[0]
+
+    def functional_saving(
+        self, params: Params, obs: torch.Tensor, practice: bool
+    ) -> tuple[torch.Tensor, SavedPass]:
+        """:meth:`functional`, and the pass kept for :meth:`vjp`."""
+        features, saved = self.body.functional_saving(params, "body.", obs, practice)
+        out = linear(params, "head", features)
+        if self.squash == "tanh":
+            out = torch.tanh(out)
+        return out, SavedPass(practice, saved, features, (out,))
+
+    def vjp(self, params: Params, saved: SavedPass, d_out: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Σ_b d_out[b] · ∂out[b]/∂θ for every parameter θ (named as ``params``), at the saved
+        pass (made at ``params``, without a graph): reverse mode, written out."""
+        (out,) = saved.outputs
+        if d_out.shape != out.shape:
+            raise ValueError(f"d_out must be {list(out.shape)}, got {list(d_out.shape)}")
+        if self.squash == "tanh":
+            d_out = torch.ops.aten.tanh_backward(d_out, out)
+        grads: dict[str, torch.Tensor] = {}
+        d_features = linear_vjp(params, "head", saved.features, d_out, grads)
+        self.body.vjp(params, "body.", saved.trunk, saved.practice, d_features, grads)
+        return {name: grads[name] for name in params}
+
+    def forward(self, obs: torch.Tensor, practice: bool) -> torch.Tensor:
+        return self.functional(self.own_parameters(), obs, practice)
+
+
+class NumpyActorCritic:
+    """A numpy view of an :class:`ActorCritic` with an MLP trunk (float32), for acting.
+
+    Logits and values of a batch without torch's per-call cost, which dominates the one small
+    forward A2C makes per env step. The arrays share memory with the network's parameters, so
+    the view follows updates made in place (``param.copy_``), as A2C makes them.
+    """
+
+    def __init__(self, network: ActorCritic) -> None:
+        trunk = network.body.trunk
+        if not isinstance(trunk, MLPTrunk):
+            raise TypeError("only an MLP trunk has a numpy view")
+        if any(p.dtype != torch.float32 for p in network.parameters()):
+            raise TypeError("the numpy view reads float32 parameters")
+
+        def view(layer: Any) -> tuple[np.ndarray, np.ndarray]:
+            return layer.weight.detach().numpy().T, layer.bias.detach().numpy()
+
+        self.layers = [view(layer) for layer in trunk.layers]
+        self.centre = trunk.obs_centre.numpy()
+        self.half_range = trunk.obs_half_range.numpy()
+        self.embedding = network.body.embedding.detach().numpy()
+        self.policy, self.value = view(network.policy_head), view(network.value_head)
+
+    def __call__(self, obs: np.ndarray, practice: bool) -> tuple[np.ndarray, np.ndarray]:
+        """``obs`` [B, ...] -> (logits [B, A], values [B]), float32."""
+        x = (obs.reshape(len(obs), -1).astype(np.float32) - self.centre) / self.half_range
+        for weight, bias in self.layers:
+            x = np.maximum(x @ weight + bias, 0.0)
+        x = x + self.embedding[1 if practice else 0]
+        return x @ self.policy[0] + self.policy[1], (x @ self.value[0] + self.value[1])[:, 0]

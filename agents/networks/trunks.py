@@ -1,0 +1,282 @@
+"""The Atari agents' trunks: the paper's conv torso for frames, an MLP for feature vectors, and
+the flag's embedding added to their last activations.
+
+The Atari agents (the paper's Appendix, Atari experiments) embed the practice/match flag: "The
+practice/match flag is represented as a one-hot vector, and this is used to produce an embedding
+of size 512. This vector is then added to the activations produced by the penultimate
+fully-connected layer of the policy, value and intrinsic reward networks." :class:`FlaggedTrunk`
+is that, on any :class:`Trunk`. Weights are initialised as OpenAI baselines' A2C does: orthogonal,
+gain sqrt(2).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from typing import Protocol
+
+import gymnasium
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from .layers import (
+    Params,
+    linear,
+    linear_parameter_vjp,
+    linear_tangent,
+    linear_vjp,
+    observation_scaling,
+    orthogonal,
+    relu_backward,
+)
+
+CONV_STRIDES = (("conv1", 4), ("conv2", 2), ("conv3", 1))
+
+
+class Trunk(Protocol):
+    """A torso computed as a function of a parameter mapping, differentiable by hand.
+
+    ``functional_saving`` returns the features [B, width] and the activations that ``tangent``
+    (forward mode along parameter tangents) and ``vjp`` (reverse mode to the parameters, added to
+    ``grads``) read; parameter names carry ``prefix``.
+    """
+
+    width: int
+
+    def functional_saving(
+        self, params: Params, prefix: str, obs: torch.Tensor
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]: ...
+
+    def tangent(
+        self, params: Params, tangents: Params, prefix: str, saved: tuple[torch.Tensor, ...]
+    ) -> torch.Tensor: ...
+
+    def vjp(
+        self,
+        params: Params,
+        prefix: str,
+        saved: tuple[torch.Tensor, ...],
+        d_features: torch.Tensor,
+        grads: dict[str, torch.Tensor],
+    ) -> None: ...
+
+
+class ConvTrunk(nn.Module):
+    """The paper's (and Mnih et al. 2015's) torso for stacked grey frames.
+
+    uint8 frames [B, C, H, W] are scaled to [0, 1], then: conv 32 filters 8x8 stride 4, conv 64
+    4x4 stride 2, conv 64 3x3 stride 1, a 512-unit fully-connected layer, ReLU after each. 84x84
+    Pong frames give 64 x 7 x 7 features before the 512 layer, 42x75 PacMan frames 64 x 1 x 5.
+    """
+
+    def __init__(self, frame_shape: Sequence[int], width: int = 512) -> None:
+        super().__init__()
+        channels, height, width_px = (int(n) for n in frame_shape)
+        self.frame_shape = (channels, height, width_px)
+        self.conv1 = orthogonal(nn.Conv2d(channels, 32, 8, stride=4), math.sqrt(2))
+        self.conv2 = orthogonal(nn.Conv2d(32, 64, 4, stride=2), math.sqrt(2))
+        self.conv3 = orthogonal(nn.Conv2d(64, 64, 3, stride=1), math.sqrt(2))
+        with torch.no_grad():
+            outputs = self._convolve(
+                dict(self.named_parameters()), "", torch.zeros(1, *self.frame_shape)
+            )
+        self.fc = orthogonal(nn.Linear(outputs[-1].flatten(1).shape[1], width), math.sqrt(2))
+        self.width = width
+
+    def _convolve(self, params: Params, prefix: str, x: torch.Tensor) -> list[torch.Tensor]:
+        """Each conv layer's output (after its ReLU), in order."""
+        outputs = []
+        for name, stride in CONV_STRIDES:
+            weight, bias = params[f"{prefix}{name}.weight"], params[f"{prefix}{name}.bias"]
+            x = torch.relu(F.conv2d(x, weight, bias, stride=stride))
+            outputs.append(x)
+        return outputs
+
+    def functional_saving(
+        self, params: Params, prefix: str, obs: torch.Tensor
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
+        """The features and what :meth:`tangent` and :meth:`vjp` need: the scaled frames, each
+        conv layer's output and the fc layer's (all after their ReLU)."""
+        if obs.shape[1:] != self.frame_shape:
+            raise ValueError(
+                f"frames must be [B, {', '.join(map(str, self.frame_shape))}], "
+                f"got {list(obs.shape)}"
+            )
+        x = obs.to(params[prefix + "fc.weight"].dtype) / 255.0
+        convolved = self._convolve(params, prefix, x)
+        features = torch.relu(linear(params, prefix + "fc", convolved[-1].flatten(1)))
+        return features, (x, *convolved, features)
+
+    def tangent(
+        self, params: Params, tangents: Params, prefix: str, saved: tuple[torch.Tensor, ...]
+    ) -> torch.Tensor:
+        """The features' derivative along the parameters' ``tangents``."""
+        dx: torch.Tensor | None = None
+        for (name, stride), x, y in zip(CONV_STRIDES, saved[:-2], saved[1:-1], strict=True):
+            dy = F.conv2d(
+                x, tangents[f"{prefix}{name}.weight"], tangents[f"{prefix}{name}.bias"], stride
+            )
+            if dx is not None:
+                dy = dy + F.conv2d(dx, params[f"{prefix}{name}.weight"], None, stride)
+            dx = relu_backward(dy, y)
+        assert dx is not None
+        flat, flat_dx = saved[-2].flatten(1), dx.flatten(1)
+        return relu_backward(
+            linear_tangent(params, tangents, prefix + "fc", flat, flat_dx), saved[-1]
+        )
+
+    def vjp(
+        self,
+        params: Params,
+        prefix: str,
+        saved: tuple[torch.Tensor, ...],
+        d_features: torch.Tensor,
+        grads: dict[str, torch.Tensor],
+    ) -> None:
+        """Adds ∂L/∂θ of every trunk parameter to ``grads``, from ∂L/∂features."""
+        last_conv = saved[-2]
+        dy = relu_backward(d_features, saved[-1])
+        dx = linear_vjp(params, prefix + "fc", last_conv.flatten(1), dy, grads).view_as(last_conv)
+        layers = list(zip(CONV_STRIDES, saved[:-2], saved[1:-1], strict=True))
+        for i in reversed(range(len(layers))):
+            (name, stride), x, y = layers[i]
+            weight = params[f"{prefix}{name}.weight"]
+            dy = relu_backward(dx, y)
+            grads[f"{prefix}{name}.weight"] = torch.nn.grad.conv2d_weight(
+                x, weight.shape, dy, stride
+            )
+            grads[f"{prefix}{name}.bias"] = dy.sum((0, 2, 3))
+            if i:  # the frames need no gradient
+                dx = torch.nn.grad.conv2d_input(x.shape, weight, dy, stride)
+
+
+class MLPTrunk(nn.Module):
+    """Hidden ReLU layers on a flattened observation rescaled to [-1, 1] from its bounds
+    (layers.observation_scaling: entries without finite bounds pass unscaled)."""
+
+    def __init__(self, space: gymnasium.spaces.Box, hidden_sizes: Sequence[int] = (64, 64)) -> None:
+        super().__init__()
+        if not hidden_sizes:
+            raise ValueError("an MLP trunk needs at least one hidden layer")
+        self.obs_shape = tuple(space.shape)
+        size = int(np.prod(self.obs_shape))
+        centre, half_range = observation_scaling(space.low, space.high, size)
+        self.obs_centre: torch.Tensor
+        self.obs_half_range: torch.Tensor
+        self.register_buffer("obs_centre", centre)
+        self.register_buffer("obs_half_range", half_range)
+        self.layers = nn.ModuleList()
+        width = size
+        for hidden in hidden_sizes:
+            self.layers.append(orthogonal(nn.Linear(width, int(hidden)), math.sqrt(2)))
+            width = int(hidden)
+        self.width = width
+
+    def functional_saving(
+        self, params: Params, prefix: str, obs: torch.Tensor
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
+        """The features and what :meth:`tangent` and :meth:`vjp` need: the scaled observation
+        and each layer's output (after its ReLU)."""
+        if obs.shape[1:] != self.obs_shape:
+            raise ValueError(
+                f"obs must be [B, {', '.join(map(str, self.obs_shape))}], got {list(obs.shape)}"
+            )
+        x = obs.reshape(obs.shape[0], -1).to(self.obs_centre.dtype)
+        x = (x - self.obs_centre) / self.obs_half_range
+        saved = [x]
+        for i in range(len(self.layers)):
+            x = torch.relu(linear(params, f"{prefix}layers.{i}", x))
+            saved.append(x)
+        return x, tuple(saved)
+
+    def tangent(
+        self, params: Params, tangents: Params, prefix: str, saved: tuple[torch.Tensor, ...]
+    ) -> torch.Tensor:
+        """The features' derivative along the parameters' ``tangents``."""
+        dx: torch.Tensor | None = None
+        for i, (x, y) in enumerate(itertools.pairwise(saved)):
+            dx = relu_backward(linear_tangent(params, tangents, f"{prefix}layers.{i}", x, dx), y)
+        assert dx is not None
+        return dx
+
+    def vjp(
+        self,
+        params: Params,
+        prefix: str,
+        saved: tuple[torch.Tensor, ...],
+        d_features: torch.Tensor,
+        grads: dict[str, torch.Tensor],
+    ) -> None:
+        """Adds ∂L/∂θ of every trunk parameter to ``grads``, from ∂L/∂features."""
+        dx = d_features
+        for i in reversed(range(1, len(self.layers))):
+            dy = relu_backward(dx, saved[i + 1])
+            dx = linear_vjp(params, f"{prefix}layers.{i}", saved[i], dy, grads)
+        # The observation needs no gradient.
+        linear_parameter_vjp(f"{prefix}layers.0", saved[0], relu_backward(dx, saved[1]), grads)
+
+
+def is_pixels(space: gymnasium.spaces.Space) -> bool:
+    """Whether observations are stacked uint8 frames [C, H, W] (the conv trunk's input)."""
+    return (
+        isinstance(space, gymnasium.spaces.Box)
+        and space.dtype == np.uint8
+        and len(space.shape) == 3
+    )
+
+
+def make_trunk(space: gymnasium.spaces.Box, hidden_sizes: Sequence[int]) -> ConvTrunk | MLPTrunk:
+    """The paper's conv trunk for frames (:func:`is_pixels`), an MLP trunk otherwise."""
+    if is_pixels(space):
+        return ConvTrunk(space.shape)
+    return MLPTrunk(space, hidden_sizes)
+
+
+class FlaggedTrunk(nn.Module):
+    """A trunk whose last activations get an embedding of the one-hot practice/match flag added.
+
+    ``trunk(obs) + embedding[flag]``, the embedding of the trunk's width; a linear map of a one-hot
+    vector is one row of its matrix, which is what ``embedding`` holds (row 0 match, row 1
+    practice), initialised like a trunk layer.
+    """
+
+    def __init__(self, trunk: ConvTrunk | MLPTrunk) -> None:
+        super().__init__()
+        self.trunk: Trunk = trunk
+        self.width = int(trunk.width)
+        self.embedding = nn.Parameter(torch.empty(2, self.width))
+        nn.init.orthogonal_(self.embedding, math.sqrt(2))
+
+    def functional_saving(
+        self, params: Params, prefix: str, obs: torch.Tensor, practice: bool
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
+        features, saved = self.trunk.functional_saving(params, prefix + "trunk.", obs)
+        return features + params[prefix + "embedding"][1 if practice else 0], saved
+
+    def tangent(
+        self,
+        params: Params,
+        tangents: Params,
+        prefix: str,
+        saved: tuple[torch.Tensor, ...],
+        practice: bool,
+    ) -> torch.Tensor:
+        d_features = self.trunk.tangent(params, tangents, prefix + "trunk.", saved)
+        return d_features.add_(tangents[prefix + "embedding"][1 if practice else 0])
+
+    def vjp(
+        self,
+        params: Params,
+        prefix: str,
+        saved: tuple[torch.Tensor, ...],
+        practice: bool,
+        d_features: torch.Tensor,
+        grads: dict[str, torch.Tensor],
+    ) -> None:
+        used = d_features.sum(0)  # the flag's row; the other row gets no gradient
+        unused = torch.zeros_like(used)
+        grads[prefix + "embedding"] = torch.stack((unused, used) if practice else (used, unused))
+        self.trunk.vjp(params, prefix + "trunk.", saved, d_features, grads)

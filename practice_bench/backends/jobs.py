@@ -1,0 +1,116 @@
+"""What a backend runs and returns: a :class:`Job` (one run's config) and its :class:`Outcome`.
+
+Workers never write results: :func:`execute_job` runs one config in the worker's process and
+returns its records (or its error) to the driver, which writes them (runner.run_sweep). So the
+results directory needs no shared file system on a cluster, and one process writes it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import socket
+import time
+import traceback
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+PROGRESS_INTERVAL_S = 0.5  # how often a worker reports a running run's matches
+ProgressFn = Callable[[str, int, int], None]  # (run_id, matches done, matches in all)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run to execute: what a worker needs (config) and what the driver stores (recorded)."""
+
+    run_id: str  # "<game>/<method>/seed_<seed>", the run's folder under the results directory
+    config: Mapping[str, Any]  # RunConfig.to_dict()
+    recorded: Mapping[str, Any]  # config.json
+    matches: int
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a worker sends back: the run's records, or its error."""
+
+    run_id: str
+    records: list[dict[str, Any]] | None  # None when the run failed
+    error: str | None = None  # "ExceptionType: message"
+    traceback: str | None = None
+    matches_done: int = 0
+    seconds: float = 0.0
+    worker: Mapping[str, Any] = field(default_factory=dict)  # host, pid, torch threads
+
+    @property
+    def failed(self) -> bool:
+        return self.error is not None
+
+    @classmethod
+    def failure(cls, job: Job, error: str, matches_done: int = 0) -> Outcome:
+        return cls(job.run_id, None, error, None, matches_done)
+
+
+class Backend(Protocol):
+    """Runs jobs somewhere and yields their outcomes as they finish (any order)."""
+
+    name: str
+
+    def describe(self) -> str: ...
+
+    def prepare(self) -> None:
+        """Connect to whatever runs the jobs; raise BackendError when it cannot be reached."""
+
+    def execute(self, jobs: Sequence[Job], on_progress: ProgressFn) -> Iterator[Outcome]: ...
+
+
+def execute_job(
+    job: Job, report: ProgressFn | None = None, interval: float = PROGRESS_INTERVAL_S
+) -> Outcome:
+    """Run one job in this process and return its records; any exception becomes its error.
+
+    ``report(run_id, done, matches)`` is called when the run starts, as matches finish (at most
+    once every ``interval`` seconds; 0: after every match), and after the last match.
+    """
+    import torch
+
+    from practice_bench.training import RunConfig, run
+
+    start, cpu_start = time.perf_counter(), time.process_time()
+    records: list[dict[str, Any]] = []
+    last_report = start
+
+    def worker() -> dict[str, Any]:
+        return {
+            "host": socket.gethostname(),
+            "pid": os.getpid(),
+            "threads": torch.get_num_threads(),
+            # CPU seconds, unlike wall seconds, hardly change when other work shares the cores.
+            "cpu_seconds": round(time.process_time() - cpu_start, 3),
+        }
+
+    try:
+        if report is not None:
+            report(job.run_id, 0, job.matches)
+        config = RunConfig.from_dict(job.config)
+        for record in run(config):
+            records.append(dataclasses.asdict(record))
+            now = time.perf_counter()
+            if report is not None and (
+                now - last_report >= interval or len(records) == job.matches
+            ):
+                report(job.run_id, len(records), job.matches)
+                last_report = now
+    except Exception as error:
+        return Outcome(
+            job.run_id,
+            None,
+            f"{type(error).__name__}: {error}",
+            traceback.format_exc(),
+            len(records),
+            time.perf_counter() - start,
+            worker(),
+        )
+    return Outcome(
+        job.run_id, records, None, None, len(records), time.perf_counter() - start, worker()
+    )

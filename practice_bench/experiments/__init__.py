@@ -1,0 +1,4 @@
+"""Experiments beyond the benchmark's sweeps, each a module with a command of its own:
+``practice-bench experiment corridor-reward-maps`` (the paper's learned practice rewards over the
+corridor's states) and ``practice-bench experiment corridor-finals`` (the README's corridor table).
+"""
