@@ -131,30 +131,26 @@ class MetaGradient(RandomReward):
 
     def _descend(self, grads: list[tuple[torch.Tensor, ...]]) -> None:
         """One step on η per gradient, in order."""
-        named = self.named_parameters
         for grad in grads:
-            for name, g in zip(named, grad, strict=True):
+            for name, g in zip(self.named_parameters, grad, strict=True):
                 check_finite(g, self.name, f"η step {self.meta_updates + 1}", f"gradient of {name}")
-            current = {name: p.detach() for name, p in named.items()}
-            new = self._eta_step(current, dict(zip(named, grad, strict=True)))
-            with torch.no_grad():
-                for name, parameter in named.items():
-                    parameter.copy_(new[name])
+            self._eta_step(grad)
             self.meta_updates += 1
 
-    def _eta_step(
-        self, current: dict[str, torch.Tensor], gradient: dict[str, torch.Tensor]
-    ) -> dict[str, torch.Tensor]:
+    def _eta_step(self, grad: tuple[torch.Tensor, ...]) -> None:
+        """Move η (in place) along ``grad``, given in ``self.parameters``' order."""
         raise NotImplementedError
 
 
 class EpisodeMetaGradient(MetaGradient):
     """meta_gradient on the next or the previous match (REINFORCE): η's gradient through the
-    rewards' autograd graph, Adam's step on η."""
+    rewards' autograd graph, torch's Adam on η."""
 
     def __init__(self, learner: Any, options: Any = None) -> None:
         super().__init__(learner, options)
-        self.adam = optimizers.AdamState.zeros_like(self.named_parameters)
+        assert self.options.learning_rate is not None
+        # η is not differentiated through, so torch's own Adam steps it.
+        self.eta_optimizer = torch.optim.Adam(self.parameters, lr=self.options.learning_rate)
         self.pending: list[PracticeUpdate] = []  # practice updates awaiting the next match
         self.recent_matches: deque[Rollout] = deque(maxlen=self.options.replay_matches + 1)
 
@@ -180,14 +176,10 @@ class EpisodeMetaGradient(MetaGradient):
         """The latest match and up to ``replay_matches`` before it, as one rollout."""
         return Rollout.concatenate(list(self.recent_matches))
 
-    def _eta_step(
-        self, current: dict[str, torch.Tensor], gradient: dict[str, torch.Tensor]
-    ) -> dict[str, torch.Tensor]:
-        assert self.options.learning_rate is not None
-        new, self.adam, _ = optimizers.adam_update(
-            current, gradient, self.adam, self.options.learning_rate
-        )
-        return new
+    def _eta_step(self, grad: tuple[torch.Tensor, ...]) -> None:
+        for parameter, g in zip(self.parameters, grad, strict=True):
+            parameter.grad = g
+        self.eta_optimizer.step()
 
 
 class ReplayMetaGradient(MetaGradient):
@@ -237,12 +229,15 @@ class ReplayMetaGradient(MetaGradient):
             self.reward_network, self.named_parameters, saved, update.reward_gradient(batch)
         )
 
-    def _eta_step(
-        self, current: dict[str, torch.Tensor], gradient: dict[str, torch.Tensor]
-    ) -> dict[str, torch.Tensor]:
+    def _eta_step(self, grad: tuple[torch.Tensor, ...]) -> None:
+        # TensorFlow's RMSProp (ε inside the square root, v from ones), as the paper's η: neither
+        # is torch.optim.RMSprop's.
         assert self.options.learning_rate is not None
         rate = self.options.learning_rate * (1.0 - self.learner.progress)
+        current = {name: p.detach() for name, p in self.named_parameters.items()}
         new, self.rmsprop, _ = optimizers.rmsprop_update(
-            current, gradient, self.rmsprop, rate, ETA_RMSPROP
+            current, dict(zip(current, grad, strict=True)), self.rmsprop, rate, ETA_RMSPROP
         )
-        return new
+        with torch.no_grad():
+            for name, parameter in self.named_parameters.items():
+                parameter.copy_(new[name])

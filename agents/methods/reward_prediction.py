@@ -9,7 +9,6 @@ import torch
 from annotated_types import Gt
 
 from ..errors import check_finite
-from ..maths import optimizers
 from ..rollout import Rollout
 from ..settings import check_fields
 from .base import PracticeMethod, register_method
@@ -42,7 +41,9 @@ class RewardPrediction(PracticeMethod):
         super().__init__(learner, options)
         self.options: RewardPrediction.Options
         self.predictor = learner.new_network(learner.n_actions, squash="tanh")
-        self.adam = optimizers.AdamState.zeros_like(dict(self.predictor.named_parameters()))
+        self.optimizer = torch.optim.Adam(
+            self.predictor.parameters(), lr=self.options.learning_rate
+        )
         self.updates = 0
 
     def _predict(self, rollout: Rollout) -> torch.Tensor:
@@ -57,12 +58,6 @@ class RewardPrediction(PracticeMethod):
         self.updates += 1
         loss = ((self._predict(match) - match.rewards.clamp(-1, 1)) ** 2).mean()
         check_finite(loss.detach(), self.name, f"predictor update {self.updates}", "squared error")
-        named = dict(self.predictor.named_parameters())
-        grads = dict(zip(named, torch.autograd.grad(loss, list(named.values())), strict=True))
-        current = {name: p.detach() for name, p in named.items()}
-        new, self.adam, _ = optimizers.adam_update(
-            current, grads, self.adam, self.options.learning_rate
-        )
-        with torch.no_grad():
-            for name, parameter in named.items():
-                parameter.copy_(new[name])
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
