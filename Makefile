@@ -13,9 +13,9 @@ BENCH_WORKERS ?= 2
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: bench test test-slow lint format install install-dev clean
+.PHONY: bench test test-slow test-examples lint format install install-dev clean
 
-# The quick suite (CPU, about an hour on 2 cores); rerunning resumes. The report and figures are
+# The quick suite (CPU, about 35 minutes on 2 cores); rerunning resumes. The report and figures are
 # made even when some runs failed, and then make fails with the run's exit code.
 bench: $(VENV)/.installed-bench
 	$(BIN)/practice-bench run --suite $(BENCH_SUITE) --workers $(BENCH_WORKERS) \
@@ -30,7 +30,13 @@ test: $(VENV)/.installed-dev
 	$(BIN)/python -m pytest -m "not slow" -n 2
 
 test-slow: $(VENV)/.installed-dev
-	$(BIN)/python -m pytest -m slow
+	$(BIN)/python -m pytest -m "slow and not examples"
+
+# examples/ with the libraries they train with (the [examples] extra: SB3, SuperSuit, RLlib's
+# dependencies, TorchRL, BenchMARL; some 200 MB over install-dev), a few thousand steps each,
+# minutes on 2 cores. Not part of `make test`, which installs none of them (they skip without).
+test-examples: $(VENV)/.installed-examples
+	$(BIN)/python -m pytest -m examples
 
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check .
@@ -55,6 +61,11 @@ $(VENV)/.installed-bench: $(BIN)/python pyproject.toml constraints.txt
 $(VENV)/.installed-dev: $(BIN)/python pyproject.toml constraints.txt
 	$(PIP) torch==2.13.0
 	$(PIP) -e ".[dev,compare]"
+	touch $@
+
+$(VENV)/.installed-examples: $(BIN)/python pyproject.toml constraints.txt
+	$(PIP) torch==2.13.0
+	$(PIP) -e ".[dev,compare,examples]"
 	touch $@
 
 clean:

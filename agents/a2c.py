@@ -113,6 +113,9 @@ class A2C(LearnerBase):
         if isinstance(trunk, MLPTrunk) and np.prod(trunk.obs_shape) <= NUMPY_MAX_INPUTS:
             self._numpy = NumpyActorCritic(self.network)
 
+    def policy_parameters(self) -> list[torch.Tensor]:
+        return list(self.params.values())
+
     def new_network(self, out_size: int, squash: str | None = None) -> FlaggedNetwork:
         """A network of this learner's trunk and flag handling (for methods' rewards too)."""
         return FlaggedNetwork(self.observation_space, out_size, self.config.hidden_sizes, squash)
@@ -248,7 +251,7 @@ class A2C(LearnerBase):
         self.updates["match"] += 1
         rewards = rollout.rewards.clamp(-1, 1) if self.config.clip_rewards else rollout.rewards
         returns, *_ = self._returns(rollout, rewards)
-        method.learn_from_match(dataclasses.replace(rollout, returns=returns))
+        self.call_hook(method, "learn_from_match", dataclasses.replace(rollout, returns=returns))
         self._step(rollout, returns)
 
     def _loss_gradient(

@@ -1,20 +1,26 @@
 """What both learners share: the interface practice methods see, acting, and the practice step.
 
-A learner owns the policy and every update of it. Methods see only what :class:`Learner` lists;
-:meth:`LearnerBase.practise` is the one place a practice rollout turns into a practice update:
-the method rewards the rollout, the learner updates on those rewards, the method learns from the
-update.
+A learner owns the policy and every update of it. Methods see only what :class:`Learner` lists
+(a :class:`LearnerView` of the learner); :meth:`LearnerBase.practise` is the one place a practice
+rollout turns into a practice update: the method rewards the rollout, the learner updates on
+those rewards, the method learns from the update. Every call of a method's hook is guarded
+(:meth:`LearnerBase.call_hook`): a hook that changes the policy's parameters fails the run as
+tampering (:class:`PolicyGuard`).
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Protocol
+import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 import numpy as np
 import torch
 
 from .errors import check_finite
 from .rollout import Rollout
+
+Checks = Literal["versions", "checksum"]
 
 if TYPE_CHECKING:
     from .methods.base import PracticeMethod
@@ -32,6 +38,65 @@ class Learner(Protocol):
         """A network of the learner's architecture and flag handling (``network(obs,
         practice=True)``), for a method's rewards or predictors."""
         ...
+
+
+class LearnerView:
+    """What a method is given of its learner: the documented interface, nothing else."""
+
+    def __init__(self, learner: Any) -> None:
+        self._learner = learner
+        self.name: str = learner.name
+        self.discount: float = learner.discount
+        self.n_actions: int = learner.n_actions
+
+    @property
+    def progress(self) -> float:
+        return float(self._learner.progress)
+
+    def new_network(self, out_size: int, squash: str | None = None) -> torch.nn.Module:
+        return self._learner.new_network(out_size, squash)
+
+
+class TamperError(RuntimeError):
+    """A practice method changed the policy's parameters: only the learner may."""
+
+
+class PolicyGuard:
+    """Fingerprints of the policy's parameters, compared around every hook call.
+
+    "versions" reads torch's version counters (free; catches in-place ops on the parameters
+    themselves). "checksum" adds, per parameter, its dot product with fixed random weights drawn
+    from the operating system's entropy (a few operations; catches writes through ``.data`` or a
+    numpy view too): the leaderboard's check. Neither draws from the run's random generators.
+    """
+
+    def __init__(self, tensors: Sequence[torch.Tensor], checks: Checks = "versions") -> None:
+        if checks not in ("versions", "checksum"):
+            raise ValueError(f"checks={checks!r} is not allowed; choose 'versions' or 'checksum'")
+        self.tensors = list(tensors)
+        self.checks = checks
+        self._weights: list[torch.Tensor] | None = None
+
+    def _dot_weights(self) -> list[torch.Tensor]:
+        first = self.tensors[0]
+        if self._weights is None or self._weights[0].dtype != first.dtype:
+            generator = torch.Generator().manual_seed(int.from_bytes(os.urandom(7), "little"))
+            self._weights = [
+                torch.rand(t.numel(), generator=generator, dtype=t.dtype) + 0.5
+                for t in self.tensors
+            ]
+        return self._weights
+
+    def fingerprint(self) -> tuple[Any, ...]:
+        versions = tuple(t._version for t in self.tensors)
+        if self.checks == "versions":
+            return versions
+        with torch.no_grad():
+            sums = [
+                torch.dot(t.reshape(-1), w)
+                for t, w in zip(self.tensors, self._dot_weights(), strict=True)
+            ]
+            return versions, tuple(torch.stack(sums).tolist())
 
 
 def sample_actions(log_probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -52,6 +117,22 @@ class LearnerBase:
         self.progress = 0.0  # the fraction of the run's blocks played (the session sets it)
         self.updates = {"match": 0, "practice": 0}
         self.method_name = ""
+        self.checks: Checks = "versions"  # the guard's (Session sets "checksum" when scoring)
+        self._guard: PolicyGuard | None = None
+
+    def policy_parameters(self) -> list[torch.Tensor]:
+        """The parameters no method may change: every network the learner updates."""
+        raise NotImplementedError
+
+    def call_hook(self, method: PracticeMethod, hook: str, *args: Any) -> Any:
+        """``method.<hook>(*args)``, failing the run if the hook changed the policy."""
+        if self._guard is None or self._guard.checks != self.checks:
+            self._guard = PolicyGuard(self.policy_parameters(), self.checks)
+        before = self._guard.fingerprint()
+        result = getattr(method, hook)(*args)
+        if self._guard.fingerprint() != before:
+            raise TamperError(f"{method.name}: tampered with the policy in {hook}")
+        return result
 
     def practice_update(self, rollout: Rollout, rewards: torch.Tensor) -> Any:
         """θ' -> θ'' on ``rewards`` for ``rollout``; the object a method differentiates through."""
@@ -64,7 +145,7 @@ class LearnerBase:
         The rewards are checked first (shape [T], finite), so that a faulty method fails naming
         itself, not deep inside the update.
         """
-        rewards = method.practice_reward(rollout)
+        rewards = self.call_hook(method, "practice_reward", rollout)
         if rewards.shape != (rollout.steps,):
             raise ValueError(
                 f"{type(method).__name__}.practice_reward returned shape {list(rewards.shape)}; "
@@ -73,5 +154,5 @@ class LearnerBase:
         where = f"practice update {self.updates['practice'] + 1} of the {self.name} learner"
         check_finite(rewards.detach(), method.name, where, "practice reward")
         update = self.practice_update(rollout, rewards)
-        method.learn_from_practice(rollout, update)
+        self.call_hook(method, "learn_from_practice", rollout, update)
         return rewards.detach()

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
-from annotated_types import Ge
+from annotated_types import Ge, Le
 
 from .settings import check_fields
 
@@ -20,7 +20,8 @@ class Budget:
     budget runs out; with ``"episodes"`` that many whole episodes.
     """
 
-    amount: Annotated[int, Ge(0)] = 0
+    # The bound is a typo's, no study's: the paper practises 3,000 steps a match.
+    amount: Annotated[int, Ge(0), Le(10_000_000)] = 0
     unit: Literal["steps", "episodes"] = "episodes"
 
     def __post_init__(self) -> None:

@@ -6,9 +6,12 @@ out while the others finish theirs. Gymnasium's vector envs, and ``learner_vecto
 copy every time and reset it as its episode ends, which would begin (and waste) episodes past the
 budget; :class:`EnvCopies` steps the copies it is told to, with the same same-step reset.
 
-Pixel observations are stacked here (the games give single frames): the last ``frame_stack``
-frames, oldest first, as Mnih et al. (2015) pre-process Atari and the paper follows; a fresh episode
-starts from zeros with its first frame last, as OpenAI baselines' frame stack does.
+Pixel observations are stacked here (the games give single frames, channels last as Gymnasium's
+image spaces are: (84, 84, 1)): the last ``frame_stack`` frames, oldest first, as Mnih et al.
+(2015) pre-process Atari and the paper follows, into [frame_stack, H, W] for the conv trunk; a
+fresh episode starts from zeros with its first frame last, as OpenAI baselines' frame stack does.
+A feature grid (PacMan's (rows, columns, channels)) is handed on channels first, (channels, rows,
+columns), the layout the learners were built and measured on; flat features pass as they are.
 """
 
 from __future__ import annotations
@@ -29,11 +32,11 @@ class EnvCopies:
     """``copies`` learner envs of one game; see the module docstring.
 
     Args:
-        game: a registered game ("pong", "pong_v0").
+        game: a registered game ("pong", "pong_v1").
         kwargs: the env's keyword arguments (variant, obs_type, ...).
         copies: how many copies, >= 1.
-        frame_stack: frames per pixel observation (uint8 2-D frames); feature observations are
-            passed on as they are.
+        frame_stack: frames per pixel observation (uint8 frames of one channel, H x W x 1);
+            feature observations are not stacked.
     """
 
     def __init__(
@@ -45,10 +48,16 @@ class EnvCopies:
         space = self.envs[0].observation_space
         if not isinstance(space, gymnasium.spaces.Box):
             raise ValueError(f"{game}: A2C needs Box observations, got {space}")
-        self.stacks = space.dtype == np.uint8 and len(space.shape) == 2
+        # A grey image (H, W, 1) is stacked; a feature grid (H, W, C) is moved to (C, H, W).
+        self.stacks = space.dtype == np.uint8 and len(space.shape) == 3 and space.shape[2] == 1
+        self.channels_first = not self.stacks and len(space.shape) == 3
         if self.stacks:
             self.observation_space = gymnasium.spaces.Box(
-                0, 255, (frame_stack, *space.shape), np.uint8
+                0, 255, (frame_stack, *space.shape[:2]), np.uint8
+            )
+        elif self.channels_first:
+            self.observation_space = gymnasium.spaces.Box(
+                np.moveaxis(space.low, -1, 0), np.moveaxis(space.high, -1, 0), dtype=space.dtype
             )
         else:
             self.observation_space = space
@@ -90,14 +99,16 @@ class EnvCopies:
     def _begin(self, i: int, frame: np.ndarray) -> None:
         if self.stacks:
             self._obs[i] = 0
-            self._obs[i, -1] = frame
+            self._obs[i, -1] = frame[..., 0]
         else:
-            self._obs[i] = frame
+            self._push(i, frame)
 
     def _push(self, i: int, frame: np.ndarray) -> None:
         if self.stacks:
             self._obs[i, :-1] = self._obs[i, 1:]
-            self._obs[i, -1] = frame
+            self._obs[i, -1] = frame[..., 0]
+        elif self.channels_first:
+            self._obs[i] = np.moveaxis(frame, -1, 0)
         else:
             self._obs[i] = frame
 

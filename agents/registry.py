@@ -94,7 +94,7 @@ LEARNERS: dict[str, LearnerSpec] = {
 }
 
 # Every game not named here runs A2C by default.
-_DEFAULT_LEARNERS = {"corridor_v0": "reinforce"}
+_DEFAULT_LEARNERS = {"corridor_v1": "reinforce"}
 
 
 def known_learners() -> str:

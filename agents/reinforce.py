@@ -119,6 +119,10 @@ class Reinforce(LearnerBase):
         }
         self._adam["practice_policy"] = self._adam["policy"]
 
+    def policy_parameters(self) -> list[torch.Tensor]:
+        networks = (self.policy, self.value, self.practice_value)
+        return [p for network in networks for p in network.parameters()]
+
     def new_network(self, out_size: int, squash: str | None = None) -> FlaggedMLP:
         """A network of this learner's architecture (for methods' rewards and predictors too)."""
         low, high = self.obs_bounds or (None, None)
@@ -177,7 +181,7 @@ class Reinforce(LearnerBase):
 
         if not practice:
             for episode in play_episodes(env, act, budget, False, seed):
-                method.learn_from_match(episode)
+                self.call_hook(method, "learn_from_match", episode)
                 self.match_update(episode)
                 episodes.append(episode)
         else:

@@ -94,8 +94,12 @@ def nearest(name: str, choices: Iterable[str]) -> str:
     """ " (did you mean 'x'?)" for the closest of ``choices``, or "" when none is close."""
     choices = list(choices)
     found = difflib.get_close_matches(name, choices, n=1, cutoff=0.6)
-    # A shortened name ("entropy" for "entropy_coefficient") is close too, though not by ratio.
+    # A shortened name ("entropy" for "entropy_coefficient") or initials ("lr" for
+    # "learning_rate") are close too, though not by ratio.
     found = found or sorted((c for c in choices if name and name in c), key=len)[:1]
+    found = found or [
+        c for c in choices if "_" in c and name == "".join(w[0] for w in c.split("_"))
+    ]
     return f" (did you mean {found[0]!r}?)" if found else ""
 
 

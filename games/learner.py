@@ -1,6 +1,8 @@
 """The single-agent learner view of a game: one agent learns, scripted policies drive the rest.
 
-``learner_env("pong_v0", obs_type="features")`` is a Gymnasium env. ``learner_vector_env(...)`` is
+``learner_env("pong_v1", obs_type="features")`` is a Gymnasium env, and after ``import
+practice_bench.games`` so is ``gymnasium.make("practice_bench/PongMatch-v1", obs_type="features")``
+(one id per game and variant, :class:`LearnerEntryPoint`). ``learner_vector_env(...)`` is
 Gymnasium's own ``SyncVectorEnv`` of them, with same-step autoreset, for users' own trainers and
 Gymnasium's vector wrappers (practice-bench's A2C steps its copies with
 ``practice_bench.agents.env_copies.EnvCopies`` instead, which budgets each copy). Both step the
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Mapping
+from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
 
@@ -20,7 +23,7 @@ import gymnasium
 import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
-from .base import ScriptedPolicy, reset_policies
+from .base import VARIANTS, ScriptedPolicy, reset_policies
 from .registry import GameSpec, get_game
 
 
@@ -28,8 +31,8 @@ class LearnerEnv(gymnasium.Env[np.ndarray, int]):
     """One agent of a game as a Gymnasium env.
 
     Args:
-        game: a game module, its registered name ("pong", "pong_v0") or GameSpec.
-        agent: the learning agent; default the game's learner agent ("player", "pacman").
+        game: a game module, its registered name ("pong", "pong_v1") or GameSpec.
+        agent: the learning agent; default the game's learner agent ("player_0", "pacman_0").
         policies: scripted policies for other agents, by agent name; agents not named here are
             driven by the game's ``default_policies``.
         **env_kwargs: passed to the game's ``raw_env`` (variant, obs_type, render_mode, ...).
@@ -132,6 +135,38 @@ def learner_env(
 ) -> LearnerEnv:
     """One agent of ``game`` as a Gymnasium env; see :class:`LearnerEnv`."""
     return LearnerEnv(game, agent, policies, **env_kwargs)
+
+
+@dataclass(frozen=True)
+class LearnerEntryPoint:
+    """What Gymnasium's registry calls to build the learner view of one game and variant.
+
+    ``gymnasium.make(GAMES["pong"].gymnasium_id("match"), **kwargs)`` calls it with ``kwargs``,
+    :class:`LearnerEnv`'s (``agent``, ``policies``) and the game's (``obs_type``, ...). The id fixes
+    the variant, so ``variant=`` is refused rather than letting "PongMatch" build a practice env.
+    """
+
+    game: str  # a registered game's short name
+    variant: str  # "match" or "practice"
+
+    @property
+    def metadata(self) -> dict[str, Any]:
+        """The game's render modes and speed, which ``gymnasium.make`` checks ``render_mode`` by."""
+        metadata = get_game(self.game).load().raw_env.metadata
+        return {
+            "render_modes": list(metadata["render_modes"]),
+            "render_fps": metadata["render_fps"],
+        }
+
+    def __call__(self, **kwargs: Any) -> LearnerEnv:
+        if "variant" in kwargs:
+            spec = get_game(self.game)
+            ids = ", ".join(spec.gymnasium_id(variant) for variant in VARIANTS)
+            raise ValueError(
+                f"variant={kwargs['variant']!r} is not allowed with "
+                f"{spec.gymnasium_id(self.variant)}: its id fixes the variant; the ids are {ids}"
+            )
+        return LearnerEnv(self.game, variant=self.variant, **kwargs)
 
 
 def learner_vector_env(

@@ -14,6 +14,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from practice_bench.backends.limits import DEFAULT_MEMORY_GIB, DEFAULT_TIMEOUT_S
+
 app = typer.Typer(
     help="practice-bench: benchmark practice-match reinforcement learning.",
     no_args_is_help=True,
@@ -23,6 +25,8 @@ app = typer.Typer(
 # Piped output (make bench, CI logs) gets a wide table instead of rich's default 80 columns.
 console = Console(width=None if sys.stdout.isatty() else 160)
 DEFAULT_SUITE = "paper"  # what `practice-bench run` runs without --suite
+MAX_REPLICATES = 100_000  # more bootstrap replicates change no digit the report prints
+MAX_SEEDS = 10_000  # per sweep: no study runs more; a typo like 0-1000000 is caught at once
 
 
 def fail(message: str) -> typer.Exit:
@@ -35,7 +39,8 @@ def fail(message: str) -> typer.Exit:
 
 
 def parse_seeds(text: str) -> list[int]:
-    """Seeds from "0-4" (inclusive range), "0,3,5", or a mix ("0-2,7"); clear errors otherwise."""
+    """Seeds from "0-4" (inclusive range), "0,3,5", or a mix ("0-2,7"); at most MAX_SEEDS; clear
+    errors otherwise."""
     seeds: list[int] = []
     for part in text.split(","):
         part = part.strip()
@@ -45,11 +50,15 @@ def parse_seeds(text: str) -> list[int]:
             low, high = int(match[1]), int(match[2])
             if low > high:
                 raise ValueError(f"seed range {part!r} is empty: write it low-high, e.g. 0-4")
+            if high - low + 1 + len(seeds) > MAX_SEEDS:  # checked before the range is made
+                raise ValueError(f"seeds {text!r}: at most {MAX_SEEDS:,} seeds in one sweep")
             seeds.extend(range(low, high + 1))
         else:
             raise ValueError(
                 f"seeds {text!r}: {part!r} is not a seed (an integer >= 0) or a range like 0-4"
             )
+    if len(seeds) > MAX_SEEDS:
+        raise ValueError(f"seeds {text!r}: at most {MAX_SEEDS:,} seeds in one sweep")
     if len(set(seeds)) != len(seeds):
         seen: set[int] = set()
         repeated = sorted({seed for seed in seeds if seed in seen or seen.add(seed)})
@@ -115,12 +124,31 @@ def parse_learner_options(items: Sequence[str]) -> dict[str, Any]:
 @app.command("list")
 def list_command(
     suite: Annotated[
-        str | None, typer.Option(help="Print this suite's full spec as JSON instead.")
+        str | None,
+        typer.Option(help="Print this suite's full spec as JSON instead (a file is validated)."),
+    ] = None,
+    methods_from: Annotated[
+        list[Path] | None,
+        typer.Option(help="A .py file or package folder of your own methods (repeatable)."),
     ] = None,
 ) -> None:
-    """Show the registered games, practice methods and suites (or one suite's JSON)."""
+    """Show the registered games, practice methods (with where each comes from) and suites (or
+    one suite's JSON)."""
+    from practice_bench.agents.methods import (
+        entry_points,
+        get_method,
+        load_methods_from,
+        method_source,
+    )
     from practice_bench.suites import get_suite, shipped_suites
 
+    try:
+        for path in methods_from or []:
+            load_methods_from(path)
+        for name in entry_points():
+            get_method(name)  # an installed package's methods: imported so they can be listed
+    except ValueError as error:
+        raise fail(str(error)) from None
     if suite is not None:
         try:
             typer.echo(get_suite(suite).to_json())
@@ -138,11 +166,18 @@ def list_command(
     from practice_bench.agents.methods import METHODS
 
     methods = Table(title="practice methods")
-    for column in ("name", "practises", "summary"):
+    for column in ("name", "practises", "origin", "summary"):
         methods.add_column(column)
     for name, method in METHODS.items():
         summary = (method.__doc__ or "").strip().splitlines()[0]
-        methods.add_row(name, "yes" if method.practises else "no", summary)
+        try:
+            source = method_source(name)
+            origin = source.entry_point or (
+                "built-in" if source.origin == "builtin" else source.path
+            )
+        except ValueError as error:  # defined in __main__: runnable in this process only
+            origin = str(error).split(",")[0]
+        methods.add_row(name, "yes" if method.practises else "no", origin, summary)
     console.print(methods)
     suites = Table(title="suites (practice-bench list --suite NAME prints one as JSON)")
     for column in ("name", "version", "digest", "games: matches", "methods", "seeds", "summary"):
@@ -248,7 +283,7 @@ class SweepDisplay:
 
 @app.command("run")
 def run_command(
-    out: Annotated[Path, typer.Option(help="Results directory (one folder per run).")],
+    out_text: Annotated[str, typer.Option("--out", help="Results directory (one folder per run).")],
     suite: Annotated[
         str,
         typer.Option(help="smoke, quick, paper, or a suite .json file (practice-bench list)."),
@@ -277,7 +312,15 @@ def run_command(
     method_option: Annotated[
         list[str] | None,
         typer.Option(
-            help="Override: METHOD.NAME=VALUE, e.g. meta_gradient.match_samples=previous."
+            help="METHOD.NAME=VALUE, e.g. meta_gradient.match_samples=previous: run the method "
+            "as a variant with these options, stored and reported under its --label."
+        ),
+    ] = None,
+    label: Annotated[
+        str | None,
+        typer.Option(
+            help="The variant's name in the results (one method with --method-option; default: "
+            "derived from the options, e.g. meta_gradient[learning_rate=0.001])."
         ),
     ] = None,
     learner_option: Annotated[
@@ -286,37 +329,84 @@ def run_command(
             help="Override: NAME=VALUE of every game's learner, e.g. entropy_coefficient=0.01."
         ),
     ] = None,
+    methods_from: Annotated[
+        list[Path] | None,
+        typer.Option(
+            help="A .py file or package folder defining practice methods of your own "
+            "(repeatable); their code is recorded with every run."
+        ),
+    ] = None,
+    rerun_changed: Annotated[
+        bool,
+        typer.Option(help="Run again complete runs whose method code or env data changed."),
+    ] = False,
+    run_timeout: Annotated[
+        float | None,
+        typer.Option(help=f"Seconds a run may take (default {DEFAULT_TIMEOUT_S:g})."),
+    ] = None,
+    run_memory: Annotated[
+        float | None,
+        typer.Option(help=f"GiB of address space a run may use (default {DEFAULT_MEMORY_GIB:g})."),
+    ] = None,
 ) -> None:
     """Run a suite's games x methods x seeds; resume what is missing; store each run's results.
 
-    Without --suite it runs the paper suite. Overrides (--matches, --method-option,
-    --learner-option) make a variant of the suite, recorded as such: its results never mix with
-    the plain suite's.
+    Without --suite it runs the paper suite. --matches and --learner-option make a variant of the
+    suite, recorded as such: its results never mix with the plain suite's. --method-option makes
+    a variant of a method, which shares the results directory with the plain method under its
+    own label.
     """
-    from practice_bench.backends import make_backend
-    from practice_bench.runner import plan_sweep, run_sweep
-    from practice_bench.suites import get_suite
 
     def interrupt(signum: int, frame: object) -> None:
         raise KeyboardInterrupt  # SIGTERM stops a sweep as Ctrl-C does, its workers with it
+
+    from practice_bench.results_lock import lock_holder
+
+    if not out_text.strip():
+        raise fail("--out is empty: name the results directory, e.g. --out results")
+    out = Path(out_text)
+    holder = lock_holder(out)  # before anything heavy is loaded: a busy directory is said at once
+    if holder is not None:
+        raise fail(
+            f"{out} is in use by another sweep ({holder}); wait for it to end, or use another --out"
+        )
+    from practice_bench.agents.methods import load_methods_from
+    from practice_bench.backends import RunLimits, make_backend
+    from practice_bench.runner import Variant, plan_sweep, run_sweep
+    from practice_bench.suites import get_suite
 
     previous = signal.signal(signal.SIGTERM, interrupt)
     display: SweepDisplay | None = None
     try:
         try:
+            for path in methods_from or []:
+                load_methods_from(path)
             spec = get_suite(suite)
             game_names = None if games is None else parse_names(games, "games")
             method_names = parse_names(methods, "methods")
             chosen = list(spec.methods) if method_names == ["all"] else method_names
-            spec = spec.with_overrides(
-                matches,
-                parse_method_options(method_option or [], chosen),
-                parse_learner_options(learner_option or []),
+            options = parse_method_options(method_option or [], chosen)
+            if label is not None and (len(chosen) != 1 or not options):
+                raise ValueError(
+                    "--label names one method's variant: give exactly one --methods and its "
+                    "--method-option values"
+                )
+            variants = [Variant(m, options.get(m, {}), label or "") for m in chosen]
+            spec = spec.with_overrides(matches, parse_learner_options(learner_option or []))
+            limits = RunLimits(
+                DEFAULT_TIMEOUT_S if run_timeout is None else run_timeout,
+                DEFAULT_MEMORY_GIB if run_memory is None else run_memory,
             )
             plan = plan_sweep(
-                spec, out, game_names, chosen, None if seeds is None else parse_seeds(seeds)
+                spec,
+                out,
+                game_names,
+                variants,
+                None if seeds is None else parse_seeds(seeds),
+                rerun_changed,
+                limits,
             )
-            runner_backend = make_backend(backend, workers, address)
+            runner_backend = make_backend(backend, workers, address, limits)
         except ValueError as error:
             raise fail(str(error)) from None
         console.print(
@@ -333,12 +423,22 @@ def run_command(
                 "mixes them",
                 highlight=False,
             )
+        if plan.rerun:
+            console.print(
+                f"[yellow]note:[/] running again {len(plan.rerun)} complete runs whose method "
+                f"code or env data changed: {', '.join(run_id for run_id, _ in plan.rerun[:5])}"
+                + (" ..." if len(plan.rerun) > 5 else ""),
+                highlight=False,
+            )
         display = SweepDisplay(plan)
         try:
             with display:
                 summary = run_sweep(plan, runner_backend, display.on_progress, display.on_outcome)
-        except ValueError as error:  # a Ray cluster that refused us once the sweep started
+        except ValueError as error:  # a Ray cluster that refused us, a directory in use
             raise fail(str(error)) from None
+        except OSError as error:  # not a directory, read-only, full
+            where = error.filename or out
+            raise fail(f"--out {str(out)!r}: cannot write {where} ({error.strerror})") from None
     except KeyboardInterrupt:
         done = (
             "before any run started"
@@ -379,7 +479,12 @@ def report(
             min=1, help="Figures: mean of the last N matches (default: a tenth of a run)."
         ),
     ] = None,
-    replicates: Annotated[int, typer.Option(min=100, help="Bootstrap replicates.")] = 2000,
+    replicates: Annotated[
+        int, typer.Option(min=100, max=MAX_REPLICATES, help="Bootstrap replicates.")
+    ] = 2000,
+    baseline: Annotated[
+        str, typer.Option(help="The method (or variant label) P(improvement) is measured over.")
+    ] = "match_only",
 ) -> None:
     """Scores per game x method with 95 % bootstrap CIs, and the paper's learning-curve figures."""
     from practice_bench.plots import default_window, plot_game
@@ -391,10 +496,13 @@ def report(
     try:
         results = load_results(results_dir)
         status = load_status(results_dir)
-        table = report_table(results, replicates=replicates)
+        known = sorted(results["method"].unique())
+        if baseline not in known:
+            raise ValueError(f"--baseline {baseline!r} is not in the results; they hold {known}")
+        table = report_table(results, baseline=baseline, replicates=replicates)
     except ValueError as error:
         raise fail(str(error)) from None
-    typer.echo(format_report(table, form), nl=False)
+    typer.echo(format_report(table, form, baseline), nl=False)
     missing = status[status["status"] != "complete"]
     for row in missing.itertuples():
         detail = f": {row.error}" if row.error else ""
@@ -402,12 +510,15 @@ def report(
             f"note: {row.game}/{row.method}/seed_{row.seed} is {row.status}{detail}", err=True
         )
     if plots is not None:
-        for game in sorted(results["game"].unique()):
-            smoothing = window or default_window(results[results["game"] == game])
-            for path in plot_game(
-                results, game, [plots / f"{game}.png", plots / f"{game}.svg"], smoothing
-            ):
-                typer.echo(f"wrote {path}", err=True)
+        try:
+            for game in sorted(results["game"].unique()):
+                smoothing = window or default_window(results[results["game"] == game])
+                for path in plot_game(
+                    results, game, [plots / f"{game}.png", plots / f"{game}.svg"], smoothing
+                ):
+                    typer.echo(f"wrote {path}", err=True)
+        except OSError as error:
+            raise fail(f"--plots {str(plots)!r}: cannot write there ({error.strerror})") from None
 
 
 @app.command()
@@ -561,3 +672,114 @@ def corridor_finals(
         raise fail(str(error)) from None
     for line in lines:
         typer.echo(line)
+
+
+leaderboard = typer.Typer(
+    help="Score submissions by re-running them, verify entries, build the published tables.",
+    no_args_is_help=True,
+)
+app.add_typer(leaderboard, name="leaderboard")
+
+
+def _leaderboards_root(root: Path | None) -> Path:
+    from practice_bench.leaderboard.submission import LEADERBOARDS
+
+    return LEADERBOARDS if root is None else root
+
+
+@leaderboard.command("score")
+def leaderboard_score(
+    submission: Annotated[Path, typer.Argument(help="A submission folder (submissions/<name>).")],
+    suite: Annotated[
+        str, typer.Option(help="The leaderboard's suite (smoke scores in seconds).")
+    ] = "quick",
+    workers: Annotated[
+        int | None, typer.Option(help="Runs at once (default: one per core).")
+    ] = None,
+    backend: Annotated[
+        str, typer.Option(help="local (sandboxed where bwrap is) or ray.")
+    ] = "local",
+    address: Annotated[
+        str | None, typer.Option(help="Ray cluster to join: auto or HOST:PORT.")
+    ] = None,
+    root: Annotated[
+        Path | None, typer.Option(help="The leaderboards folder (default: the repository's).")
+    ] = None,
+    replace: Annotated[bool, typer.Option(help="Score again an entry that exists.")] = False,
+) -> None:
+    """Re-run a submission on every game x scoring seed of the suite, contained, and store its
+    entry under <root>/<suite>-v<version>/entries/<name>/."""
+    import os
+
+    from practice_bench.leaderboard.scoring import score
+
+    try:
+        score(
+            submission,
+            suite,
+            workers if workers is not None else (os.cpu_count() or 1),
+            backend,
+            address,
+            _leaderboards_root(root),
+            replace,
+            say=lambda line: console.print(line, highlight=False),
+        )
+    except ValueError as error:
+        raise fail(str(error)) from None
+
+
+@leaderboard.command("verify")
+def leaderboard_verify(
+    entries: Annotated[
+        list[Path] | None, typer.Argument(help="Entry folders (default: every entry).")
+    ] = None,
+    suite: Annotated[str | None, typer.Option(help="Only this suite's leaderboard.")] = None,
+    rerun: Annotated[int, typer.Option(min=0, help="Re-run this many runs of each entry.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Draws the runs re-run.")] = 0,
+    root: Annotated[
+        Path | None, typer.Option(help="The leaderboards folder (default: the repository's).")
+    ] = None,
+) -> None:
+    """Check entries: files, the submission's digests, the suite, the runs; --rerun K re-runs K
+    runs of each and compares them bit for bit."""
+    from practice_bench.leaderboard.verify import all_entries, verify
+
+    try:
+        folders = list(entries) if entries else all_entries(_leaderboards_root(root), suite)
+        if rerun:
+            console.print(f"re-running {rerun} runs of each entry, drawn with seed {seed}")
+        verified = verify(
+            folders, rerun, seed, say=lambda line: console.print(line, highlight=False)
+        )
+    except ValueError as error:
+        raise fail(str(error)) from None
+    for entry in verified:
+        console.print(f"verified {entry.entry}: {'; '.join(entry.checks)}", highlight=False)
+    console.print(f"{len(verified)} entries verified", highlight=False)
+
+
+def _click_error(name: str) -> type[Exception]:
+    """Click's exception class ``name`` (typer vendors click; its own names are private)."""
+    return next(c for c in typer.BadParameter.__mro__ if c.__name__ == name)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """The console script: ``app``, with a usage error (``--workers abc``) said in one line."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    usage, other = _click_error("UsageError"), _click_error("ClickException")
+    try:
+        code = app(args=args, standalone_mode=False)
+    except usage as error:
+        if type(error).__name__ == "NoArgsIsHelpError":
+            app(args=args)  # the help, as typer shows it
+        context = getattr(error, "ctx", None)
+        where = f" (see practice-bench {context.command_path.split(' ', 1)[-1]} --help)"
+        where = where if context is not None and " " in context.command_path else ""
+        console.print(f"[bold red]error:[/] {error.format_message()}{where}", highlight=False)
+        sys.exit(2)
+    except other as error:
+        console.print(f"[bold red]error:[/] {error.format_message()}", highlight=False)
+        sys.exit(getattr(error, "exit_code", 1))
+    except typer.Abort:
+        sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)

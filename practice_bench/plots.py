@@ -9,6 +9,7 @@ against total env steps side by side.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -33,6 +34,53 @@ METHOD_COLOURS = {
     "reward_prediction": "black",
     "extra_matches": "tab:purple",
 }
+# Colours for every other method or variant: none of the built-ins', each picked by a digest of
+# the label, so that a method keeps its colour from one figure (and one run of the report) to
+# the next.
+OTHER_COLOURS = (
+    "tab:orange",
+    "tab:brown",
+    "tab:pink",
+    "tab:olive",
+    "tab:cyan",
+    "tab:gray",
+    "gold",
+    "navy",
+    "teal",
+    "maroon",
+    "lime",
+    "indigo",
+    "salmon",
+    "darkkhaki",
+    "orchid",
+    "sienna",
+)
+
+
+def method_colours(methods: Sequence[str]) -> dict[str, str]:
+    """A colour for each method: the built-ins' own, others by their label's digest (the next
+    free colour where two labels of one figure would share one)."""
+    colours = {m: METHOD_COLOURS[m] for m in methods if m in METHOD_COLOURS}
+    taken = set(colours.values())
+    for method in sorted(set(methods) - set(colours)):
+        start = int(hashlib.sha256(method.encode()).hexdigest(), 16) % len(OTHER_COLOURS)
+        for step in range(len(OTHER_COLOURS)):
+            colour = OTHER_COLOURS[(start + step) % len(OTHER_COLOURS)]
+            if colour not in taken:
+                break
+        colours[method] = colour
+        taken.add(colour)
+    return colours
+
+
+def save_figure(figure: Any, path: Path) -> Path:
+    """Write a matplotlib figure atomically (results.atomic_write): never half a file."""
+    from practice_bench.results import atomic_write
+
+    path = Path(path)
+    form = path.suffix.lstrip(".") or "png"
+    atomic_write(path, lambda temporary: figure.savefig(temporary, dpi=120, format=form))
+    return path
 
 
 def learning_curves(
@@ -95,11 +143,12 @@ def _draw_curves(
     axis: Any, curves: pd.DataFrame, x: str, methods: Sequence[str], window: int
 ) -> None:
     """One panel: each method's mean curve over seeds, shaded ± one standard error."""
+    colours = method_colours(list(methods))
     for method in methods:
         curve = curves[curves["method"] == method]
         if curve.empty:
             continue
-        colour = METHOD_COLOURS.get(method)
+        colour = colours[method]
         seeds = int(curve["seeds"].iloc[0])
         axis.plot(curve[x], curve["mean"], color=colour, label=f"{method} ({seeds} seeds)")
         low, high = curve["mean"] - curve["sem"], curve["mean"] + curve["sem"]
@@ -142,9 +191,7 @@ def plot_learning_curves(
         axis.set_title(title or game)
         axis.legend(loc="lower right")
     figure.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=120)
+    path = save_figure(figure, Path(path))
     plt.close(figure)
     return path
 
@@ -189,10 +236,6 @@ def plot_game(
     env_id = mine["env_id"].iloc[0] if "env_id" in mine else game
     figure.suptitle(f"{env_id}: mean over seeds ± standard error")
     figure.tight_layout()
-    written = []
-    for path in map(Path, paths):
-        path.parent.mkdir(parents=True, exist_ok=True)
-        figure.savefig(path, dpi=120)
-        written.append(path)
+    written = [save_figure(figure, path) for path in map(Path, paths)]
     plt.close(figure)
     return written

@@ -8,14 +8,18 @@ Layout under a results directory ``DIR``::
     DIR/<game>/<method>/seed_<seed>/complete.json   the completion marker, written last
     DIR/<game>/<method>/seed_<seed>/failed.json     instead of the two above: the run's error
 
-Every file is written atomically (a temporary file in the same folder, then a rename), so a crash
-never leaves half a file. A run is *complete* when its marker exists; the marker holds the
-metrics file's SHA-256, so a metrics file damaged or replaced later is detected, never read as
-results. A folder with config.json and neither marker is *unfinished* (the sweep was stopped):
-the next sweep runs it again from the start.
+Every file is written atomically (a temporary file in the same folder, flushed to disk with its
+folder, then a rename), so a crash never leaves half a file. A run is *complete* when its marker
+exists; the marker holds the SHA-256 of config.json and of metrics.parquet, so a file damaged,
+edited or replaced later is detected, never read as results. A folder with config.json and
+neither marker is *unfinished* (the sweep was stopped): the next sweep runs it again from the
+start. One sweep at a time writes a results directory: :func:`results_lock` holds an OS lock on
+``DIR/.lock`` (released on any exit, kill -9 included) and names the holder to a second sweep.
 
-:func:`load_results` reads every complete run into one tidy DataFrame; :func:`load_status`
-lists every run with its status and error.
+:func:`load_results` reads every complete run into one tidy DataFrame, after checking each run
+whole (:func:`check_run`); :func:`load_status` lists every run with its status and error. These
+checks catch accidents (an edited config, a copied-in run, a swapped file), not someone who
+recomputes the hashes: that is what re-running a run is for.
 """
 
 from __future__ import annotations
@@ -31,6 +35,10 @@ from typing import Any, Literal
 
 import pandas as pd
 
+from practice_bench.results_lock import ResultsError
+
+__all__ = ["ResultsError", "load_results", "load_status"]
+
 SUITE_FILE = "suite.json"
 CONFIG_FILE = "config.json"
 METRICS_FILE = "metrics.parquet"
@@ -43,10 +51,6 @@ SUITE_COLUMNS = ("suite", "suite_version")
 RunStatus = Literal["complete", "failed", "unfinished"]
 
 
-class ResultsError(ValueError):
-    """A results directory that cannot be read as results (missing, empty or corrupted)."""
-
-
 def run_directory(out: Path, game: str, method: str, seed: int) -> Path:
     return Path(out) / game / method / f"seed_{seed}"
 
@@ -56,14 +60,35 @@ def run_folders(out: Path) -> list[Path]:
     return sorted(path.parent for path in Path(out).glob(f"*/*/seed_*/{CONFIG_FILE}"))
 
 
-def _atomic_write(path: Path, write: Any) -> None:
-    """Write through ``write(temporary_path)``, then rename over ``path``."""
+def _current_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _current_umask()
+
+
+def _fsync(path: Path) -> None:
+    descriptor = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
+
+
+def atomic_write(path: Path, write: Any) -> None:
+    """Write through ``write(temporary_path)``, flush it and its folder to disk, then rename over
+    ``path``: a crash leaves the old file or the new one, never half of one."""
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(handle)
     try:
         write(Path(temporary))
+        os.chmod(temporary, 0o666 & ~_UMASK)  # as open() would make it, not mkstemp's 0600
+        _fsync(Path(temporary))
         os.replace(temporary, path)
+        _fsync(path.parent)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
@@ -71,7 +96,7 @@ def _atomic_write(path: Path, write: Any) -> None:
 
 def _write_json(path: Path, data: Mapping[str, Any]) -> None:
     text = json.dumps(data, indent=2, sort_keys=True)
-    _atomic_write(path, lambda temporary: temporary.write_text(text + "\n"))
+    atomic_write(path, lambda temporary: temporary.write_text(text + "\n"))
 
 
 def _read_json(path: Path) -> dict[str, Any]:
@@ -119,14 +144,17 @@ def write_metrics(directory: Path, records: Iterable[Any]) -> dict[str, Any]:
     ]
     frame = pd.DataFrame(rows)
     path = Path(directory) / METRICS_FILE
-    _atomic_write(path, lambda temporary: frame.to_parquet(temporary, index=False))
+    atomic_write(path, lambda temporary: frame.to_parquet(temporary, index=False))
     return {"rows": len(frame), "metrics_sha256": _sha256(path)}
 
 
 def mark_complete(directory: Path, facts: Mapping[str, Any]) -> None:
-    """Write the completion marker (last); a failure record from an earlier try is removed."""
-    _write_json(Path(directory) / COMPLETE_FILE, facts)
-    (Path(directory) / FAILED_FILE).unlink(missing_ok=True)
+    """Write the completion marker (last), with config.json's SHA-256 beside the metrics'; a
+    failure record from an earlier try is removed."""
+    directory = Path(directory)
+    config_sha256 = _sha256(directory / CONFIG_FILE)
+    _write_json(directory / COMPLETE_FILE, {**facts, "config_sha256": config_sha256})
+    (directory / FAILED_FILE).unlink(missing_ok=True)
 
 
 def mark_failed(directory: Path, facts: Mapping[str, Any]) -> None:
@@ -156,18 +184,27 @@ def is_complete(directory: Path) -> bool:
     return run_status(directory) == "complete"
 
 
-def read_metrics(directory: Path) -> pd.DataFrame:
-    """A complete run's metrics, checked against its marker; ResultsError names a damaged file."""
-    directory = Path(directory)
-    marker = _read_json(directory / COMPLETE_FILE)
-    path = directory / METRICS_FILE
+def _checked_file(directory: Path, name: str, marker: Mapping[str, Any], key: str) -> Path:
+    path = directory / name
+    if path.is_symlink():
+        raise ResultsError(f"{path} is a symbolic link; a run's files are its own, never links")
     if not path.is_file():
         raise ResultsError(f"{path} is missing, but {directory / COMPLETE_FILE} says complete")
-    if _sha256(path) != marker.get("metrics_sha256"):
+    if _sha256(path) != marker.get(key):
         raise ResultsError(
             f"{path} is damaged or was changed after the run completed (its SHA-256 differs "
             f"from {COMPLETE_FILE}'s); delete {directory} to run it again"
         )
+    return path
+
+
+def read_metrics(directory: Path) -> pd.DataFrame:
+    """A complete run's metrics, its config.json and metrics.parquet checked against its marker;
+    ResultsError names a damaged, edited, swapped or linked file."""
+    directory = Path(directory)
+    marker = _read_json(directory / COMPLETE_FILE)
+    _checked_file(directory, CONFIG_FILE, marker, "config_sha256")
+    path = _checked_file(directory, METRICS_FILE, marker, "metrics_sha256")
     try:
         frame = pd.read_parquet(path)
     except Exception as error:  # pyarrow raises several types for damaged files
@@ -177,33 +214,68 @@ def read_metrics(directory: Path) -> pd.DataFrame:
     return frame
 
 
+def check_run(
+    directory: Path, identity: Mapping[str, Any] | None = None
+) -> tuple[dict[str, Any], pd.DataFrame]:
+    """A complete run's config and metrics, after checking it whole: its files against its
+    marker, its config against its folder's name (game, label, seed), against the directory's
+    suite (``identity``, suite.json's) and its metrics' row count against its schedule's
+    matches."""
+    directory = Path(directory)
+    frame = read_metrics(directory)
+    config = read_config(directory)
+    try:
+        game, label, seed = config["game"], config.get("label", config["method"]), config["seed"]
+        matches = config["schedule"]["matches"]
+    except (KeyError, TypeError):
+        raise ResultsError(f"{directory / CONFIG_FILE} is not a run's config") from None
+    named = directory.parent.parent.name, directory.parent.name, directory.name
+    if named != (game, label, f"seed_{seed}"):
+        raise ResultsError(
+            f"{directory / CONFIG_FILE} says game {game!r}, method {label!r}, seed {seed!r}, "
+            f"but the folder is {'/'.join(named)}; the run was moved or its config edited"
+        )
+    if identity is not None and config.get("suite") != dict(identity):
+        raise ResultsError(
+            f"{directory} is a run of suite {config.get('suite')}, not of this directory's "
+            f"{dict(identity)}; runs of other suites are never mixed in"
+        )
+    if len(frame) != matches:
+        raise ResultsError(f"{directory} has {len(frame)} matches; its schedule has {matches}")
+    return config, frame
+
+
 def load_results(directory: str | os.PathLike[str]) -> pd.DataFrame:
     """Every complete run under ``directory`` as one tidy DataFrame, one row per run x match.
 
-    Columns: game, env_id, method, seed, then the per-match metrics (match 0-based, match_return,
-    match_length, match_env_steps, practice_env_steps, extra_matches, env_steps (cumulative
-    practice + match steps), practice_reward_mean/std/min/max, wall_time), then suite and
-    suite_version. Sorted by game, method, seed, match. Failed and unfinished runs are left out
-    (:func:`load_status` lists them). Raises ResultsError when the directory is missing, holds no
-    complete run, or a file is damaged.
+    Columns: game, env_id, method (the run's label: the method's name, or a variant's), seed,
+    then the per-match metrics (match 0-based, match_return, match_length, match_env_steps,
+    practice_env_steps, extra_matches, env_steps (cumulative practice + match steps),
+    practice_reward_mean/std/min/max, wall_time), then suite, suite_version and base_method (the
+    registered method a variant runs). Sorted by game, method, seed, match. Failed and unfinished
+    runs are left out (:func:`load_status` lists them). Every run is checked whole first
+    (:func:`check_run`). Raises ResultsError when the directory is missing, holds no complete
+    run, or a run fails its checks.
     """
     root = Path(directory)
     if not root.is_dir():
         raise ResultsError(f"results directory {str(root)!r} does not exist")
+    record = read_suite_record(root)
+    identity = None if record is None else record.get("identity")
     frames = []
     for run in run_folders(root):
         if not is_complete(run):
             continue
-        config = read_config(run)
-        frame = read_metrics(run)
+        config, frame = check_run(run, identity)
         env_id = config["schedule"]["match_env"]["game"]
         frame.insert(0, "seed", int(config["seed"]))
-        frame.insert(0, "method", config["method"])
+        frame.insert(0, "method", config.get("label", config["method"]))
         frame.insert(0, "env_id", env_id)
-        frame.insert(0, "game", config.get("game", env_id.rsplit("_v", 1)[0]))
+        frame.insert(0, "game", config["game"])
         suite = config.get("suite") or {}
         frame["suite"] = suite.get("name")
         frame["suite_version"] = suite.get("version")
+        frame["base_method"] = config["method"]
         frames.append(frame)
     if not frames:
         raise ResultsError(f"no complete runs under {str(root)!r}")
@@ -226,7 +298,7 @@ def load_status(directory: str | os.PathLike[str]) -> pd.DataFrame:
         rows.append(
             {
                 "game": config.get("game"),
-                "method": config.get("method"),
+                "method": config.get("label", config.get("method")),
                 "seed": config.get("seed"),
                 "status": status,
                 "matches": config.get("schedule", {}).get("matches"),

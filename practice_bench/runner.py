@@ -16,6 +16,7 @@ completion marker, or the error.
 from __future__ import annotations
 
 import json
+import re
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from practice_bench.backends import Backend, Job, Outcome, ProgressFn
+from practice_bench.backends.limits import RunLimits
 from practice_bench.provenance import library_versions
 from practice_bench.results import (
     SUITE_FILE,
@@ -41,13 +43,56 @@ from practice_bench.results import (
     write_metrics,
     write_suite_record,
 )
+from practice_bench.results_lock import results_lock
 from practice_bench.suites import GameEntry, Suite, SuiteError
+from practice_bench.threads import torch_threads
 
 # --- one run's config ----------------------------------------------------------------------------
 
+LABEL_PATTERN = re.compile(r"[A-Za-z0-9_.+=,\[\]-]{1,120}")
+# Parts of config.json that do not make a run another run: the code and libraries that made it
+# (a drift note), and the limits it ran under.
+NOT_IDENTITY = ("versions", "limits")
+# Parts that do make another run, but the same benchmark run of changed code or data:
+# `--rerun-changed` runs them again.
+CHANGEABLE = ("method_source", "env_files")
 
-def make_run_config(entry: GameEntry, method: str, seed: int) -> Any:
-    """The training.RunConfig of ``method`` on ``entry``'s game under ``seed``.
+
+@dataclass(frozen=True)
+class Variant:
+    """A method as a sweep runs it: its registered name, its options over the suite's, and the
+    label its runs are stored and reported under (the method's name when it has no options)."""
+
+    method: str
+    options: Mapping[str, Any] = field(default_factory=dict)
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        label = self.label or derived_label(self.method, self.options)
+        if not LABEL_PATTERN.fullmatch(label):
+            raise ValueError(
+                f"label {label!r} is not allowed: 1-120 letters, digits and _ . + = , [ ] -"
+                + ("; name the variant with --label" if not self.label else "")
+            )
+        object.__setattr__(self, "label", label)
+
+
+def derived_label(method: str, options: Mapping[str, Any]) -> str:
+    """``meta_gradient[learning_rate=0.001]`` for a method run with options of its own."""
+    if not options:
+        return method
+
+    def plain(value: Any) -> str:
+        return value if isinstance(value, str) else json.dumps(value, separators=(",", ":"))
+
+    return f"{method}[{','.join(f'{k}={plain(v)}' for k, v in sorted(options.items()))}]"
+
+
+def make_run_config(
+    entry: GameEntry, method: str, seed: int, options: Mapping[str, Any] = {}
+) -> Any:
+    """The training.RunConfig of ``method`` on ``entry``'s game under ``seed``, with ``options``
+    over the suite's options of the method.
 
     Raises ValueError naming an unknown method, learner or option.
     """
@@ -57,32 +102,56 @@ def make_run_config(entry: GameEntry, method: str, seed: int) -> Any:
         entry.schedule,
         method,
         seed,
-        dict(entry.method_options.get(method, {})),
+        {**entry.method_options.get(method, {}), **(options or {})},
         entry.learner,
         dict(entry.learner_options),
     )
 
 
-def recorded_config(config: Any, suite: Suite) -> dict[str, Any]:
-    """The run's config as config.json records it: the resolved spec, suite, env and versions."""
+def recorded_config(
+    config: Any, suite: Suite, label: str | None = None, limits: RunLimits | None = None
+) -> dict[str, Any]:
+    """The run's config as config.json records it: the resolved spec, its label, the suite, the
+    env ids, the method's code, the torch threads, the limits and the versions."""
+    from practice_bench.agents.methods import method_source
+
+    return record(
+        config.to_dict(), suite, label or config.method, method_source(config.method), limits
+    )
+
+
+def record(
+    config: Mapping[str, Any],
+    suite: Suite,
+    label: str,
+    source: Any,
+    limits: RunLimits | None = None,
+) -> dict[str, Any]:
+    """config.json of a run whose resolved config (RunConfig.to_dict()) is ``config`` and whose
+    method's code is ``source`` (agents.methods.MethodSource)."""
     from practice_bench.games import get_game
 
-    schedule = config.schedule
-    resolved = json.loads(json.dumps(config.to_dict()))  # tuples become lists, as read back
+    resolved = json.loads(json.dumps(config))  # tuples become lists, as read back
+    schedule = resolved["schedule"]
     return {
         **resolved,
-        "game": get_game(schedule.match_env.game).name,
+        "label": label,
+        "game": get_game(schedule["match_env"]["game"]).name,
         "suite": suite.identity(),
         "env_versions": {
-            "match_env": schedule.match_env.game,
-            "practice_env": schedule.practice_env.game,
+            "match_env": schedule["match_env"]["game"],
+            "practice_env": schedule["practice_env"]["game"],
         },
+        "method_source": source.to_dict(),
+        "torch_threads": torch_threads(),
+        "limits": (limits or RunLimits()).to_dict(),
         "versions": library_versions(),
     }
 
 
-def _comparable(config: Mapping[str, Any]) -> dict[str, Any]:
-    return {key: value for key, value in config.items() if key != "versions"}
+def _comparable(config: Mapping[str, Any], leave_out: Sequence[str] = ()) -> dict[str, Any]:
+    skip = (*NOT_IDENTITY, *leave_out)
+    return {key: value for key, value in config.items() if key not in skip}
 
 
 def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
@@ -126,6 +195,8 @@ class Plan:
     retried: tuple[str, ...]  # run ids of jobs that failed or were left unfinished before
     # Complete runs made with other code or libraries, and what differs: kept, but worth a word.
     drifted: tuple[tuple[str, str], ...] = ()
+    # Complete runs of a method whose code (or an env's data file) changed since, run again.
+    rerun: tuple[tuple[str, str], ...] = ()
 
     @property
     def total(self) -> int:
@@ -166,15 +237,19 @@ def plan_sweep(
     suite: Suite,
     out: Path,
     games: Sequence[str] | None = None,
-    methods: Sequence[str] | None = None,
+    methods: Sequence[str | Variant] | None = None,
     seeds: Sequence[int] | None = None,
+    rerun_changed: bool = False,
+    limits: RunLimits | None = None,
 ) -> Plan:
     """Validate a sweep and decide which runs it executes; writes nothing.
 
-    ``games`` default to the suite's, ``methods`` to the suite's (also for ["all"]), ``seeds`` to
-    the suite's. Raises ValueError (SuiteError, ResultsError) naming what is not allowed.
+    ``games`` default to the suite's; ``methods`` (names, or :class:`Variant`s with options of
+    their own) to the suite's (also for ["all"]); ``seeds`` to the suite's. A complete run whose
+    method code or env data has changed since is refused, or with ``rerun_changed`` run again.
+    Raises ValueError (SuiteError, ResultsError) naming what is not allowed.
     """
-    from practice_bench.agents.methods import get_method
+    from practice_bench.agents.methods import get_method, method_source, source_code
 
     out = Path(out)
     entries = [suite.entry(game) for game in (games or list(suite.games))]
@@ -182,42 +257,69 @@ def plan_sweep(
         entry.schedule.check_envs()  # builds each env once: a bad argument fails here, named
     if methods is None or list(methods) == ["all"]:
         methods = list(suite.methods)
-    for method in methods:
-        get_method(method)  # raises, naming the registered methods
+    variants = [m if isinstance(m, Variant) else Variant(m) for m in methods]
+    for variant in variants:
+        get_method(variant.method)  # raises, naming the known methods and how to add one
+    labels = [variant.label for variant in variants]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"labels {labels} repeat: give each variant a --label of its own")
+    code = {v.method: source_code(method_source(v.method)) for v in variants}  # checks each
     seeds = list(suite.seeds if seeds is None else seeds)
     if not seeds:
         raise SuiteError("no seeds given")
     check_results_directory(out, suite)
     jobs, complete, retried = [], [], []
     drifted: list[tuple[str, str]] = []
+    changed: list[tuple[str, str]] = []
     for entry in entries:
-        for method in methods:
+        for variant in variants:
             for seed in seeds:
-                config = make_run_config(entry, method, seed)
-                recorded = recorded_config(config, suite)
-                run_id = f"{recorded['game']}/{method}/seed_{seed}"
-                folder = run_directory(out, recorded["game"], method, seed)
+                config = make_run_config(entry, variant.method, seed, variant.options)
+                recorded = recorded_config(config, suite, variant.label, limits)
+                run_id = f"{recorded['game']}/{variant.label}/seed_{seed}"
+                folder = run_directory(out, recorded["game"], variant.label, seed)
                 status = run_status(folder)
                 if status == "complete":
                     previous = read_config(folder)
-                    changes = _differences(_comparable(previous), _comparable(recorded))
+                    changes = _differences(
+                        _comparable(previous, CHANGEABLE), _comparable(recorded, CHANGEABLE)
+                    )
                     if changes:
                         raise ResultsError(
                             f"{folder} holds a complete run with a different config "
                             f"({'; '.join(changes[:3])}); use another --out"
                         )
                     read_metrics(folder)  # raises, naming a damaged metrics file
-                    complete.append(run_id)
-                    drift = _differences(previous.get("versions", {}), recorded["versions"])
-                    if drift:
-                        drifted.append((run_id, "; ".join(drift)))
-                    continue
-                if status is not None:
+                    edits = _differences(
+                        {key: previous.get(key) for key in CHANGEABLE},
+                        {key: recorded.get(key) for key in CHANGEABLE},
+                    )
+                    if edits:
+                        changed.append((run_id, "; ".join(edits)))
+                        if not rerun_changed:
+                            continue
+                    else:
+                        complete.append(run_id)
+                        drift = _differences(previous.get("versions", {}), recorded["versions"])
+                        if drift:
+                            drifted.append((run_id, "; ".join(drift)))
+                        continue
+                elif status is not None:
                     retried.append(run_id)
-                jobs.append(Job(run_id, config.to_dict(), recorded, config.schedule.matches))
+                matches = config.schedule.matches
+                jobs.append(Job(run_id, config.to_dict(), recorded, matches, code[variant.method]))
+    if changed and not rerun_changed:
+        run_id, what = changed[0]
+        raise ResultsError(
+            f"{len(changed)} complete runs under {out} were made with other code or data than "
+            f"this sweep's (e.g. {run_id}: {what[:300]}); rerun them with --rerun-changed, or "
+            "use another --out"
+        )
     # Longest first, so that no worker is left with a long run while the others sit idle.
     jobs.sort(key=lambda job: -expected_steps(job.config))
-    return Plan(suite, out, tuple(jobs), tuple(complete), tuple(retried), tuple(drifted))
+    return Plan(
+        suite, out, tuple(jobs), tuple(complete), tuple(retried), tuple(drifted), tuple(changed)
+    )
 
 
 # --- executing ----------------------------------------------------------------------------------
@@ -248,6 +350,19 @@ def run_sweep(
     if not plan.jobs:
         return summary
     backend.prepare()  # an unreachable cluster fails here, before anything is written
+    with results_lock(plan.out):
+        _run_locked(plan, backend, summary, on_progress, on_outcome)
+    summary.seconds = time.perf_counter() - start
+    return summary
+
+
+def _run_locked(
+    plan: Plan,
+    backend: Backend,
+    summary: SweepSummary,
+    on_progress: ProgressFn | None,
+    on_outcome: Callable[[Outcome], None] | None,
+) -> None:
     if read_suite_record(plan.out) is None:
         write_suite_record(
             plan.out,
@@ -258,12 +373,21 @@ def run_sweep(
                 "versions": library_versions(),
             },
         )
-    by_id = {job.run_id: job for job in plan.jobs}
-    for job in plan.jobs:
+    check_results_directory(plan.out, plan.suite)
+    rerun = {run_id for run_id, _ in plan.rerun}
+    # A run another sweep completed since the plan was made is kept, never run over.
+    jobs = [
+        job
+        for job in plan.jobs
+        if job.run_id in rerun or run_status(plan.out / job.run_id) != "complete"
+    ]
+    summary.skipped += len(plan.jobs) - len(jobs)
+    by_id = {job.run_id: job for job in jobs}
+    for job in jobs:
         folder = plan.out / job.run_id
         clear_run(folder)
         write_config(folder, job.recorded)
-    for outcome in backend.execute(plan.jobs, on_progress or (lambda *_: None)):
+    for outcome in backend.execute(jobs, on_progress or (lambda *_: None)):
         job = by_id[outcome.run_id]
         folder = plan.out / job.run_id
         facts = {
@@ -293,5 +417,3 @@ def run_sweep(
             summary.completed.append(job.run_id)
         if on_outcome is not None:
             on_outcome(outcome)
-    summary.seconds = time.perf_counter() - start
-    return summary

@@ -32,13 +32,14 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Annotated, Any
 
-from annotated_types import Ge
+from annotated_types import Ge, Le
 
 from practice_bench.agents.budget import Budget
 from practice_bench.agents.settings import check_fields
 from practice_bench.games.registry import get_game
 
 _JSON_SCALARS = (str, int, float, bool, type(None))
+MAX_MATCHES = 10_000_000  # the paper suite plays 10,000
 
 
 class ScheduleError(ValueError):
@@ -49,7 +50,7 @@ class ScheduleError(ValueError):
 class EnvConfig:
     """A registered game and the keyword arguments its env is built with."""
 
-    game: str  # normalised to the versioned env id, e.g. "corridor_v0", so results carry it
+    game: str  # normalised to the versioned env id, e.g. "corridor_v1", so results carry it
     kwargs: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -94,7 +95,8 @@ class Schedule:
 
     match_env: EnvConfig
     practice_env: EnvConfig
-    matches: Annotated[int, Ge(1)]  # how many matches (match episodes) a run plays
+    # How many matches (match episodes) a run plays; the bound is a typo's, no study's.
+    matches: Annotated[int, Ge(1), Le(MAX_MATCHES)]
     practice_before: Budget = field(default_factory=Budget)  # before every match
     practice_after: Budget = field(default_factory=Budget)  # after every match
     practice_as_extra_matches: bool = False  # spend the practice budgets on matches instead

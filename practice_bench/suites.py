@@ -40,7 +40,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Annotated, Any
 
-from annotated_types import Ge
+from annotated_types import Ge, MaxLen
 
 from practice_bench.agents.settings import check_value
 from practice_bench.games.registry import get_game
@@ -48,6 +48,10 @@ from practice_bench.schedule import Budget, EnvConfig, Schedule
 
 # The five methods every suite compares, in the paper's order.
 ALL_METHODS = ("match_only", "extra_matches", "random_reward", "reward_prediction", "meta_gradient")
+
+
+# A suite's seeds: integers >= 0, at most 10,000 of them (no study runs more).
+SEEDS = Annotated[tuple[Annotated[int, Ge(0)], ...], MaxLen(10_000)]
 
 
 class SuiteError(ValueError):
@@ -153,7 +157,9 @@ class Suite:
             raise SuiteError(f"suite {self.name!r}: methods {methods} must be distinct, >= 1")
         seeds = tuple(self.seeds)
         try:
-            check_value("seeds", seeds, tuple[Annotated[int, Ge(0)], ...])
+            check_value(
+                "seeds", seeds, Annotated[tuple[Annotated[int, Ge(0)], ...], MaxLen(10_000)]
+            )
         except ValueError as error:
             raise SuiteError(f"suite {self.name!r}: {error}") from None
         if not seeds:
@@ -164,6 +170,44 @@ class Suite:
         object.__setattr__(self, "methods", methods)
         object.__setattr__(self, "seeds", seeds)
         object.__setattr__(self, "overrides", _frozen(self.overrides, "overrides"))
+
+    def validate(self) -> Suite:
+        """Check the whole suite, parts no sweep may run included: every method named (in
+        ``methods`` and in each game's ``method_options``) is known, every method and learner
+        option is one of its settings with a value of its type, every env argument builds the
+        env. Raises SuiteError naming the game, the method or option and what is allowed;
+        returns the suite."""
+        from practice_bench.agents.methods import get_method, make_options
+        from practice_bench.agents.registry import default_learner, get_learner
+        from practice_bench.agents.settings import nearest
+
+        def known(method: str, where: str) -> Any:
+            try:
+                return get_method(method)
+            except ValueError as error:
+                from practice_bench.agents.methods import METHODS
+
+                hint = nearest(method, METHODS)
+                raise SuiteError(f"suite {self.name!r}: {where}: {error}{hint}") from None
+
+        for method in self.methods:
+            known(method, "methods")
+        for name, entry in self.games.items():
+            game = entry.schedule.match_env.game
+            try:
+                entry.schedule.check_envs()
+                learner = entry.learner or default_learner(game)
+                get_learner(learner).make_config(entry.learner_options)
+            except ValueError as error:
+                raise SuiteError(f"suite {self.name!r}, game {name!r}: {error}") from None
+            for method, values in entry.method_options.items():
+                where = f"game {name!r}, method_options"
+                found = known(method, where)
+                try:
+                    make_options(found, values, learner, game)
+                except ValueError as error:
+                    raise SuiteError(f"suite {self.name!r}, {where}: {error}") from None
+        return self
 
     def content(self) -> dict[str, Any]:
         """What runs depend on: the part the digest covers."""
@@ -201,31 +245,24 @@ class Suite:
         return self.games[name]
 
     def with_overrides(
-        self,
-        matches: int | None = None,
-        method_options: Mapping[str, Mapping[str, Any]] | None = None,
-        learner_options: Mapping[str, Any] | None = None,
+        self, matches: int | None = None, learner_options: Mapping[str, Any] | None = None
     ) -> Suite:
-        """A copy with every game's matches, some method options or learner options changed."""
+        """A copy with every game's matches or learner options changed (another benchmark, so
+        another digest; a method's options make a variant of the method instead: runner.Variant)."""
         overrides: dict[str, Any] = {}
         if matches is not None:
             overrides["matches"] = matches
-        if method_options:
-            overrides["method_options"] = {m: dict(v) for m, v in method_options.items()}
         if learner_options:
             overrides["learner_options"] = dict(learner_options)
         if not overrides:
             return self
         games = {}
         for name, entry in self.games.items():
-            methods = {m: dict(v) for m, v in entry.method_options.items()}
-            for method, values in (method_options or {}).items():
-                methods[method] = {**methods.get(method, {}), **values}
             games[name] = GameEntry(
                 entry.schedule if matches is None else entry.schedule.replace(matches=matches),
                 entry.learner,
                 {**entry.learner_options, **(learner_options or {})},
-                methods,
+                {method: dict(values) for method, values in entry.method_options.items()},
             )
         return Suite(
             self.name,
@@ -256,6 +293,9 @@ class Suite:
         )
         if not isinstance(data["games"], Mapping):
             raise SuiteError(f"suite games must be an object keyed by game, not {data['games']!r}")
+        for key in ("methods", "seeds"):
+            if not isinstance(data[key], list):
+                raise SuiteError(f"suite {key} must be a JSON list, not {data[key]!r}")
         return cls(
             name=data["name"],
             version=data["version"],
@@ -319,29 +359,29 @@ def paper_schedule(game: str, matches: int | None = None) -> Schedule:
     The paper does not give the Atari runs' number of matches; ``matches`` defaults to
     PONG_MATCHES and PACMAN_MATCHES (ours). With A2C the budgets hold per env copy.
     """
-    env_id = get_game(game).env_id
-    if env_id == "corridor_v0":
+    spec = get_game(game)
+    if spec.name == "corridor":
         return Schedule(
             match_env=EnvConfig("corridor", {"variant": "match"}),
             practice_env=EnvConfig("corridor", {"variant": "practice"}),
             matches=200 if matches is None else matches,
             practice_before=Budget(3, "episodes"),
         )
-    if env_id == "pong_v0":
+    if spec.name == "pong":
         return Schedule(
             match_env=EnvConfig("pong", {"variant": "match", "obs_type": "pixels"}),
             practice_env=EnvConfig("pong", {"variant": "practice", "obs_type": "pixels"}),
             matches=PONG_MATCHES if matches is None else matches,
             practice_after=Budget(3000, "steps"),
         )
-    if env_id == "pacman_v0":
+    if spec.name == "pacman":
         return Schedule(
             match_env=EnvConfig("pacman", {"variant": "match", "obs_type": "pixels"}),
             practice_env=EnvConfig("pacman", {"variant": "practice", "obs_type": "pixels"}),
             matches=PACMAN_MATCHES if matches is None else matches,
             practice_after=Budget(3, "episodes"),
         )
-    raise SuiteError(f"no paper schedule for {env_id!r}; schedules exist for: {SCHEDULED}")
+    raise SuiteError(f"no paper schedule for {spec.env_id!r}; schedules exist for: {SCHEDULED}")
 
 
 # --- the shipped suites ------------------------------------------------------------------------
@@ -360,7 +400,7 @@ def _smoke() -> Suite:
     small_buffer = {"buffer_size": 64, "batch_size": 16}
     return Suite(
         name="smoke",
-        version=1,
+        version=2,  # 2: the games' ids became *_v1 (PettingZoo agent names); same numbers as 1
         description="seconds per run, for tests: every game and method on tiny budgets",
         games={
             "corridor": _corridor(6),
@@ -444,7 +484,7 @@ def _quick() -> Suite:
     pong, pacman = QUICK_BUDGETS["pong"], QUICK_BUDGETS["pacman"]
     return Suite(
         name="quick",
-        version=1,
+        version=2,  # 2: the games' ids became *_v1 (PettingZoo agent names); same numbers as 1
         description=(
             "a CPU: features, the whole suite within 60 minutes on 2 cores with --workers 2 "
             "(make bench)"
@@ -479,7 +519,7 @@ def _paper() -> Suite:
     baselines' defaults, the Appendix's replay buffers for the meta-gradient, 10 seeds."""
     return Suite(
         name="paper",
-        version=1,
+        version=2,  # 2: the games' ids became *_v1 (PettingZoo agent names); same numbers as 1
         description="the paper's setting: pixels, its schedules and buffers, 10 seeds (a GPU)",
         games={
             "corridor": GameEntry(paper_schedule("corridor"), learner="reinforce"),
@@ -503,9 +543,9 @@ _BUILDERS: dict[str, Callable[[], Suite]] = {"smoke": _smoke, "quick": _quick, "
 # The digest of each shipped suite's current version (tests fail when content and digest differ).
 RELEASED: Mapping[str, tuple[int, str]] = MappingProxyType(
     {
-        "smoke": (1, "ab6f9863cbb28202"),
-        "quick": (1, "8421aaef6e0c4b29"),
-        "paper": (1, "f65f564cd5a8e98b"),
+        "smoke": (2, "1181c17c3dcbc8c2"),
+        "quick": (2, "7d25677cba0cd046"),
+        "paper": (2, "2c3cf62b0bced706"),
     }
 )
 
@@ -520,14 +560,15 @@ def _shipped(name: str) -> Suite:
 
 
 def get_suite(name: str | Path) -> Suite:
-    """A shipped suite by name, or a suite from a JSON file (a path ending in .json)."""
+    """A shipped suite by name, or a suite from a JSON file (a path ending in .json), which is
+    validated whole (:meth:`Suite.validate`; the shipped ones are, by the tests)."""
     text = str(name)
     if text in _BUILDERS:
         return _shipped(text)
     if text.endswith(".json"):
         path = Path(text)
         try:
-            return Suite.from_json(path.read_text())
+            return Suite.from_json(path.read_text()).validate()
         except OSError as error:
             raise SuiteError(f"cannot read suite file {text!r}: {error.strerror}") from None
         except ValueError as error:  # SuiteError, or a ScheduleError from a schedule in it

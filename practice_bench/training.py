@@ -37,6 +37,7 @@ import numpy as np
 import torch
 from annotated_types import Ge
 
+from practice_bench.agents.base import Checks, LearnerView
 from practice_bench.agents.budget import Budget
 from practice_bench.agents.methods import get_method, make_options, options_to_dict
 from practice_bench.agents.registry import LEARNERS, default_learner, get_learner
@@ -160,7 +161,7 @@ class Session:
     its learner and keeps playing blocks (practice_bench/experiments/corridor_reward_maps.py).
     """
 
-    def __init__(self, config: RunConfig) -> None:
+    def __init__(self, config: RunConfig, checks: Checks = "versions") -> None:
         set_torch_threads()
         self.config = config
         self.schedule = schedule = config.schedule
@@ -187,7 +188,8 @@ class Session:
         self.learner = spec.build(self.match_env, learner_config)
         torch.manual_seed(seeds["method_init"])
         method_class = get_method(config.method)
-        self.method = method_class(self.learner, config.resolved_method_options())
+        self.learner.checks = checks  # PolicyGuard: how a hook that changes the policy is caught
+        self.method = method_class(LearnerView(self.learner), config.resolved_method_options())
         self.rngs = {  # match and practice draw their actions from generators of their own
             "match": np.random.default_rng(seeds["match_acts"]),
             "practice": np.random.default_rng(seeds["practice_acts"]),
@@ -273,9 +275,13 @@ class Session:
         self.practice_env.close()
 
 
-def run(config: RunConfig) -> Iterator[MatchRecord]:
-    """Run ``config``'s schedule with its learner and method; yield one record per match."""
-    session = Session(config)
+def run(config: RunConfig, checks: Checks = "versions") -> Iterator[MatchRecord]:
+    """Run ``config``'s schedule with its learner and method; yield one record per match.
+
+    ``checks`` is how hooks that change the policy are caught (agents.base.PolicyGuard):
+    "versions" (free) or "checksum" (the leaderboard's).
+    """
+    session = Session(config, checks)
     try:
         for block in range(session.blocks):
             yield from session.play_block(block)

@@ -23,23 +23,23 @@ def demo(tmp_path: Path, *args: str) -> tuple[str, list[str]]:
 def test_demo_saves_match_frames_and_a_practice_frame(tmp_path: Path) -> None:
     output, names = demo(tmp_path / "a", "--frames", "2", "--every", "100")
     assert names == [
-        "pong_v0_match_final.png",
-        "pong_v0_match_step00000.png",
-        "pong_v0_match_step00100.png",
-        "pong_v0_practice.png",
+        "pong_v1_match_final.png",
+        "pong_v1_match_step00000.png",
+        "pong_v1_match_step00100.png",
+        "pong_v1_practice.png",
     ]
-    assert "random player vs scripted opponents" in output
+    assert "random player_0 vs scripted opponents" in output
     _, names = demo(tmp_path / "b", "--frames", "3", "--every", "50")
-    assert "pong_v0_match_step00100.png" in names
+    assert "pong_v1_match_step00100.png" in names
     assert len(names) == 5
 
 
 def test_demo_game_and_seed_change_the_match(tmp_path: Path) -> None:
     _, names = demo(tmp_path / "pacman", "--game", "pacman", "--frames", "1")
     assert names == [
-        "pacman_v0_match_final.png",
-        "pacman_v0_match_step00000.png",
-        "pacman_v0_practice.png",
+        "pacman_v1_match_final.png",
+        "pacman_v1_match_step00000.png",
+        "pacman_v1_practice.png",
     ]
     first, _ = demo(tmp_path / "s0", "--game", "pacman", "--seed", "0", "--frames", "1")
     again, _ = demo(tmp_path / "s0b", "--game", "pacman", "--seed", "0", "--frames", "1")

@@ -47,7 +47,7 @@ def test_each_run_has_its_config_metrics_and_marker(results_dir: Path) -> None:
     config = json.loads((run / "config.json").read_text())
     assert config["game"] == "corridor" and config["method"] == "meta_gradient"
     assert config["seed"] == 1 and config["schedule"]["matches"] == 6
-    assert config["env_versions"] == {"match_env": "corridor_v0", "practice_env": "corridor_v0"}
+    assert config["env_versions"] == {"match_env": "corridor_v1", "practice_env": "corridor_v1"}
     assert config["method_options"]["match_samples"] == "next"  # the default, recorded
     smoke_suite = get_suite("smoke")
     assert config["suite"] == {
@@ -102,7 +102,7 @@ def test_rerunning_skips_complete_runs_and_refuses_overrides(results_dir: Path) 
     assert "0 runs written, 2 already complete" in said(again)
     changed = smoke(results_dir, "--methods", "match_only", "--seeds", "0", "--matches", "4")
     assert changed.exit_code == 2
-    assert "holds results of suite 'smoke' v1" in said(changed)
+    assert "holds results of suite 'smoke' v2" in said(changed)
     assert 'with overrides {"matches": 4}' in said(changed)
     quick = invoke(
         "run",
@@ -115,7 +115,7 @@ def test_rerunning_skips_complete_runs_and_refuses_overrides(results_dir: Path) 
         "--out",
         str(results_dir),
     )
-    assert quick.exit_code == 2 and "this sweep is suite 'quick' v1" in said(quick)
+    assert quick.exit_code == 2 and "this sweep is suite 'quick' v2" in said(quick)
     assert (results_dir / "corridor/match_only/seed_0/metrics.parquet").read_bytes() == before
 
 
@@ -138,12 +138,11 @@ def test_the_default_suite_is_the_papers_and_overrides_reach_the_run(tmp_path: P
         str(tmp_path),
     )
     assert result.exit_code == 0, result.output
-    config = json.loads((tmp_path / "corridor/meta_gradient/seed_3/config.json").read_text())
+    label = "meta_gradient[learning_rate=0.05,match_samples=previous]"
+    config = json.loads((tmp_path / f"corridor/{label}/seed_3/config.json").read_text())
     assert config["suite"]["name"] == "paper"
-    assert config["suite"]["overrides"] == {
-        "matches": 2,
-        "method_options": {"meta_gradient": {"match_samples": "previous", "learning_rate": 0.05}},
-    }
+    assert config["suite"]["overrides"] == {"matches": 2}
+    assert config["label"] == label and config["method"] == "meta_gradient"
     assert config["schedule"]["matches"] == 2
     assert config["method_options"]["match_samples"] == "previous"
     assert config["method_options"]["learning_rate"] == 0.05
@@ -206,7 +205,7 @@ def test_runs_that_fail_are_recorded_and_counted(tmp_path: Path) -> None:
     ("args", "message"),
     [
         (["--suite", "huge"], "unknown suite 'huge'; known suites: smoke, quick, paper"),
-        (["--games", "chess"], "unknown game 'chess'; known games: pong (pong_v0)"),
+        (["--games", "chess"], "unknown game 'chess'; known games: pong (pong_v1)"),
         (["--methods", "telepathy"], "unknown method 'telepathy'; known methods:"),
         (["--seeds", "5-2"], "seed range '5-2' is empty"),
         (["--seeds", "-1"], "is not a seed"),

@@ -20,7 +20,7 @@ def test_paper_corridor_schedule() -> None:
     assert schedule.matches == 200
     assert schedule.practice_before == Budget(3, "episodes")
     assert schedule.practice_after == Budget(0, "episodes")
-    assert schedule.match_env.game == schedule.practice_env.game == "corridor_v0"
+    assert schedule.match_env.game == schedule.practice_env.game == "corridor_v1"
     assert dict(schedule.practice_env.kwargs) == {"variant": "practice"}
     assert paper_schedule("corridor", matches=5).matches == 5
 
@@ -83,7 +83,7 @@ def test_unknown_env_lists_the_known_ones() -> None:
     ("kwargs", "message"),
     [
         ({"variant": "scrimmage"}, "variant='scrimmage' is not allowed"),
-        ({"colour": "red"}, r"corridor_v0 has no argument 'colour'; its arguments are \["),
+        ({"colour": "red"}, r"corridor_v1 has no argument 'colour'; its arguments are \["),
     ],
 )
 def test_bad_env_kwargs_fail_when_checked(kwargs: dict, message: str) -> None:
@@ -135,7 +135,7 @@ def test_paper_atari_schedules() -> None:
     assert dict(pong.practice_env.kwargs) == {"variant": "practice", "obs_type": "pixels"}
     pacman = paper_schedule("pacman", matches=7)
     assert pacman.practice_after == Budget(3, "episodes") and pacman.matches == 7
-    assert pacman.practice_env.game == "pacman_v0" and pacman.match_env.game == "pacman_v0"
+    assert pacman.practice_env.game == "pacman_v1" and pacman.match_env.game == "pacman_v1"
     assert paper_schedule("pong").matches == PONG_MATCHES
     assert paper_schedule("pacman").matches == PACMAN_MATCHES
     with pytest.raises(ValueError, match="unknown game 'tetris'; known games: pong"):

@@ -7,6 +7,7 @@ See :mod:`.base` for the interface a new method implements.
 from __future__ import annotations
 
 from .base import (
+    HOW_TO_ADD,
     METHODS,
     Learner,
     PracticeMethod,
@@ -27,20 +28,37 @@ from .reward_prediction import RewardPrediction
 from .meta_gradient import MetaGradient
 
 # isort: on
+from .loading import (
+    ENTRY_POINT_GROUP,
+    MethodLoadError,
+    MethodSource,
+    entry_points,
+    load_methods_from,
+    method_source,
+    source_code,
+)
 
 __all__ = [
+    "ENTRY_POINT_GROUP",
+    "HOW_TO_ADD",
     "METHODS",
     "ExtraMatches",
     "Learner",
     "MatchOnly",
     "MetaGradient",
+    "MethodLoadError",
+    "MethodSource",
     "PracticeMethod",
     "PracticeUpdate",
     "RandomReward",
     "RewardPrediction",
+    "entry_points",
     "get_method",
     "known_methods",
+    "load_methods_from",
     "make_options",
+    "method_source",
     "options_to_dict",
     "register_method",
+    "source_code",
 ]

@@ -38,6 +38,8 @@ already played, for annealing). Register a method with :func:`register_method` t
 from __future__ import annotations
 
 import dataclasses
+import inspect
+import types
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol
@@ -95,14 +97,58 @@ class PracticeMethod:
 METHODS: dict[str, type[PracticeMethod]] = {}
 
 
+def _code(code: types.CodeType) -> tuple[Any, ...]:
+    """A function's code without where it was written (a notebook cell run again has another
+    file name and line)."""
+    consts = tuple(_code(c) if isinstance(c, types.CodeType) else repr(c) for c in code.co_consts)
+    return (code.co_code, consts, code.co_names, code.co_varnames)
+
+
+def _definition(cls: type) -> Any:
+    """What a class says: its source text where Python can find it, else (a class defined in a
+    notebook or in ``python -c``) its attributes and its functions' code."""
+    try:
+        return inspect.getsource(cls)
+    except (OSError, TypeError):
+        parts = []
+        for name, value in sorted(vars(cls).items()):
+            function = getattr(value, "__func__", value)
+            if isinstance(getattr(function, "__code__", None), types.CodeType):
+                parts.append((name, _code(function.__code__)))
+            elif isinstance(value, type) and dataclasses.is_dataclass(value):
+                fields = [
+                    (f.name, repr(f.type), repr(f.default)) for f in dataclasses.fields(value)
+                ]
+                parts.append((name, tuple(fields)))
+            elif not name.startswith("__"):
+                parts.append((name, repr(value)))
+        return tuple(parts)
+
+
+def _same_code(one: type, other: type) -> bool:
+    """Whether two classes are the same definition: the same module, name and code (a notebook
+    cell run again makes a new class object of the same code)."""
+    if (one.__module__, one.__qualname__) != (other.__module__, other.__qualname__):
+        return False
+    return bool(_definition(one) == _definition(other))
+
+
 def register_method(method: type[PracticeMethod]) -> type[PracticeMethod]:
-    """Register a method class under its ``name`` (usable as a class decorator)."""
+    """Register a method class under its ``name`` (usable as a class decorator).
+
+    Registering the same definition again (a notebook cell run twice) replaces it; a different
+    class under a name already taken is refused.
+    """
     if not (isinstance(method, type) and issubclass(method, PracticeMethod)):
         raise TypeError(f"{method!r} is not a PracticeMethod subclass")
     if not method.name or not method.name.isidentifier():
         raise ValueError(f"method name {method.name!r} must be a non-empty identifier")
-    if method.name in METHODS and METHODS[method.name] is not method:
-        raise ValueError(f"a different method is already registered as {method.name!r}")
+    known = METHODS.get(method.name)
+    if known is not None and known is not method and not _same_code(known, method):
+        raise ValueError(
+            f"a different method is already registered as {method.name!r} "
+            f"({known.__module__}.{known.__qualname__}); give yours another name"
+        )
     if not dataclasses.is_dataclass(method.Options):
         raise TypeError(f"{method.__name__}.Options must be a dataclass")
     METHODS[method.name] = method
@@ -113,10 +159,24 @@ def known_methods() -> str:
     return ", ".join(METHODS)
 
 
+HOW_TO_ADD = (
+    "a method of your own becomes known when its file is loaded (practice-bench run "
+    "--methods-from FILE, or agents.methods.load_methods_from(FILE)) or when its package is "
+    "installed with an entry point in the group 'practice_bench.methods'"
+)
+
+
 def get_method(name: str) -> type[PracticeMethod]:
-    """The method registered as ``name``; a ValueError listing the known ones otherwise."""
+    """The method registered as ``name`` (an installed package's is loaded on first use); a
+    ValueError listing the known ones and saying how to add one otherwise."""
+    if not isinstance(name, str):
+        raise ValueError(f"a method is named by a string, not {name!r}")
     if name not in METHODS:
-        raise ValueError(f"unknown method {name!r}; known methods: {known_methods()}")
+        from .loading import entry_points, load_entry_point
+
+        if name in entry_points():
+            return load_entry_point(name)
+        raise ValueError(f"unknown method {name!r}; known methods: {known_methods()}; {HOW_TO_ADD}")
     return METHODS[name]
 
 

@@ -100,7 +100,7 @@ class MetaGradient(RandomReward):
                 match_samples=samples,
                 learning_rate=options.learning_rate or 7e-4,
                 buffer_size=options.buffer_size
-                or (PONG_BUFFER if game == "pong_v0" else OTHER_BUFFER),
+                or (PONG_BUFFER if game.startswith("pong_v") else OTHER_BUFFER),
                 batch_size=options.batch_size or BATCH,
             )
         for name in ("buffer_size", "batch_size"):

@@ -1,4 +1,4 @@
-"""The paper's corridor world; the manual is ``corridor_v0``'s docstring.
+"""The paper's corridor world; the manual is ``corridor_v1``'s docstring.
 
 One file per role, the same in every game folder:
 

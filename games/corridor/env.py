@@ -3,7 +3,7 @@ episode with a length drawn from the env's seeded generator.
 
 Everything else (agent selection, dead steps, reward accumulation, max_cycles) is the shared
 :class:`~practice_bench.games.base.CycleAECEnv`; the manual is the docstring of
-:mod:`practice_bench.games.corridor_v0`.
+:mod:`practice_bench.games.corridor_v1`.
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from .state import AGENT
 
 
 class CorridorEnv(CycleAECEnv):
-    """The corridor as an AEC env; see the corridor_v0 manual for the rules and arguments."""
+    """The corridor as an AEC env; see the corridor_v1 manual for the rules and arguments."""
 
-    metadata = env_metadata("corridor_v0", render_fps=10)
+    metadata = env_metadata("corridor_v1", render_fps=10)
     action_meanings = ACTION_MEANINGS
 
     def __init__(

@@ -1,4 +1,4 @@
-"""One corridor episode: the :class:`~practice_bench.games.base.Game` of corridor_v0."""
+"""One corridor episode: the :class:`~practice_bench.games.base.Game` of corridor_v1."""
 
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from .constants import TRASH_X
 
-AGENT = "cleaner"  # the only agent
+AGENT = "cleaner_0"  # the only agent (corridor_v0 called it "cleaner")
 
 
 @dataclass(frozen=True, slots=True)

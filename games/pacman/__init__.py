@@ -1,4 +1,4 @@
-"""PacMan, after the Berkeley (CS188) game; the manual is ``pacman_v0``'s docstring.
+"""PacMan, after the Berkeley (CS188) game; the manual is ``pacman_v1``'s docstring.
 
 One file per role, the same in every game folder (PacMan has no constants.py: its mazes are data):
 
@@ -7,7 +7,7 @@ layout.py       the mazes: the text legend, its validation, the move and distanc
 state.py        the typed episode state (``PacmanState``) and the agents' names
 rules.py        pure rule functions: moves, legal actions, collisions, scoring
 game.py         the rules core (``PacmanGame``) the AEC adapter drives
-observation.py  numpy observations: 42 x 75 grey pixels and feature channels
+observation.py  numpy observations: 42 x 75 x 1 grey pixels and feature channels (channels last)
 viewer.py       pygame colour frames for rendering, imported only when a frame is drawn
 policies.py     scripted policies: ``RandomGhost``, ``DirectionalGhost``, and ``default_policies``
 env.py          the AEC adapter (``PacmanEnv``): arguments, agents, spaces
@@ -18,11 +18,12 @@ from .env import PacmanEnv
 from .game import PacmanGame
 from .layout import LayoutError, load_layout, registered_layouts
 from .policies import DirectionalGhost, RandomGhost, default_policies
-from .state import PacmanState
+from .state import Outcome, PacmanState
 
 __all__ = [
     "DirectionalGhost",
     "LayoutError",
+    "Outcome",
     "PacmanEnv",
     "PacmanGame",
     "PacmanState",

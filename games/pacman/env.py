@@ -1,7 +1,7 @@
 """The PettingZoo AEC env of PacMan: arguments, agents and spaces around :class:`.game.PacmanGame`.
 
 The manual (agents, spaces, reward timing, arguments) is the docstring of
-:mod:`practice_bench.games.pacman_v0`.
+:mod:`practice_bench.games.pacman_v1`.
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ GHOST_MEANINGS = tuple(DIRECTION_NAMES[action] for action in GHOST_ACTIONS)
 
 
 class PacmanEnv(CycleAECEnv):
-    """PacMan as an AEC env; see :mod:`practice_bench.games.pacman_v0` for the manual."""
+    """PacMan as an AEC env; see :mod:`practice_bench.games.pacman_v1` for the manual."""
 
-    metadata = env_metadata("pacman_v0", render_fps=10)
+    metadata = env_metadata("pacman_v1", render_fps=10)
     action_meanings = PACMAN_MEANINGS
 
     def __init__(
@@ -100,7 +100,7 @@ class PacmanEnv(CycleAECEnv):
 
     def __repr__(self) -> str:
         return (
-            f"pacman_v0.raw_env(variant={self.variant!r}, layout={self.layout.name!r}, "
+            f"pacman_v1.raw_env(variant={self.variant!r}, layout={self.layout.name!r}, "
             f"num_ghosts={self.num_ghosts}, obs_type={self.obs_type!r}, "
             f"max_cycles={self.max_cycles}, render_mode={self.render_mode!r})"
         )

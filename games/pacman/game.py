@@ -74,7 +74,7 @@ class PacmanGame:
             "pellets_eaten": state.pellets_eaten,
             "power_pellets_eaten": state.power_pellets_eaten,
             "pellets_left": len(state.pellets),
-            "outcome": state.outcome,
+            "outcome": int(state.outcome),
         }
         if not self.practice:
             counters["ghosts_eaten"] = state.ghosts_eaten
@@ -114,5 +114,5 @@ class PacmanGame:
             status = f"score {state.score}"
         status += f"   pellets left {len(state.pellets)}   move {state.pacman_moves}"
         if state.outcome != PLAYING:
-            status += f"   {state.outcome}"
+            status += f"   {state.outcome.name.lower()}"
         return render_frame(state, status)

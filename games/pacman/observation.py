@@ -1,7 +1,8 @@
 """Observations drawn from the state with numpy (no pygame, no display): pixels and features.
 
-Pixels: a 42 x 75 (height x width) uint8 grayscale image, the paper's size. The maze is stretched
-over the image, so each cell is a box of about (42 / rows) x (75 / columns) pixels. In each box:
+Pixels: a 42 x 75 (height x width) uint8 grayscale image, the paper's size, with one channel last:
+shape (42, 75, 1), the layout of Gymnasium's image spaces. The maze is stretched over the image, so
+each cell is a box of about (42 / rows) x (75 / columns) pixels. In each box:
 
 ==============  ======================================  =====================
 thing           shape in its cell box                   gray level
@@ -15,11 +16,12 @@ ghost i         a dome: round top, square bottom        176, 164, 152, ... (128.
 scared ghost i  the same dome                           112, 104, 96, ... (80..112)
 ==============  ======================================  =====================
 
-Features: a float32 grid of shape (5 + G, rows, columns), G the layout's number of ghost starts
-(so that a match and its practice share one space): channel 0 walls, 1 pellets, 2 power pellets,
-3 pacman, 4 .. 3+G ghost i (1 at its cell, scared or not; 0 everywhere for a ghost not in play),
-4+G the scared ghosts (their scared moves left / 40 at their cells, the larger where two meet).
-Every value is in [0, 1].
+Features: a float32 grid of shape (rows, columns, 5 + G), channels last as image wrappers expect
+(SuperSuit's frame_stack and agent_indicator work on the last axis), G the layout's number of ghost
+starts (so that a match and its practice share one space): channel 0 walls, 1 pellets, 2 power
+pellets, 3 pacman, 4 .. 3+G ghost i (1 at its cell, scared or not; 0 everywhere for a ghost not in
+play), 4+G the scared ghosts (their scared moves left / 40 at their cells, the larger where two
+meet). Every value is in [0, 1]. (pacman_v0 put the channels first: (5 + G, rows, columns).)
 
 Both drawers keep a per-episode layer of the walls and the pellets not yet eaten, erased as
 ``state.eaten`` grows, so a frame costs one copy and a few assignments.
@@ -35,7 +37,7 @@ from .layout import Layout
 from .rules import SCARED_MOVES
 from .state import PacmanState
 
-PIXEL_SHAPE = (42, 75)  # (height, width)
+PIXEL_SHAPE = (42, 75, 1)  # (height, width, channels)
 FLOOR_GRAY, WALL_GRAY, PELLET_GRAY, POWER_GRAY, PACMAN_GRAY = 0, 60, 200, 230, 255
 
 
@@ -56,14 +58,15 @@ def scared_grays(count: int) -> tuple[int, ...]:
 
 
 def feature_shape(layout: Layout) -> tuple[int, int, int]:
-    return (5 + len(layout.ghost_starts), layout.height, layout.width)
+    """(rows, columns, channels) of the feature grid."""
+    return (layout.height, layout.width, 5 + len(layout.ghost_starts))
 
 
 class _Shapes:
     """Flat pixel indices of each shape in each cell's box of the 42 x 75 image."""
 
     def __init__(self, layout: Layout) -> None:
-        height, width = PIXEL_SHAPE
+        height, width, _ = PIXEL_SHAPE
         row_edges = np.round(np.linspace(0, height, layout.height + 1)).astype(int)
         column_edges = np.round(np.linspace(0, width, layout.width + 1)).astype(int)
         self.wall: list[np.ndarray] = []
@@ -145,7 +148,7 @@ class PixelDrawer(_EatenLayer):
         layer[self._shapes.wall[cell]] = FLOOR_GRAY
 
     def draw(self, state: PacmanState) -> np.ndarray:
-        """A new (42, 75) uint8 array."""
+        """A new (42, 75, 1) uint8 array."""
         shapes = self._shapes
         frame = self._current_layer(state)
         ghost_shapes = shapes.ghost
@@ -157,32 +160,37 @@ class PixelDrawer(_EatenLayer):
 
 
 class FeatureDrawer(_EatenLayer):
-    """Encodes a state as the (5 + G, rows, columns) float32 feature grid."""
+    """Encodes a state as the (rows, columns, 5 + G) float32 feature grid.
+
+    The layer is kept flat: channel k of cell c is entry ``c * channels + k``.
+    """
 
     def __init__(self, layout: Layout) -> None:
-        self._cells = layout.cells
         self.shape = feature_shape(layout)
+        self._channels = channels = self.shape[2]
         start = np.zeros(self.shape, dtype=np.float32)
-        start[0] = layout.walls
-        start[1].flat[list(layout.pellets)] = 1.0
-        start[2].flat[list(layout.power_pellets)] = 1.0
-        self._scared_channel = (4 + len(layout.ghost_starts)) * layout.cells
+        start[..., 0] = layout.walls
+        by_cell = start.reshape(layout.cells, channels)
+        by_cell[list(layout.pellets), 1] = 1.0
+        by_cell[list(layout.power_pellets), 2] = 1.0
+        self._scared_channel = 4 + len(layout.ghost_starts)
         super().__init__(start.ravel())
 
     def _erase(self, layer: np.ndarray, cell: int) -> None:
-        layer[self._cells + cell] = 0.0  # a pellet
-        layer[2 * self._cells + cell] = 0.0  # or a power pellet
+        at = cell * self._channels
+        layer[at + 1] = 0.0  # a pellet
+        layer[at + 2] = 0.0  # or a power pellet
 
     def draw(self, state: PacmanState) -> np.ndarray:
         """A new float32 array of ``self.shape``."""
-        cells = self._cells
+        channels = self._channels
         frame = self._current_layer(state)
-        frame[3 * cells + state.pacman] = 1.0
+        frame[state.pacman * channels + 3] = 1.0
         scared_channel = self._scared_channel
         for index, cell in enumerate(state.ghosts):
-            frame[(4 + index) * cells + cell] = 1.0
+            frame[cell * channels + 4 + index] = 1.0
             scared = state.scared[index]
             if scared:
-                at = scared_channel + cell
+                at = cell * channels + scared_channel
                 frame[at] = max(frame[at], scared / SCARED_MOVES)
         return frame.reshape(self.shape)

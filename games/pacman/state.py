@@ -3,11 +3,22 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import IntEnum
 
 from .layout import STOP, Layout
 
-PLAYING, CLEARED, CAUGHT = "playing", "cleared", "caught"
-PACMAN = "pacman"  # the agent that eats; ghosts are "ghost_0", "ghost_1", ... (ghost_names)
+
+class Outcome(IntEnum):
+    """How an episode stands; infos carry it as a plain int (TorchRL takes no strings)."""
+
+    PLAYING = 0
+    CLEARED = 1  # every pellet eaten: a win in a match
+    CAUGHT = 2  # caught by an unscared ghost: a loss
+
+
+PLAYING, CLEARED, CAUGHT = Outcome.PLAYING, Outcome.CLEARED, Outcome.CAUGHT
+# PettingZoo's <descriptor>_<number> agent names (pacman_v0 called the eater "pacman").
+PACMAN = "pacman_0"  # the agent that eats; ghosts are "ghost_0", "ghost_1", ... (ghost_names)
 
 
 def ghost_names(count: int) -> tuple[str, ...]:
@@ -45,7 +56,7 @@ class PacmanState:
     power_pellets_eaten: int = 0
     ghosts_eaten: int = 0
     # PLAYING; CLEARED once every pellet is eaten (a win in a match); CAUGHT by an unscared ghost
-    outcome: str = PLAYING
+    outcome: Outcome = PLAYING
 
 
 def initial_state(layout: Layout, num_ghosts: int) -> PacmanState:

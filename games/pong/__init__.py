@@ -1,4 +1,4 @@
-"""Pong, after Atari Pong and the paper's practice-match Pong; the manual is ``pong_v0``'s doc.
+"""Pong, after Atari Pong and the paper's practice-match Pong; the manual is ``pong_v1``'s doc.
 
 One file per role, the same in every game folder:
 

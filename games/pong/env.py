@@ -21,11 +21,11 @@ from .observation import features_space, pixels_space
 from .rules import ACTION_MEANINGS
 from .state import OPPONENTS, PongConfig
 
-ENV_NAME = "pong_v0"
+ENV_NAME = "pong_v1"
 
 
 class PongEnv(CycleAECEnv):
-    """The unwrapped pong_v0 AEC env; its arguments are described in the pong_v0 manual."""
+    """The unwrapped pong_v1 AEC env; its arguments are described in the pong_v1 manual."""
 
     # "human" shows one frame per decision: real time at the default frame_skip of 4.
     metadata = env_metadata(ENV_NAME, render_fps=PHYSICS_HZ // 4)

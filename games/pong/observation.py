@@ -49,8 +49,11 @@ def features_space() -> spaces.Box:
     return spaces.Box(low=low, high=np.ones(len(FEATURES), dtype=np.float32), dtype=np.float32)
 
 
+PIXELS_SHAPE = (PIXELS_SIZE, PIXELS_SIZE, 1)  # channels last, as Gymnasium's image spaces are
+
+
 def pixels_space() -> spaces.Box:
-    return spaces.Box(0, 255, shape=(PIXELS_SIZE, PIXELS_SIZE), dtype=np.uint8)
+    return spaces.Box(0, 255, shape=PIXELS_SHAPE, dtype=np.uint8)
 
 
 class FeatureEncoder:
@@ -90,7 +93,7 @@ def _columns(x_low: float, x_high: float, mirrored: bool = False) -> tuple[int, 
 
 
 class PixelPainter:
-    """The 84 x 84 uint8 grey frame: walls, both paddles (or the practice wall) and the ball.
+    """The 84 x 84 x 1 uint8 grey frame: walls, both paddles (or the practice wall) and the ball.
 
     The court from wall to wall fills the frame (so it is squeezed across, as Atari frames are in
     the usual pre-processing); the score is not drawn, since it does not change what to do.
@@ -130,7 +133,7 @@ class PixelPainter:
         first, last = _columns(s.ball_x - BALL_RADIUS, s.ball_x + BALL_RADIUS, mirrored)
         top, bottom = _rows(s.ball_y, BALL_RADIUS)
         frame[top:bottom, first:last] = BALL_GREY
-        return frame
+        return frame.reshape(PIXELS_SHAPE)  # a view: the channel axis costs no copy
 
 
 def _rows(y: float, half_height: float) -> tuple[int, int]:

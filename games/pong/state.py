@@ -5,8 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 OPPONENTS = ("cpu", "agent")
-PLAYER = "player"  # the right paddle; the learner
-OPPONENT = "opponent"  # the left paddle, when it is an agent (opponent="agent")
+# PettingZoo's <descriptor>_<number> agent names (pong_v0 called them "player" and "opponent").
+PLAYER = "player_0"  # the right paddle; the learner
+OPPONENT = "player_1"  # the left paddle, when it is an agent (opponent="agent")
 
 
 @dataclass(frozen=True, slots=True)

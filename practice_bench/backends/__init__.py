@@ -17,6 +17,7 @@ import os
 
 from .errors import BackendError
 from .jobs import PROGRESS_INTERVAL_S, Backend, Job, Outcome, ProgressFn, execute_job
+from .limits import RunLimits
 from .local import LocalBackend
 from .ray_cluster import RayBackend
 
@@ -29,17 +30,21 @@ __all__ = [
     "Outcome",
     "ProgressFn",
     "RayBackend",
+    "RunLimits",
     "execute_job",
     "make_backend",
 ]
 
 
-def make_backend(name: str, workers: int | None, address: str | None) -> Backend:
+def make_backend(
+    name: str, workers: int | None, address: str | None, limits: RunLimits | None = None
+) -> Backend:
     """The backend ``practice-bench run --backend NAME`` asks for, with clear errors."""
     if name == "local":
         if address is not None:
             raise BackendError("--address is for --backend ray; the local backend has none")
-        return LocalBackend(workers if workers is not None else (os.cpu_count() or 1))
+        count = workers if workers is not None else (os.cpu_count() or 1)
+        return LocalBackend(count, limits=limits)
     if name == "ray":
-        return RayBackend(address, workers)
+        return RayBackend(address, workers, limits=limits)
     raise BackendError(f"unknown backend {name!r}; known backends: local, ray")

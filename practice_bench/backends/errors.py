@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from annotated_types import Ge
+from annotated_types import Ge, Le
 
 from practice_bench.agents.settings import check_value
 from practice_bench.threads import torch_threads
@@ -16,9 +16,11 @@ class BackendError(ValueError):
     """A backend that cannot start: bad settings, Ray missing, an unreachable cluster."""
 
 
-def check_workers(workers: int) -> int:
+def check_workers(workers: int, most: int | None = None) -> int:
+    """``workers`` as an integer >= 1 and, where ``most`` is given, <= it."""
+    bound = Annotated[int, Ge(1)] if most is None else Annotated[int, Ge(1), Le(most)]
     try:
-        return int(check_value("--workers", workers, Annotated[int, Ge(1)]))
+        return int(check_value("--workers", workers, bound))
     except ValueError as error:
         raise BackendError(str(error)) from None
 

@@ -24,10 +24,15 @@ ProgressFn = Callable[[str, int, int], None]  # (run_id, matches done, matches i
 class Job:
     """One run to execute: what a worker needs (config) and what the driver stores (recorded)."""
 
-    run_id: str  # "<game>/<method>/seed_<seed>", the run's folder under the results directory
+    run_id: str  # "<game>/<label>/seed_<seed>", the run's folder under the results directory
     config: Mapping[str, Any]  # RunConfig.to_dict()
-    recorded: Mapping[str, Any]  # config.json
+    recorded: Mapping[str, Any]  # config.json; its "method_source" is the method's code digest
     matches: int
+    # The text of a method's files where it comes from a file or package folder, so that a
+    # worker anywhere imports exactly the code the driver planned with (agents.methods.loading).
+    method_code: Mapping[str, str] = field(default_factory=dict)
+    checks: str = "versions"  # how a hook that changes the policy is caught (agents.base)
+    limits: Any = None  # this run's RunLimits where they differ from the backend's
 
 
 @dataclass(frozen=True)
@@ -67,13 +72,16 @@ class Backend(Protocol):
 def execute_job(
     job: Job, report: ProgressFn | None = None, interval: float = PROGRESS_INTERVAL_S
 ) -> Outcome:
-    """Run one job in this process and return its records; any exception becomes its error.
+    """Run one job in this process and return its records; any exception becomes its error,
+    SystemExit and KeyboardInterrupt raised by a method's code included (the process running a
+    run ignores Ctrl-C; the driver stops runs itself).
 
     ``report(run_id, done, matches)`` is called when the run starts, as matches finish (at most
     once every ``interval`` seconds; 0: after every match), and after the last match.
     """
     import torch
 
+    from practice_bench.agents.methods.loading import import_shipped
     from practice_bench.training import RunConfig, run
 
     start, cpu_start = time.perf_counter(), time.process_time()
@@ -92,8 +100,11 @@ def execute_job(
     try:
         if report is not None:
             report(job.run_id, 0, job.matches)
+        source = job.recorded.get("method_source")
+        if source is not None:
+            import_shipped(source, job.method_code)
         config = RunConfig.from_dict(job.config)
-        for record in run(config):
+        for record in run(config, job.checks):  # type: ignore[arg-type]
             records.append(dataclasses.asdict(record))
             now = time.perf_counter()
             if report is not None and (
@@ -101,7 +112,7 @@ def execute_job(
             ):
                 report(job.run_id, len(records), job.matches)
                 last_report = now
-    except Exception as error:
+    except BaseException as error:
         return Outcome(
             job.run_id,
             None,

@@ -1,69 +1,61 @@
-"""The local backend: a pool of worker processes on this machine, one run at a time each.
+"""The local backend: every run in a fresh process of its own, ``workers`` at a time.
 
-Local workers fork from a server process that has imported torch and the libraries once; each
-worker's initializer sets the thread variables (practice_bench.threads), and ``training.run``
-applies them to torch. This module does not import torch itself.
+Each of the ``workers`` slots is a zygote (backends/zygote.py): a process that has imported the
+libraries and the training code once and forks one fresh process per run, so a run starts in a
+few milliseconds and nothing one run does (a patched class, a global, a leaked thread) reaches
+another. A slot runs in a sandbox where one is given (backends/sandbox.py). Every run process
+dies with the driver, runs under the time and memory limits of backends/limits.py and reports
+its progress and outcome through its slot; a run that dies without an outcome (killed, out of
+memory, a crash in native code) fails alone, and a slot that dies is replaced.
 """
 
 from __future__ import annotations
 
-import multiprocessing
+import contextlib
+import dataclasses
 import os
-import queue
-import signal
-from collections.abc import Callable, Generator, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
-from typing import Any
+import selectors
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 
 from practice_bench.threads import worker_environment
 
-from .errors import POLL_S, check_workers, threads_or_error
+from . import protocol
+from .errors import check_workers, threads_or_error
 from .jobs import PROGRESS_INTERVAL_S, Job, Outcome, ProgressFn, execute_job
+from .limits import RunLimits
+from .sandbox import Sandbox
 
 TaskFn = Callable[[Job, ProgressFn, float], Outcome]  # execute_job, or a stand-in in tests
-PRELOADED = ("torch", "numpy", "gymnasium", "pettingzoo", "pymunk")  # into the fork server
-# Pool breaks with no run in flight (workers dying as they start) before the sweep gives up.
-MAX_POOL_BREAKS = 3
+WORKERS_PER_CORE = 4
+GRACE_S = 60.0  # past a run's time limit, a slot that says nothing is presumed stuck
+MAX_FAILED_STARTS = 3  # slots dying before any run ends before the sweep gives up on them
 
 
-_progress_queue: Any = None  # the worker's end of the driver's progress queue
-_driver_pid = 0
-
-
-def _init_local_worker(progress: Any, threads: int, driver_pid: int) -> None:
-    global _progress_queue, _driver_pid
-    os.environ.update(worker_environment(threads))
-    _progress_queue, _driver_pid = progress, driver_pid
-    # Ctrl-C is the driver's to handle: it stops the workers itself (LocalBackend._run_pool).
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _report_to_queue(run_id: str, done: int, matches: int) -> None:
-    try:
-        os.kill(_driver_pid, 0)
-    except ProcessLookupError:  # the driver was killed: nobody will store this run
-        os._exit(1)
-    _progress_queue.put((run_id, done, matches))
-
-
-def _local_task(task: TaskFn, job: Job, interval: float) -> Outcome:
-    return task(job, _report_to_queue, interval)
-
-
-WORKER_DIED = (
-    "WorkerDied: the worker process running it died (killed, out of memory, or a crash in "
-    "native code)"
-)
+@dataclass
+class _Slot:
+    process: subprocess.Popen[bytes]
+    scratch: str
+    relay: protocol.Relay
+    ready: bool = False
+    job: Job | None = None
+    started: float = 0.0
 
 
 class LocalBackend:
-    """A pool of ``workers`` processes on this machine, each running one run at a time.
+    """``workers`` runs at a time on this machine, each in a fresh process (module docstring).
 
-    Worker processes start from a fork server (no state inherited from the driver) and are
-    reused across runs. When a worker dies (killed, out of memory, a crash in native code)
-    the pool breaks and every run in flight stops: those runs are run again one at a time, so
-    that only the run that kills its worker alone is recorded as failed; the rest go on.
+    Args:
+        workers: runs at once, >= 1, at most four per core.
+        task: what a run's process runs (tests swap in module-level stand-ins that crash).
+        progress_interval: seconds between a run's progress reports.
+        limits: each run's time and memory limits.
+        sandbox: where each slot runs (backends/sandbox.find_sandbox()), or None: unsandboxed.
     """
 
     name = "local"
@@ -73,107 +65,145 @@ class LocalBackend:
         workers: int,
         task: TaskFn = execute_job,
         progress_interval: float = PROGRESS_INTERVAL_S,
+        limits: RunLimits | None = None,
+        sandbox: Sandbox | None = None,
     ) -> None:
-        self.workers = check_workers(workers)
+        # More runs at once than a few per core only make each slower (and cost memory).
+        self.workers = check_workers(workers, WORKERS_PER_CORE * (os.cpu_count() or 1))
         self.threads = threads_or_error()
-        self.task = task  # a module-level function (tests swap in one that crashes)
+        self.task = protocol.task_path(task)
         self.progress_interval = progress_interval
-        self.failed = "a pool break"  # why workers last failed to start, for the error message
+        self.limits = limits or RunLimits()
+        self.sandbox = sandbox
+        self.starts_failed = 0  # slots that died before a run ended in them, in a row
 
     def describe(self) -> str:
-        return f"local, {self.workers} workers x {self.threads} torch threads"
+        where = "sandboxed" if self.sandbox is not None else "a process per run"
+        return (
+            f"local, {self.workers} workers x {self.threads} torch threads, {where} "
+            f"(limits {self.limits.timeout_s:g} s, {self.limits.memory_gib:g} GiB)"
+        )
 
     def prepare(self) -> None:
-        """Nothing to connect to: worker processes start with the first runs."""
+        """Nothing to connect to: the slots start with the runs."""
+
+    def _start_slot(self) -> _Slot:
+        scratch = tempfile.mkdtemp(prefix="practice_bench_scratch_")
+        environment = {
+            **os.environ,
+            **worker_environment(self.threads),
+            protocol.SCRATCH_VARIABLE: scratch,
+            "TMPDIR": scratch,
+        }
+        command = [sys.executable, "-m", "practice_bench.backends.zygote"]
+        if self.sandbox is not None:
+            command = [*self.sandbox.command(scratch), *command]
+        process = subprocess.Popen(
+            command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=environment
+        )
+        assert process.stdout is not None
+        os.set_blocking(process.stdout.fileno(), False)
+        return _Slot(process, scratch, protocol.Relay(process.stdout.fileno()))
 
     def execute(self, jobs: Sequence[Job], on_progress: ProgressFn) -> Iterator[Outcome]:
-        context = multiprocessing.get_context("forkserver")
-        # Workers fork from a server that has imported torch once, so a pool (and a pool rebuilt
-        # after a worker died) starts in a fraction of a second. Only libraries are preloaded: an
-        # error in the project's code then fails runs, with its message, not the server.
-        context.set_forkserver_preload(list(PRELOADED))
-        progress = context.Queue()
-        pending, suspects = list(jobs), list[Job]()
-        unexplained = 0  # pool breaks with no run in flight to blame
+        waiting = list(jobs)
+        slots = [self._start_slot() for _ in range(min(self.workers, len(waiting)))]
+        selector = selectors.DefaultSelector()
+        for slot in slots:
+            assert slot.process.stdout is not None
+            selector.register(slot.process.stdout, selectors.EVENT_READ, slot)
         try:
-            while pending or suspects:
-                if suspects:  # alone in a pool of one, a run that breaks it is the one to blame
-                    job = suspects.pop(0)
-                    broken, _ = yield from self._run_pool(context, progress, [job], 1, on_progress)
-                    if broken:
-                        yield Outcome.failure(job, WORKER_DIED)
-                    continue
-                broken, pending = yield from self._run_pool(
-                    context, progress, pending, self.workers, on_progress
-                )
-                suspects += broken
-                unexplained += not broken and bool(pending)
-                if unexplained >= MAX_POOL_BREAKS:
-                    for job in pending:
-                        yield Outcome.failure(
-                            job, f"WorkerDied: worker processes die as they start ({self.failed})"
+            while waiting or any(slot.job is not None for slot in slots):
+                for slot in slots:
+                    if slot.ready and slot.job is None and waiting:
+                        self._give(slot, waiting.pop(0))
+                for key, _ in selector.select(timeout=0.2):
+                    slot = key.data
+                    yield from self._receive(slot, on_progress)
+                    if slot.process.poll() is not None and slot.job is None and not slot.ready:
+                        selector.unregister(key.fileobj)  # a slot gone between runs
+                        self.starts_failed += 1
+                        if self.starts_failed > MAX_FAILED_STARTS:
+                            for job in waiting:
+                                yield Outcome.failure(
+                                    job, "WorkerDied: worker slots die as they start (see above)"
+                                )
+                            waiting = []
+                            slots.remove(slot)
+                            self._stop(slot)
+                            continue
+                        replacement = self._replace(slot, slots)
+                        assert replacement.process.stdout is not None
+                        selector.register(
+                            replacement.process.stdout, selectors.EVENT_READ, replacement
                         )
-                    pending = []
-        finally:
-            progress.close()
-            progress.join_thread()
-
-    def _run_pool(
-        self,
-        context: Any,
-        progress: Any,
-        jobs: list[Job],
-        workers: int,
-        on_progress: ProgressFn,
-    ) -> Generator[Outcome, None, tuple[list[Job], list[Job]]]:
-        """Run ``jobs`` on one pool, yielding outcomes; if the pool breaks, return the runs that
-        were in flight and those that had not started (else two empty lists)."""
-        started: set[str] = set()
-
-        def drain() -> None:
-            while True:
-                try:
-                    run_id, done, matches = progress.get_nowait()
-                except queue.Empty:
-                    return
-                started.add(run_id)
-                on_progress(run_id, done, matches)
-
-        pool = ProcessPoolExecutor(
-            max_workers=min(workers, len(jobs)),
-            mp_context=context,
-            initializer=_init_local_worker,
-            initargs=(progress, self.threads, os.getpid()),
-        )
-        futures: dict[Future[Outcome], Job] = {}
-        try:
-            for job in jobs:
-                futures[pool.submit(_local_task, self.task, job, self.progress_interval)] = job
-        except (BrokenProcessPool, EOFError, OSError) as error:  # no worker could be started
-            self.failed = f"{type(error).__name__}: {error}"
-            pool.shutdown(wait=True, cancel_futures=True)
-            return [], list(jobs)
-        unfinished: list[Job] = []
-        finished = False
-        try:
-            while futures:
-                done, _ = wait(futures, timeout=POLL_S, return_when=FIRST_COMPLETED)
-                drain()
-                for future in done:
-                    job = futures.pop(future)
-                    try:
-                        outcome = future.result()
-                    except BrokenProcessPool:
-                        unfinished.append(job)
+                now = time.monotonic()
+                for slot in slots:
+                    if slot.job is None:
                         continue
-                    started.discard(job.run_id)
-                    yield outcome
-            finished = True
-        finally:  # after a break every future fails at once, so the loop above ends soon
-            if not finished:  # interrupted (Ctrl-C, SIGTERM): stop the runs in flight now
-                for process in list(getattr(pool, "_processes", {}).values()):
-                    process.terminate()
-            pool.shutdown(wait=True, cancel_futures=True)
-        drain()  # the last messages of runs that were in flight
-        in_flight = [job for job in unfinished if job.run_id in started]
-        return in_flight, [job for job in unfinished if job.run_id not in started]
+                    limits = slot.job.limits or self.limits
+                    if now - slot.started > limits.timeout_s + GRACE_S:
+                        job = slot.job
+                        slot.process.kill()  # stuck: its own time limit did not end the run
+                        slot.process.wait()
+                        slot.job, slot.ready = None, False
+                        yield Outcome.failure(job, f"Timeout: {limits.timeout_message()}")
+        finally:  # done, or interrupted (Ctrl-C, SIGTERM): no slot outlives the sweep
+            for slot in slots:
+                self._stop(slot)
+            selector.close()
+
+    def _give(self, slot: _Slot, job: Job) -> None:
+        assert slot.process.stdin is not None
+        message = ("run", job, self.task, self.progress_interval, job.limits or self.limits)
+        with contextlib.suppress(BrokenPipeError, OSError):  # a slot gone: its EOF fails the run
+            protocol.send(slot.process.stdin, message)
+        slot.job, slot.started = job, time.monotonic()
+
+    def _receive(self, slot: _Slot, on_progress: ProgressFn) -> Iterator[Outcome]:
+        """Handle what a slot sent; the run's outcome when it is among it (or the slot died)."""
+        try:
+            messages, ended = slot.relay.messages()
+        except OSError:
+            messages, ended = [], True
+        for message in messages:
+            kind = message[0]
+            if kind == "ready":
+                slot.ready = True
+            elif kind == "progress":
+                on_progress(*message[1:])
+            elif kind == "outcome":
+                _, outcome, peak_mb = message
+                slot.job, self.starts_failed = None, 0
+                yield dataclasses.replace(
+                    outcome, worker={**outcome.worker, "peak_rss_mb": peak_mb}
+                )
+        if ended:
+            slot.process.wait()
+            job, slot.job, slot.ready = slot.job, None, False
+            if job is not None:
+                yield Outcome.failure(
+                    job,
+                    f"WorkerDied: the worker slot running it died (exit code "
+                    f"{slot.process.returncode}): killed, out of memory, or a crash in native code",
+                )
+
+    def _replace(self, slot: _Slot, slots: list[_Slot]) -> _Slot:
+        self._stop(slot)
+        replacement = self._start_slot()
+        slots[slots.index(slot)] = replacement
+        return replacement
+
+    def _stop(self, slot: _Slot) -> None:
+        """End a slot (its SIGTERM handler ends the run it is running) and its scratch folder."""
+        if slot.process.poll() is None:
+            slot.process.terminate()
+            try:
+                slot.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                slot.process.kill()
+                slot.process.wait()
+        for stream in (slot.process.stdin, slot.process.stdout):
+            if stream is not None:
+                stream.close()
+        shutil.rmtree(slot.scratch, ignore_errors=True)

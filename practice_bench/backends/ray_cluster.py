@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import socket
+import time
 from collections.abc import Iterator, Sequence
 from typing import Any
 
@@ -14,6 +15,7 @@ from practice_bench.threads import worker_environment
 
 from .errors import POLL_S, BackendError, check_workers, threads_or_error
 from .jobs import PROGRESS_INTERVAL_S, Job, Outcome, ProgressFn, execute_job
+from .limits import RunLimits, enter_run_process
 
 CONNECT_TIMEOUT_S = 5.0  # an unreachable Ray address is reported after this long
 
@@ -48,9 +50,11 @@ def _resolve_auto() -> str:
         ) from None
 
 
-def _ray_task(job: Job, board: Any, threads: int, interval: float) -> Outcome:
-    """One run as a Ray task; progress goes to the board actor without waiting for it."""
+def _ray_task(job: Job, board: Any, threads: int, interval: float, limits: RunLimits) -> Outcome:
+    """One run as a Ray task in a worker process of its own (``max_calls=1``: the process exits
+    after the run); progress goes to the board actor without waiting for it."""
     os.environ.update(worker_environment(threads))
+    enter_run_process(limits)
 
     import ray
 
@@ -59,7 +63,7 @@ def _ray_task(job: Job, board: Any, threads: int, interval: float) -> Outcome:
         if done == matches:  # the board has every report of the run before its outcome is ready
             ray.get(sent)
 
-    return execute_job(job, report, interval)
+    return limits.name_memory_error(execute_job(job, report, interval))
 
 
 class _ProgressBoard:
@@ -93,8 +97,10 @@ class RayBackend:
         address: str | None = None,
         workers: int | None = None,
         progress_interval: float = PROGRESS_INTERVAL_S,
+        limits: RunLimits | None = None,
     ) -> None:
         self.address = address
+        self.limits = limits or RunLimits()
         self.progress_interval = progress_interval
         self.workers = None if workers is None else check_workers(workers)
         self.threads = threads_or_error()
@@ -114,7 +120,10 @@ class RayBackend:
 
     def describe(self) -> str:
         where = "a local instance" if self.address is None else f"the cluster at {self.resolved}"
-        return f"ray on {where}, {self.threads} torch threads per task"
+        return (
+            f"ray on {where}, {self.threads} torch threads per task, a process per run "
+            f"(limits {self.limits.timeout_s:g} s, {self.limits.memory_gib:g} GiB)"
+        )
 
     def prepare(self) -> None:
         """Connect (or start a local instance) now: a cluster that is not there fails the sweep
@@ -152,6 +161,7 @@ class RayBackend:
         self.prepare()
         owns, self._owns_ray = bool(self._owns_ray), None
         in_flight: dict[Any, Job] = {}
+        started: dict[Any, float] = {}
         finished = False
         try:
             # One board per driver (a job's namespace is its own), kept for its later sweeps.
@@ -160,7 +170,8 @@ class RayBackend:
                 .options(name="practice_bench_progress", get_if_exists=True)
                 .remote()
             )
-            task = ray.remote(num_cpus=1, max_retries=0)(_ray_task)
+            # A fresh worker process per run: nothing one run does reaches the next.
+            task = ray.remote(num_cpus=1, max_retries=0, max_calls=1)(_ray_task)
             # No more runs in flight than there are CPUs: Ray does not keep submission order, and
             # the plan's longest-first order is what keeps the workers busy until the end.
             limit = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
@@ -184,7 +195,10 @@ class RayBackend:
             while waiting or in_flight:
                 while waiting and len(in_flight) < limit:
                     job = waiting.pop(0)
-                    in_flight[task.remote(job, board, self.threads, self.progress_interval)] = job
+                    reference = task.remote(
+                        job, board, self.threads, self.progress_interval, job.limits or self.limits
+                    )
+                    in_flight[reference], started[reference] = job, time.monotonic()
                 ready, _ = ray.wait(list(in_flight), num_returns=1, timeout=POLL_S)
                 drain(everything=bool(ready))
                 for reference in ready:
@@ -193,6 +207,13 @@ class RayBackend:
                         yield ray.get(reference)
                     except ray.exceptions.RayError as error:  # the worker died, or Ray failed
                         yield Outcome.failure(job, f"{type(error).__name__}: {error}")
+                now = time.monotonic()
+                for reference, job in list(in_flight.items()):
+                    limits = job.limits or self.limits
+                    if now - started[reference] > limits.timeout_s:
+                        ray.cancel(reference, force=True)
+                        del in_flight[reference]
+                        yield Outcome.failure(job, f"Timeout: {limits.timeout_message()}")
             finished = True
         finally:
             if not finished:  # interrupted: a cluster would go on running the tasks otherwise

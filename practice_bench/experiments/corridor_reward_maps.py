@@ -28,6 +28,7 @@ import numpy as np
 import torch
 
 from practice_bench.games.corridor import LENGTH
+from practice_bench.plots import save_figure
 from practice_bench.suites import paper_schedule
 from practice_bench.training import RunConfig, Session
 
@@ -141,9 +142,7 @@ def plot_reward_maps(maps: Sequence[RewardMap], path: str | Path, title: str = "
     if title:
         figure.suptitle(title, fontsize=10)
     figure.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=130)
+    path = save_figure(figure, Path(path))
     plt.close(figure)
     return path
 

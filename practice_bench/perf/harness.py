@@ -4,10 +4,13 @@
   with ``--workers 2`` (target >= 1.8 on 2 cores).
 * harness_ray_overhead: the Ray backend's wall time on the same sweep, 2 workers, over the local
   backend's, minus 1 (target <= 5 %).
+* harness_sandbox_overhead (benchmark "sandbox"): the same sweep with every worker slot in the
+  bubblewrap sandbox the leaderboard scores in, over the plain local backend's, minus 1
+  (target <= 5 %); not measured where bubblewrap is absent.
 
 One-off start-up costs are measured apart, before the sweeps compared: the local Ray instance's
 start (harness_ray_start_s; a cluster starts once, not per sweep), and a first tiny sweep on each
-backend, which starts the local fork server or Ray's worker processes (harness_*_warm_up_s).
+backend, which starts the local worker slots or Ray's worker processes (harness_*_warm_up_s).
 
 Every wall time is the whole sweep as `practice-bench run` makes it (planning, worker start-up,
 the runs, writing results). By default the sweep is the quick suite's corridor runs of every
@@ -29,6 +32,7 @@ from . import Figure, at_least, at_most, benchmark
 
 SPEEDUP_TARGET = 1.8
 RAY_OVERHEAD_TARGET = 0.05
+SANDBOX_OVERHEAD_TARGET = 0.05
 MATCHES_PER_SECOND = 30  # matches per run per measuring second: ~10 s sweeps at the default 2 s
 
 
@@ -67,7 +71,7 @@ def measure(
     start = time.perf_counter()
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     ray_start = time.perf_counter() - start
-    # One tiny sweep on each backend first: the fork server's and Ray's worker start-up happen
+    # One tiny sweep on each backend first: the worker slots' and Ray's worker start-up happen
     # once per command, not per run, and are reported apart from the sweeps compared.
     warm_up = {**plan_args, "suite": suite.with_overrides(matches=1), "seeds": list(seeds)[:1]}
     try:
@@ -121,7 +125,7 @@ def figures(seconds: dict[str, float], note: str) -> list[Figure]:
             "harness_local_warm_up_s",
             seconds["local_warm_up"],
             "s",
-            note="first sweep: fork server start + 1-match runs",
+            note="first sweep: worker slots start + 1-match runs",
         ),
         Figure(
             "harness_ray_warm_up_s",
@@ -129,6 +133,65 @@ def figures(seconds: dict[str, float], note: str) -> list[Figure]:
             "s",
             note="first sweep: Ray worker start + 1-match runs",
         ),
+    ]
+
+
+def measure_sandbox(
+    suite_name: str = "quick",
+    games: Sequence[str] = ("corridor",),
+    seeds: Sequence[int] = (0, 1, 2, 3),
+    matches: int | None = None,
+    rounds: int = 1,
+) -> dict[str, float] | None:
+    """Median wall times (s) of a sweep on the local backend, 2 workers, plain and sandboxed,
+    and the median of the rounds' ratios; None where there is no sandbox."""
+    from practice_bench.agents.methods import METHODS
+    from practice_bench.backends import LocalBackend
+    from practice_bench.backends.sandbox import find_sandbox
+    from practice_bench.suites import get_suite
+
+    sandbox, _ = find_sandbox()
+    if sandbox is None:
+        return None
+    suite = get_suite(suite_name).with_overrides(matches=matches)
+    methods = [method for method in suite.methods if method in METHODS]
+    plan_args = {"suite": suite, "games": list(games), "methods": methods, "seeds": list(seeds)}
+    plain, sandboxed = [], []
+    for turn in range(rounds):  # alternating which goes first, so that neither is always warmer
+        order = (False, True) if turn % 2 == 0 else (True, False)
+        for inside in order:
+            seconds = _sweep_seconds(
+                plan_args, LocalBackend(2, sandbox=sandbox if inside else None)
+            )
+            (sandboxed if inside else plain).append(seconds)
+    ratios = [a / b for a, b in zip(sandboxed, plain, strict=True)]
+    return {
+        "plain": statistics.median(plain),
+        "sandboxed": statistics.median(sandboxed),
+        "ratio": statistics.median(ratios),
+        "runs": len(games) * len(methods) * len(seeds),
+    }
+
+
+@benchmark("sandbox")
+def sandbox(seconds: float) -> list[Figure]:
+    matches = max(10, round(MATCHES_PER_SECOND * seconds))
+    measured = measure_sandbox(matches=matches, rounds=2)
+    if measured is None:
+        from practice_bench.backends.sandbox import find_sandbox
+
+        return [Figure("harness_sandbox_overhead", None, "fraction", note=find_sandbox()[1])]
+    note = f"quick suite's corridor, {int(measured['runs'])} runs x {matches} matches, 2 workers"
+    return [
+        at_most(
+            "harness_sandbox_overhead",
+            measured["ratio"] - 1,
+            SANDBOX_OVERHEAD_TARGET,
+            "fraction",
+            "sandboxed / plain - 1",
+        ),
+        Figure("harness_sweep_plain_s", measured["plain"], "s", note=note),
+        Figure("harness_sweep_sandboxed_s", measured["sandboxed"], "s", note=note),
     ]
 
 
@@ -146,10 +209,24 @@ def main(
     seeds: str = "0-3",
     matches: int | None = None,
     rounds: int = 1,
+    sandboxed: bool = False,
 ) -> None:
-    """Print the harness figures for a sweep of SUITE (default: the quick suite's corridor)."""
+    """Print the harness figures for a sweep of SUITE (default: the quick suite's corridor);
+    with --sandboxed, the sandbox's cost on it instead."""
     from practice_bench.cli import parse_names, parse_seeds
 
+    if sandboxed:
+        cost = measure_sandbox(
+            suite, parse_names(games, "games"), parse_seeds(seeds), matches, rounds
+        )
+        if cost is None:
+            print("no sandbox here: bubblewrap is absent or cannot make namespaces")
+            return
+        print(
+            f"plain {cost['plain']:.1f} s, sandboxed {cost['sandboxed']:.1f} s, sandboxed / plain "
+            f"- 1 = {cost['ratio'] - 1:+.1%} ({int(cost['runs'])} runs, {rounds} round(s))"
+        )
+        return
     measured = measure(suite, parse_names(games, "games"), parse_seeds(seeds), matches, rounds)
     note = f"{suite} suite, {games}, {int(measured['runs'])} runs, {rounds} round(s)"
     for figure in figures(measured, note):

@@ -1,11 +1,11 @@
-"""PacMan speed: pacman_v0 decisions per second through learner_env, and anchors run alongside.
+"""PacMan speed: pacman_v1 decisions per second through learner_env, and anchors run alongside.
 
 A *decision* is one pacman action with everything the env does until pacman acts again: the two
 DirectionalGhosts' choices and moves (learner_env's default), the collision checks, the rewards,
 infos and the observation, resets included, under uniformly random pacman actions in a match on
 the default "medium" layout. Anchors measured in the same run, in alternating rounds: ALE
 MsPacman-v5 (one step: 4 emulator frames, grayscale; needs the ``[compare]`` extra), and the bare
-rules of one pacman_v0 cycle (pacman's move and both ghosts' DirectionalGhost moves on a
+rules of one pacman_v1 cycle (pacman's move and both ghosts' DirectionalGhost moves on a
 PacmanState, no AEC env), which shows what the adapter and the observation cost on top.
 """
 
@@ -103,7 +103,7 @@ def pacman_speed(seconds: float) -> list[Figure]:
             "pacman_pixels_over_ale_mspacman",
             None if ale is None else pixels / ale,
             "ratio",
-            note="pacman_v0 pixels decisions per ALE MsPacman-v5 step",
+            note="pacman_v1 pixels decisions per ALE MsPacman-v5 step",
         ),
         Figure("pacman_bare_rules_cycles_per_s", bare, unit, note="rules of one cycle, no env"),
         Figure(

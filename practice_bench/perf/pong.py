@@ -1,11 +1,11 @@
-"""Pong speed: pong_v0's decisions per second against ALE Pong-v5 and cooperative_pong_v6.
+"""Pong speed: pong_v1's decisions per second against ALE Pong-v5 and cooperative_pong_v6.
 
 A *decision* is one action of the learning agent, with everything the env does until the learner
 acts again (the CPU's move, ``frame_skip`` physics frames, the observation), resets included, all
 under uniformly random actions. For ALE Pong-v5 it is one ``step`` (4 emulator frames, grayscale
 210 x 160 observations, v5's default sticky actions). For the two-agent AEC cooperative_pong_v6 it
 is one *cycle*: paddle_0's step plus paddle_1's random step, after which its world moves once;
-that is what a learner of one paddle sees through a learner view, and the same thing a pong_v0
+that is what a learner of one paddle sees through a learner view, and the same thing a pong_v1
 decision is. All envs are measured unwrapped, in alternating rounds of one run, so that the
 ratios hold even on a noisy machine.
 """
@@ -78,7 +78,7 @@ def make_ale_pong() -> Any:
 
 
 def bare_pymunk_steps_per_second(seconds: float) -> float:
-    """Physics frames per second of a fresh pong_v0 space with nothing around it: the floor."""
+    """Physics frames per second of a fresh pong_v1 space with nothing around it: the floor."""
     from practice_bench.games.pong import PongConfig, PongGame
     from practice_bench.games.pong.constants import COURT_HEIGHT, COURT_WIDTH, DT
 
@@ -154,7 +154,7 @@ def pong_speed(seconds: float) -> list[Figure]:
             "ratio",
             "x cooperative_pong_v6",
         ),
-        Figure("pong_bare_pymunk_steps_per_s", bare, unit, note="one pong_v0 space, no env"),
+        Figure("pong_bare_pymunk_steps_per_s", bare, unit, note="one pong_v1 space, no env"),
         Figure(
             "pong_features_decision_in_pymunk_steps",
             bare / features,

@@ -22,7 +22,7 @@ from practice_bench.agents.methods.meta_gradient import ReplayMetaGradient
 from practice_bench.agents.replay import ReplayBuffer
 from practice_bench.agents.rollout import Rollout
 from practice_bench.schedule import Budget, EnvConfig, Schedule
-from practice_bench.suites import paper_schedule
+from practice_bench.suites import get_suite, paper_schedule
 from practice_bench.training import RunConfig, Session, run
 
 
@@ -315,10 +315,10 @@ def test_meta_gradient_with_a2c_gets_the_double_backward_gradient_by_hand(regist
 def test_meta_gradient_options_follow_the_learner_and_the_game() -> None:
     resolve = get_method("meta_gradient").resolve_options
     options = make_options(get_method("meta_gradient"), {})
-    assert resolve(options, "a2c", "pong_v0").buffer_size == 12_000
-    assert resolve(options, "a2c", "pacman_v0").buffer_size == 4_000
-    assert resolve(options, "a2c", "pacman_v0").batch_size == 1_000
-    corridor = resolve(options, "reinforce", "corridor_v0")
+    assert resolve(options, "a2c", "pong_v1").buffer_size == 12_000
+    assert resolve(options, "a2c", "pacman_v1").buffer_size == 4_000
+    assert resolve(options, "a2c", "pacman_v1").batch_size == 1_000
+    corridor = resolve(options, "reinforce", "corridor_v1")
     assert corridor.match_samples == "next" and corridor.learning_rate == 0.01
     assert corridor.buffer_size is None
     for values, learner, message in [
@@ -333,7 +333,7 @@ def test_meta_gradient_options_follow_the_learner_and_the_game() -> None:
         ),
     ]:
         with pytest.raises(ValueError, match=message):
-            make_options(get_method("meta_gradient"), values, learner, "pong_v0")
+            make_options(get_method("meta_gradient"), values, learner, "pong_v1")
 
 
 def test_the_replay_buffer_keeps_the_latest_samples_and_draws_distinct_ones() -> None:
@@ -462,3 +462,57 @@ def test_every_atari_method_option_changes_what_it_learns(method: str, change: d
         return torch.cat([p.detach().flatten() for p in network.parameters()])
 
     assert not torch.equal(learned({}), learned(change))
+
+
+class Tampers(PracticeMethod):
+    """Sets the policy's weights from a hook, through the update it was handed."""
+
+    name = "tampers_test"
+    through_data = False
+
+    def learn_from_practice(self, practice, update) -> None:  # type: ignore[no-untyped-def]
+        learner = update.learner
+        network = learner.network if learner.name == "a2c" else learner.policy
+        first = next(network.parameters())
+        if self.through_data:  # behind autograd's back: no version counter moves
+            first.data.fill_(0.0)
+        else:
+            with torch.no_grad():
+                first.fill_(0.0)
+
+
+class TampersThroughData(Tampers):
+    name = "tampers_data_test"
+    through_data = True
+
+
+@pytest.mark.parametrize("learner", ["reinforce", "a2c"])
+def test_a_method_that_sets_the_policys_weights_fails_as_tampering(registered, learner) -> None:  # type: ignore[no-untyped-def]
+    from practice_bench.agents.base import TamperError
+
+    registered(Tampers)
+    registered(TampersThroughData)
+    if learner == "a2c":
+        schedule = get_suite("smoke").games["pong"].schedule
+        options = {"num_envs": 2, "n_steps": 5}
+    else:
+        schedule, options = paper_schedule("corridor", 2), {}
+
+    def config(method: str) -> RunConfig:
+        return RunConfig(schedule, method, 0, learner=learner, learner_options=options)
+
+    with pytest.raises(TamperError, match="tampers_test: tampered with the policy in learn_from"):
+        list(run(config("tampers_test")))
+    list(run(config("tampers_data_test")))  # version counters miss a write through .data
+    with pytest.raises(TamperError, match="tampered with the policy in learn_from_practice"):
+        list(run(config("tampers_data_test"), checks="checksum"))
+
+
+def test_a_method_sees_the_learners_documented_interface_only() -> None:
+    session = Session(RunConfig(paper_schedule("corridor", 1), "random_reward", 0))
+    view = session.method.learner
+    assert (view.name, view.discount, view.n_actions) == ("reinforce", 0.99, 2)
+    assert not hasattr(view, "policy") and not hasattr(view, "practice_update")
+    session.learner.progress = 0.25
+    assert view.progress == 0.25
+    session.close()

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from practice_bench.games import pacman_v0
+from practice_bench.games import pacman_v1
 from practice_bench.games.pacman.layout import DIRECTIONS, Layout
 
 UP, RIGHT, DOWN, LEFT, STOP = 0, 1, 2, 3, 4
@@ -19,9 +19,9 @@ def write_layout(folder: Path, text: str, name: str = "maze.txt") -> Path:
     return path
 
 
-def scenario(folder: Path, text: str, **kwargs: Any) -> pacman_v0.raw_env:
+def scenario(folder: Path, text: str, **kwargs: Any) -> pacman_v1.raw_env:
     """A raw env on a hand-drawn layout, reset."""
-    env = pacman_v0.raw_env(layout=write_layout(folder, text), **kwargs)
+    env = pacman_v1.raw_env(layout=write_layout(folder, text), **kwargs)
     env.reset(seed=0)
     return env
 

@@ -36,15 +36,15 @@ def test_rewards_arrive_after_the_cycle_and_accumulate_per_agent() -> None:
     env = toy_game.raw_env(target=100)
     env.reset(seed=1)
     env.step(1)  # left acts: nothing is assigned until the cycle completes
-    assert env.rewards == {"left": 0.0, "right": 0.0}
-    assert env.agent_selection == "right"
+    assert env.rewards == {"left_0": 0.0, "right_0": 0.0}
+    assert env.agent_selection == "right_0"
     env.step(0)  # right acts: the cycle completes, left gains 1
-    assert env.rewards == {"left": 1.0, "right": -1.0}
-    assert env._cumulative_rewards == {"left": 1.0, "right": -1.0}
+    assert env.rewards == {"left_0": 1.0, "right_0": -1.0}
+    assert env._cumulative_rewards == {"left_0": 1.0, "right_0": -1.0}
     assert env.last()[1] == 1.0  # it is left's turn, and it reads its reward
     env.step(1)
-    assert env._cumulative_rewards["left"] == 0.0  # reset once left acted
-    assert env._cumulative_rewards["right"] == -1.0  # right has not acted since
+    assert env._cumulative_rewards["left_0"] == 0.0  # reset once left acted
+    assert env._cumulative_rewards["right_0"] == -1.0  # right has not acted since
 
 
 def test_public_accessors_read_the_cumulative_reward_and_the_game_state() -> None:
@@ -52,8 +52,8 @@ def test_public_accessors_read_the_cumulative_reward_and_the_game_state() -> Non
     env.reset(seed=1)
     env.step(1)
     env.step(0)
-    assert env.cumulative_reward("left") == env.last()[1] == 1.0
-    assert env.cumulative_reward("right") == -1.0
+    assert env.cumulative_reward("left_0") == env.last()[1] == 1.0
+    assert env.cumulative_reward("right_0") == -1.0
     assert env.game_state is env.game.state and env.game_state.cycle == 1
     assert learner_env(SPEC, max_cycles=9).max_cycles == 9
 
@@ -107,7 +107,7 @@ def test_bad_constructor_arguments(kwargs: dict, message: str) -> None:
 def test_learner_env_passes_check_env_and_reads_cycle_rewards() -> None:
     env = learner_env(SPEC, target=5)
     check_env(env)
-    env = learner_env(SPEC, policies={"right": CoinPolicy(p=0.0)}, target=3)
+    env = learner_env(SPEC, policies={"right_0": CoinPolicy(p=0.0)}, target=3)
     env.reset(seed=0)
     _, reward, *_ = env.step(1)
     assert reward == 1.0  # the opponent always plays 0, so every 1 scores
@@ -127,17 +127,17 @@ def test_learner_env_rejects_unknown_agents_and_policies() -> None:
     with pytest.raises(ValueError, match="agent 'nobody' is not in this env"):
         learner_env(SPEC, agent="nobody")
     with pytest.raises(ValueError, match="not another agent"):
-        learner_env(SPEC, policies={"left": CoinPolicy()})
+        learner_env(SPEC, policies={"left_0": CoinPolicy()})
 
 
 def test_learner_env_can_play_the_other_side() -> None:
-    env = learner_env(SPEC, agent="right", policies={"left": CoinPolicy(p=1.0)}, target=10**6)
+    env = learner_env(SPEC, agent="right_0", policies={"left_0": CoinPolicy(p=1.0)}, target=10**6)
     env.reset(seed=0)
     assert env.step(0)[1] == -1.0  # left always plays 1; right playing 0 loses a point
 
 
 def test_vector_env_autoresets_in_the_same_step() -> None:
-    vec = learner_vector_env(SPEC, num_envs=3, policies={"right": CoinPolicy(p=0.0)}, target=2)
+    vec = learner_vector_env(SPEC, num_envs=3, policies={"right_0": CoinPolicy(p=0.0)}, target=2)
     assert isinstance(vec, SyncVectorEnv)
     assert vec.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
     obs, _ = vec.reset(seed=10)
@@ -159,8 +159,8 @@ def test_vector_env_autoresets_in_the_same_step() -> None:
 
 def test_vector_env_copies_get_their_own_policies() -> None:
     policy = CoinPolicy(p=0.0)
-    vec = learner_vector_env(SPEC, num_envs=2, policies={"right": policy})
-    copies = [copy.policies["right"] for copy in vec.envs]
+    vec = learner_vector_env(SPEC, num_envs=2, policies={"right_0": policy})
+    copies = [copy.policies["right_0"] for copy in vec.envs]
     assert policy not in copies and copies[0] is not copies[1]
 
 

@@ -15,6 +15,12 @@ from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, render
 
 from practice_bench.games import GAMES, learner_env
 
+from . import toy_game
+
+# PettingZoo's api_test only warns about agent names that are not <descriptor>_<number>; here the
+# warning fails the test (pong_v0's "player" and "opponent" did not pass).
+NAMING_WARNING = "error:We recommend agents to be named in the format <descriptor>_<number>"
+
 CASES = [
     pytest.param(spec, dict(config), id=f"{spec.env_id}-" + "-".join(map(str, config.values())))
     for spec in GAMES.values()
@@ -22,9 +28,18 @@ CASES = [
 ]
 
 
+@pytest.mark.filterwarnings(NAMING_WARNING)
 @pytest.mark.parametrize(("spec", "config"), CASES)
 def test_api(spec: Any, config: dict) -> None:
     api_test(spec.load().env(**config), num_cycles=300)
+
+
+@pytest.mark.filterwarnings(NAMING_WARNING)
+def test_the_naming_filter_fails_an_env_with_plain_agent_names() -> None:
+    # The toy game with v0-style names: the filter above turns api_test's warning into an error.
+    env = toy_game.env(agents=("left", "right"))
+    with pytest.raises(UserWarning, match="<descriptor>_<number>"):
+        api_test(env, num_cycles=10)
 
 
 @pytest.mark.parametrize(("spec", "config"), CASES)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from practice_bench.games import corridor_v0, learner_env
+from practice_bench.games import corridor_v1, learner_env
 from practice_bench.games.corridor import BIN_X, LEFT, RIGHT, CorridorState, next_state
 
 SHUTTLE = [RIGHT] * 7 + [LEFT] * 7  # carry the trash to the bin, walk back to the pile
@@ -70,15 +70,15 @@ def test_practice_has_the_same_dynamics_and_no_reward() -> None:
 
 
 def test_episode_lengths_are_uniform_in_45_to_50_and_terminate() -> None:
-    env = corridor_v0.raw_env()
+    env = corridor_v1.raw_env()
     lengths = []
     env.reset(seed=3)
     for _ in range(600):
         steps = 0
-        while not env.terminations["cleaner"]:
+        while not env.terminations["cleaner_0"]:
             env.step(RIGHT)
             steps += 1
-        assert not env.truncations["cleaner"]
+        assert not env.truncations["cleaner_0"]
         lengths.append(steps)
         env.reset()
     counts = np.bincount(lengths, minlength=51)[45:]
@@ -87,21 +87,21 @@ def test_episode_lengths_are_uniform_in_45_to_50_and_terminate() -> None:
 
 
 def test_length_arguments_and_max_cycles_change_the_episode() -> None:
-    env = corridor_v0.raw_env(min_length=3, max_length=3)
+    env = corridor_v1.raw_env(min_length=3, max_length=3)
     env.reset(seed=0)
     for _ in range(3):
         env.step(RIGHT)
-    assert env.terminations["cleaner"] and env.infos["cleaner"]["episode_length"] == 3
-    capped = corridor_v0.raw_env(max_cycles=10)
+    assert env.terminations["cleaner_0"] and env.infos["cleaner_0"]["episode_length"] == 3
+    capped = corridor_v1.raw_env(max_cycles=10)
     capped.reset(seed=0)
     for _ in range(10):
         capped.step(RIGHT)
-    assert capped.truncations["cleaner"] and not capped.terminations["cleaner"]
+    assert capped.truncations["cleaner_0"] and not capped.terminations["cleaner_0"]
 
 
 def test_same_seed_same_lengths() -> None:
     def lengths(seed: int) -> list[int]:
-        env = corridor_v0.raw_env()
+        env = corridor_v1.raw_env()
         env.reset(seed=seed)
         drawn = [env.game.length]
         for _ in range(20):
@@ -123,24 +123,24 @@ def test_same_seed_same_lengths() -> None:
 )
 def test_bad_arguments_are_named(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        corridor_v0.raw_env(**kwargs)
+        corridor_v1.raw_env(**kwargs)
 
 
 def test_actions_out_of_range_name_the_allowed_ones() -> None:
-    env = corridor_v0.env()
+    env = corridor_v1.env()
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"allowed actions: 0 \(left\), 1 \(right\)"):
         env.step(2)
 
 
 def test_frames_show_the_agent_and_the_variant() -> None:
-    env = corridor_v0.raw_env(render_mode="rgb_array")
+    env = corridor_v1.raw_env(render_mode="rgb_array")
     env.reset(seed=0)
     first = env.render()
     env.step(RIGHT)
     moved = env.render()
     assert first.shape == (48, 256, 3) and first.dtype == np.uint8
     assert not np.array_equal(first, moved)
-    practice = corridor_v0.raw_env(variant="practice", render_mode="rgb_array")
+    practice = corridor_v1.raw_env(variant="practice", render_mode="rgb_array")
     practice.reset(seed=0)
     assert not np.array_equal(first, practice.render())

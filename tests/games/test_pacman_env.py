@@ -1,4 +1,4 @@
-"""pacman_v0 as an env: agents, spaces, observations, every argument, bad input, seeds, frames."""
+"""pacman_v1 as an env: agents, spaces, observations, every argument, bad input, seeds, frames."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pettingzoo
 import pytest
 
-from practice_bench.games import learner_env, learner_vector_env, pacman_v0
+from practice_bench.games import learner_env, learner_vector_env, pacman_v1
 from practice_bench.games.pacman.observation import (
     PACMAN_GRAY,
     PELLET_GRAY,
@@ -18,6 +18,7 @@ from practice_bench.games.pacman.observation import (
     scared_grays,
 )
 from practice_bench.games.pacman.rules import SCARED_MOVES
+from practice_bench.games.pacman.state import Outcome
 from practice_bench.games.pacman.viewer import CELL, GHOST_COLOURS, PACMAN, SCARED
 from practice_bench.games.render import save_png
 
@@ -25,23 +26,24 @@ from .pacman_helpers import LEFT, RIGHT, STOP, UP, path_actions, scenario, step_
 
 
 def test_agents_and_spaces_of_a_match_and_of_practice() -> None:
-    match = pacman_v0.raw_env()
-    assert match.possible_agents == ["pacman", "ghost_0", "ghost_1"]
-    assert match.action_space("pacman").n == 5 and match.action_space("ghost_1").n == 4
+    match = pacman_v1.raw_env()
+    assert match.possible_agents == ["pacman_0", "ghost_0", "ghost_1"]
+    assert match.action_space("pacman_0").n == 5 and match.action_space("ghost_1").n == 4
     pixels = match.observation_space("ghost_0")
-    assert pixels.shape == (42, 75) and pixels.dtype == np.uint8
-    practice = pacman_v0.raw_env(variant="practice", obs_type="features")
-    assert practice.possible_agents == ["pacman"]
-    assert practice.observation_space("pacman").shape == (7, 11, 20)
-    features_match = pacman_v0.raw_env(obs_type="features", num_ghosts=1)
-    assert features_match.observation_space("pacman") == practice.observation_space("pacman")
+    assert pixels.shape == (42, 75, 1) and pixels.dtype == np.uint8  # channels last
+    practice = pacman_v1.raw_env(variant="practice", obs_type="features")
+    assert practice.possible_agents == ["pacman_0"]
+    assert practice.observation_space("pacman_0").shape == (11, 20, 7)  # rows, columns, channels
+    features_match = pacman_v1.raw_env(obs_type="features", num_ghosts=1)
+    assert features_match.observation_space("pacman_0") == practice.observation_space("pacman_0")
 
 
 def test_pixels_draw_the_maze_pellets_pacman_and_each_ghost_in_its_own_gray() -> None:
-    env = pacman_v0.raw_env()
+    env = pacman_v1.raw_env()
     env.reset(seed=0)
-    frame = env.observe("pacman")
-    assert frame.shape == (42, 75) and frame.dtype == np.uint8
+    image = env.observe("pacman_0")
+    assert image.shape == (42, 75, 1) and image.dtype == np.uint8
+    frame = image[..., 0]
     levels = set(np.unique(frame).tolist())
     assert {0, WALL_GRAY, PELLET_GRAY, POWER_GRAY, PACMAN_GRAY} <= levels
     assert set(ghost_grays(2)) <= levels
@@ -52,39 +54,40 @@ def test_pixels_draw_the_maze_pellets_pacman_and_each_ghost_in_its_own_gray() ->
     assert 9 * 42 / 11 <= rows.mean() <= 10 * 42 / 11
     assert 9 * 75 / 20 <= columns.mean() <= 10 * 75 / 20
     for agent in env.agents:  # the same picture for everyone, and a fresh array each time
-        np.testing.assert_array_equal(env.observe(agent), frame)
-    frame[:] = 0
-    assert env.observe("pacman").any()
+        np.testing.assert_array_equal(env.observe(agent), image)
+    image[:] = 0
+    assert env.observe("pacman_0").any()
 
 
 def test_eating_erases_a_pellet_and_a_scared_ghost_changes_gray(tmp_path: Path) -> None:
     env = scenario(tmp_path, "%%%%%%%%%%\n%Po  G  .%\n%%%%%%%%%%", num_ghosts=1)
-    before = env.observe("pacman")
+    before = env.observe("pacman_0")
     assert (before == POWER_GRAY).any()
     ghost_gray = ghost_grays(1)[0]
     assert (before == ghost_gray).any()
     step_cycle(env, RIGHT, LEFT)
-    after = env.observe("pacman")
+    after = env.observe("pacman_0")
     assert not (after == POWER_GRAY).any()
     assert (after == scared_grays(1)[0]).any() and not (after == ghost_gray).any()
     assert (after == PELLET_GRAY).sum() == (before == PELLET_GRAY).sum()
 
 
 def test_features_encode_every_channel() -> None:
-    env = pacman_v0.raw_env(obs_type="features")
+    env = pacman_v1.raw_env(obs_type="features")
     env.reset(seed=0)
     layout = env.layout
     actions = path_actions(layout, layout.pacman_start, layout.power_pellets[1])
-    ghost = pacman_v0.DirectionalGhost(prob_attack=0.0)
+    ghost = pacman_v1.DirectionalGhost(prob_attack=0.0)
     ghost.reset(np.random.default_rng(0))
     for action in actions:
         env.step(action)
         env.step(ghost(env.game.state, "ghost_0"))
         env.step(ghost(env.game.state, "ghost_1"))
     state = env.game.state
-    assert state.outcome == "playing" and state.power_pellets_eaten == 1
-    grid = env.observe("ghost_1")
-    assert grid.dtype == np.float32 and grid.shape == (7, 11, 20)
+    assert state.outcome == Outcome.PLAYING and state.power_pellets_eaten == 1
+    observed = env.observe("ghost_1")
+    assert observed.dtype == np.float32 and observed.shape == (11, 20, 7)
+    grid = np.moveaxis(observed, -1, 0)  # grid[k] is channel k, observed[..., k]
     assert grid.min() >= 0.0 and grid.max() <= 1.0
     np.testing.assert_array_equal(grid[0], layout.walls)
     expected_pellets = np.zeros(layout.cells, dtype=np.float32)
@@ -100,18 +103,18 @@ def test_features_encode_every_channel() -> None:
 
 
 def test_infos_give_fresh_action_masks_of_the_legal_moves() -> None:
-    env = pacman_v0.raw_env()
+    env = pacman_v1.raw_env()
     env.reset(seed=0)
     # Pacman's start (9, 9): left, right and stop; up and down are walls.
-    np.testing.assert_array_equal(env.infos["pacman"]["action_mask"], [0, 1, 0, 1, 1])
+    np.testing.assert_array_equal(env.infos["pacman_0"]["action_mask"], [0, 1, 0, 1, 1])
     # A ghost in its house corner at the start may only go towards the door.
     np.testing.assert_array_equal(env.infos["ghost_0"]["action_mask"], [0, 1, 0, 0])
     np.testing.assert_array_equal(env.infos["ghost_1"]["action_mask"], [0, 0, 0, 1])
-    mask = env.infos["pacman"]["action_mask"]
+    mask = env.infos["pacman_0"]["action_mask"]
     mask[:] = 0
     step_cycle(env, LEFT, RIGHT, LEFT)
-    assert env.infos["pacman"]["action_mask"].any()
-    assert env.infos["pacman"]["action_mask"] is not env.infos["ghost_0"]["action_mask"]
+    assert env.infos["pacman_0"]["action_mask"].any()
+    assert env.infos["pacman_0"]["action_mask"] is not env.infos["ghost_0"]["action_mask"]
 
 
 def test_a_ghost_eaten_by_pacmans_move_gets_its_home_mask_before_it_acts(tmp_path: Path) -> None:
@@ -130,42 +133,42 @@ def test_each_argument_changes_behaviour(tmp_path: Path) -> None:
         got = []
         for action in actions:
             env.step(action)
-            got.append(env.rewards["pacman"])
+            got.append(env.rewards["pacman_0"])
         return got
 
     walk = [LEFT, LEFT, LEFT]
     # variant: the same walk earns pellets in a match, nothing in practice.
-    assert rewards_along(pacman_v0.raw_env(num_ghosts=0), walk) == [9.0, 9.0, 9.0]
-    assert rewards_along(pacman_v0.raw_env(variant="practice"), walk) == [0.0, 0.0, 0.0]
+    assert rewards_along(pacman_v1.raw_env(num_ghosts=0), walk) == [9.0, 9.0, 9.0]
+    assert rewards_along(pacman_v1.raw_env(variant="practice"), walk) == [0.0, 0.0, 0.0]
     # layout: another maze, another picture and another feature grid.
-    small = pacman_v0.raw_env(layout="small", obs_type="features")
-    assert small.observation_space("pacman").shape == (7, 7, 13)
-    medium, other = pacman_v0.raw_env(), pacman_v0.raw_env(layout="small")
+    small = pacman_v1.raw_env(layout="small", obs_type="features")
+    assert small.observation_space("pacman_0").shape == (7, 13, 7)
+    medium, other = pacman_v1.raw_env(), pacman_v1.raw_env(layout="small")
     medium.reset(seed=0)
     other.reset(seed=0)
-    assert not np.array_equal(medium.observe("pacman"), other.observe("pacman"))
+    assert not np.array_equal(medium.observe("pacman_0"), other.observe("pacman_0"))
     # num_ghosts: which agents play.
-    assert pacman_v0.raw_env(num_ghosts=1).possible_agents == ["pacman", "ghost_0"]
-    assert pacman_v0.raw_env(num_ghosts=0).possible_agents == ["pacman"]
+    assert pacman_v1.raw_env(num_ghosts=1).possible_agents == ["pacman_0", "ghost_0"]
+    assert pacman_v1.raw_env(num_ghosts=0).possible_agents == ["pacman_0"]
     # obs_type: pixels or features.
-    assert pacman_v0.raw_env(obs_type="features").observation_space("pacman").dtype == np.float32
+    assert pacman_v1.raw_env(obs_type="features").observation_space("pacman_0").dtype == np.float32
     # max_cycles: truncation after exactly that many cycles.
-    env = pacman_v0.raw_env(num_ghosts=0, max_cycles=7)
+    env = pacman_v1.raw_env(num_ghosts=0, max_cycles=7)
     env.reset(seed=0)
     for _ in range(6):
         env.step(STOP)
-    assert not env.truncations["pacman"]
+    assert not env.truncations["pacman_0"]
     env.step(STOP)
-    assert env.truncations["pacman"]
+    assert env.truncations["pacman_0"]
     # render_mode: a colour frame, a window, or nothing.
-    colour = pacman_v0.raw_env(render_mode="rgb_array")
+    colour = pacman_v1.raw_env(render_mode="rgb_array")
     colour.reset(seed=0)
     assert colour.render().shape == (11 * CELL + 22, 20 * CELL, 3)
-    human = pacman_v0.raw_env(render_mode="human")
+    human = pacman_v1.raw_env(render_mode="human")
     human.reset(seed=0)
     assert human.render() is None and human._window is not None
     human.close()
-    plain = pacman_v0.raw_env()
+    plain = pacman_v1.raw_env()
     plain.reset(seed=0)
     with pytest.warns(UserWarning, match="render_mode"):
         assert plain.render() is None
@@ -187,22 +190,22 @@ def test_each_argument_changes_behaviour(tmp_path: Path) -> None:
 )
 def test_bad_arguments_get_clear_errors(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        pacman_v0.raw_env(**kwargs)
+        pacman_v1.raw_env(**kwargs)
 
 
 @pytest.mark.parametrize(
     ("agent_actions", "message"),
     [
-        ([5], r"action 5 for agent 'pacman' is out of range; allowed actions: 0 \(up\), "
+        ([5], r"action 5 for agent 'pacman_0' is out of range; allowed actions: 0 \(up\), "
          r"1 \(right\), 2 \(down\), 3 \(left\), 4 \(stop\)$"),
-        ([-1], r"action -1 for agent 'pacman'"),
-        ([0.5], r"action 0.5 for agent 'pacman'"),
+        ([-1], r"action -1 for agent 'pacman_0'"),
+        ([0.5], r"action 0.5 for agent 'pacman_0'"),
         ([STOP, 4], r"action 4 for agent 'ghost_0' is out of range; allowed actions: 0 \(up\), "
          r"1 \(right\), 2 \(down\), 3 \(left\)$"),
     ],
 )  # fmt: skip
 def test_out_of_range_actions_name_the_value_and_the_allowed_ones(agent_actions, message) -> None:
-    for env in (pacman_v0.raw_env(), pacman_v0.env()):
+    for env in (pacman_v1.raw_env(), pacman_v1.env()):
         env.reset(seed=0)
         for action in agent_actions[:-1]:
             env.step(action)
@@ -232,7 +235,7 @@ def test_a_seed_replays_a_learner_episode_and_another_seed_differs() -> None:
 
 def test_the_raw_env_is_deterministic_given_the_actions() -> None:
     def trace() -> list[tuple]:
-        env = pacman_v0.raw_env(obs_type="features")
+        env = pacman_v1.raw_env(obs_type="features")
         env.reset(seed=None)
         rng = np.random.default_rng(5)
         out = []
@@ -250,20 +253,20 @@ def test_the_raw_env_is_deterministic_given_the_actions() -> None:
 def test_pettingzoo_make_and_the_parallel_api_play_a_match() -> None:
     import practice_bench.games  # noqa: F401  (registers the envs with PettingZoo)
 
-    par = pettingzoo.make("parallel", "practice_bench/pacman-v0", obs_type="features")
+    par = pettingzoo.make("parallel", "practice_bench/pacman-v1", obs_type="features")
     observations, _ = par.reset(seed=0)
-    assert set(observations) == {"pacman", "ghost_0", "ghost_1"}
-    _, rewards, *_ = par.step({"pacman": LEFT, "ghost_0": RIGHT, "ghost_1": LEFT})
-    assert rewards == {"pacman": 9.0, "ghost_0": -9.0, "ghost_1": -9.0}
-    aec = pettingzoo.make("aec", "practice_bench/pacman-v0", variant="practice")
+    assert set(observations) == {"pacman_0", "ghost_0", "ghost_1"}
+    _, rewards, *_ = par.step({"pacman_0": LEFT, "ghost_0": RIGHT, "ghost_1": LEFT})
+    assert rewards == {"pacman_0": 9.0, "ghost_0": -9.0, "ghost_1": -9.0}
+    aec = pettingzoo.make("aec", "practice_bench/pacman-v1", variant="practice")
     aec.reset(seed=0)
-    assert aec.agents == ["pacman"]
+    assert aec.agents == ["pacman_0"]
 
 
 def test_the_vector_learner_env_batches_pacman() -> None:
     vec = learner_vector_env("pacman", num_envs=3, obs_type="features")
     obs, _ = vec.reset(seed=0)
-    assert obs.shape == (3, 7, 11, 20)
+    assert obs.shape == (3, 11, 20, 7)
     finished = 0
     for _ in range(200):
         obs, _, terminations, truncations, _ = vec.step(np.full(3, UP))
@@ -272,7 +275,7 @@ def test_the_vector_learner_env_batches_pacman() -> None:
 
 
 def test_colour_frames_show_the_maze_pacman_and_ghosts(tmp_path: Path) -> None:
-    env = pacman_v0.raw_env(render_mode="rgb_array")
+    env = pacman_v1.raw_env(render_mode="rgb_array")
     env.reset(seed=0)
     for _ in range(4):
         step_cycle(env, LEFT, RIGHT, LEFT)
@@ -294,7 +297,7 @@ def test_colour_frames_show_the_maze_pacman_and_ghosts(tmp_path: Path) -> None:
 
 
 def test_a_practice_frame_has_no_ghosts_and_scared_ghosts_turn_blue(tmp_path: Path) -> None:
-    practice = pacman_v0.raw_env(variant="practice", render_mode="rgb_array")
+    practice = pacman_v1.raw_env(variant="practice", render_mode="rgb_array")
     practice.reset(seed=0)
     frame = practice.render()
     for colour in GHOST_COLOURS[:2]:

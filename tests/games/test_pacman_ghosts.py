@@ -7,9 +7,9 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from practice_bench.games import learner_env, pacman_v0
+from practice_bench.games import learner_env, pacman_v1
 from practice_bench.games.pacman.layout import STOP, load_layout
-from practice_bench.games.pacman.state import ghost_index, initial_state
+from practice_bench.games.pacman.state import Outcome, ghost_index, initial_state
 
 from .pacman_helpers import cell_of
 
@@ -20,18 +20,18 @@ def seeded(policy, seed: int = 0):
 
 
 def test_a_ghost_that_always_attacks_catches_a_standing_pacman_by_the_shortest_path() -> None:
-    env = pacman_v0.raw_env(num_ghosts=1, obs_type="features")
+    env = pacman_v1.raw_env(num_ghosts=1, obs_type="features")
     env.reset(seed=0)
-    ghost = seeded(pacman_v0.DirectionalGhost(prob_attack=1.0))
+    ghost = seeded(pacman_v1.DirectionalGhost(prob_attack=1.0))
     layout = env.layout
     distance = layout.distance[layout.pacman_start][layout.ghost_starts[0]]
     cycles = 0
-    while not env.terminations["pacman"]:
+    while not env.terminations["pacman_0"]:
         env.step(STOP)
         env.step(ghost(env.game.state, "ghost_0"))
         cycles += 1
     assert cycles == distance == 15
-    assert env.game.state.outcome == "caught"
+    assert env.game.state.outcome == Outcome.CAUGHT
 
 
 def test_a_scared_ghost_that_always_flees_moves_away() -> None:
@@ -41,14 +41,14 @@ def test_a_scared_ghost_that_always_flees_moves_away() -> None:
     state.ghost_directions[0] = STOP
     state.pacman = cell_of(layout, 3, 5)  # four cells to its left
     state.scared[0] = 10
-    flee = seeded(pacman_v0.DirectionalGhost(prob_scared_flee=1.0))
+    flee = seeded(pacman_v1.DirectionalGhost(prob_scared_flee=1.0))
     for seed in range(20):
         flee.reset(np.random.default_rng(seed))
         action = flee(state, "ghost_0")
         target = layout.step[state.ghosts[0]][action]
         assert layout.distance[state.pacman][target] == 5  # right, or down into the house
     state.scared[0] = 0
-    attack = seeded(pacman_v0.DirectionalGhost(prob_attack=1.0))
+    attack = seeded(pacman_v1.DirectionalGhost(prob_attack=1.0))
     assert attack(state, "ghost_0") == 3  # unscared, the same ghost goes left towards pacman
 
 
@@ -71,30 +71,30 @@ def test_prob_attack_sets_how_often_the_best_direction_is_taken() -> None:
     layout = state.layout
     moves = layout.ghost_moves[state.ghosts[0]][STOP]
     assert len(moves) == 3
-    greedy = frequencies(pacman_v0.DirectionalGhost(prob_attack=1.0), state)
+    greedy = frequencies(pacman_v1.DirectionalGhost(prob_attack=1.0), state)
     assert len(greedy) == 1  # the one direction nearest pacman by the maze
     (best,) = greedy
-    uniform = frequencies(pacman_v0.DirectionalGhost(prob_attack=0.0), state)
+    uniform = frequencies(pacman_v1.DirectionalGhost(prob_attack=0.0), state)
     assert set(uniform) == set(moves)
     assert all(850 < count < 1150 for count in uniform.values())  # about 3000 / 3 each
-    default = frequencies(pacman_v0.DirectionalGhost(), state)
+    default = frequencies(pacman_v1.DirectionalGhost(), state)
     assert 0.8 + 0.2 / 3 - 0.03 < default[best] / 3000 < 0.8 + 0.2 / 3 + 0.03
 
 
 def test_prob_scared_flee_only_matters_while_scared() -> None:
     state = junction_state()
-    calm = frequencies(pacman_v0.DirectionalGhost(prob_scared_flee=0.0, prob_attack=1.0), state)
+    calm = frequencies(pacman_v1.DirectionalGhost(prob_scared_flee=0.0, prob_attack=1.0), state)
     assert len(calm) == 1
     state.scared[0] = 5
-    scared = frequencies(pacman_v0.DirectionalGhost(prob_scared_flee=0.0, prob_attack=1.0), state)
+    scared = frequencies(pacman_v1.DirectionalGhost(prob_scared_flee=0.0, prob_attack=1.0), state)
     assert len(scared) == 3  # scared and never fleeing on purpose: uniform
 
 
 def test_maze_and_manhattan_distances_choose_differently_somewhere() -> None:
     layout = load_layout("medium")
     state = initial_state(layout, 1)
-    maze = seeded(pacman_v0.DirectionalGhost(prob_attack=1.0, distance="maze"))
-    manhattan = seeded(pacman_v0.DirectionalGhost(prob_attack=1.0, distance="manhattan"))
+    maze = seeded(pacman_v1.DirectionalGhost(prob_attack=1.0, distance="maze"))
+    manhattan = seeded(pacman_v1.DirectionalGhost(prob_attack=1.0, distance="manhattan"))
     floor = [cell for cell in range(layout.cells) if not layout.walls.flat[cell]]
     differing = 0
     for ghost_cell in floor:
@@ -115,11 +115,11 @@ def test_maze_and_manhattan_distances_choose_differently_somewhere() -> None:
 
 
 @pytest.mark.parametrize(
-    "policy", [pacman_v0.RandomGhost(), pacman_v0.DirectionalGhost(0.5, 0.5, "manhattan")]
+    "policy", [pacman_v1.RandomGhost(), pacman_v1.DirectionalGhost(0.5, 0.5, "manhattan")]
 )
 def test_policies_choose_only_legal_moves_and_replay_under_a_seed(policy) -> None:
     def play(seed: int) -> list[int]:
-        env = pacman_v0.raw_env(obs_type="features")
+        env = pacman_v1.raw_env(obs_type="features")
         env.reset(seed=0)
         policy.reset(np.random.default_rng(seed))
         rng = np.random.default_rng(0)
@@ -132,7 +132,7 @@ def test_policies_choose_only_legal_moves_and_replay_under_a_seed(policy) -> Non
             if env.terminations[agent] or env.truncations[agent]:
                 env.step(None)
                 continue
-            if agent == "pacman":
+            if agent == "pacman_0":
                 env.step(int(rng.integers(5)))
                 continue
             action = policy(env.game.state, agent)
@@ -146,29 +146,29 @@ def test_policies_choose_only_legal_moves_and_replay_under_a_seed(policy) -> Non
 
 
 def test_random_ghost_is_uniform_over_legal_moves() -> None:
-    counts = frequencies(pacman_v0.RandomGhost(), junction_state(), draws=4000)
+    counts = frequencies(pacman_v1.RandomGhost(), junction_state(), draws=4000)
     assert len(counts) == 3 and all(1150 < count < 1520 for count in counts.values())
 
 
 def test_learner_env_drives_ghosts_with_directional_ghosts_unless_told_otherwise() -> None:
     env = learner_env("pacman")
     assert set(env.policies) == {"ghost_0", "ghost_1"}
-    assert all(type(p) is pacman_v0.DirectionalGhost for p in env.policies.values())
-    custom = learner_env("pacman", policies={"ghost_1": pacman_v0.RandomGhost()})
-    assert type(custom.policies["ghost_1"]) is pacman_v0.RandomGhost
-    assert type(custom.policies["ghost_0"]) is pacman_v0.DirectionalGhost
+    assert all(type(p) is pacman_v1.DirectionalGhost for p in env.policies.values())
+    custom = learner_env("pacman", policies={"ghost_1": pacman_v1.RandomGhost()})
+    assert type(custom.policies["ghost_1"]) is pacman_v1.RandomGhost
+    assert type(custom.policies["ghost_0"]) is pacman_v1.DirectionalGhost
     assert learner_env("pacman", variant="practice").policies == {}
 
 
 def test_ghost_policies_reject_bad_arguments_and_use_before_reset() -> None:
     with pytest.raises(ValueError, match=r"prob_attack=1.5 is not allowed; .* \[0, 1\]"):
-        pacman_v0.DirectionalGhost(prob_attack=1.5)
+        pacman_v1.DirectionalGhost(prob_attack=1.5)
     with pytest.raises(ValueError, match=r"prob_scared_flee='high' is not allowed"):
-        pacman_v0.DirectionalGhost(prob_scared_flee="high")
+        pacman_v1.DirectionalGhost(prob_scared_flee="high")
     with pytest.raises(ValueError, match=r"distance='euclid' is not allowed; choose one of"):
-        pacman_v0.DirectionalGhost(distance="euclid")
+        pacman_v1.DirectionalGhost(distance="euclid")
     state = junction_state()
     with pytest.raises(RuntimeError, match=r"RandomGhost.reset\(rng\) must be called"):
-        pacman_v0.RandomGhost()(state, "ghost_0")
-    with pytest.raises(ValueError, match="agent 'pacman' is not a ghost"):
-        ghost_index("pacman")
+        pacman_v1.RandomGhost()(state, "ghost_0")
+    with pytest.raises(ValueError, match="agent 'pacman_0' is not a ghost"):
+        ghost_index("pacman_0")

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from practice_bench.games import pacman_v0
+from practice_bench.games import pacman_v1
 from practice_bench.games.pacman.layout import (
     DIRECTIONS,
     REVERSE,
@@ -147,15 +147,15 @@ def test_malformed_layout_files_name_the_problem_line_and_column(
         load_layout(path)
     assert str(error.value).startswith(str(path))
     with pytest.raises(LayoutError, match=message):  # and through the env's argument
-        pacman_v0.raw_env(layout=str(path))
+        pacman_v1.raw_env(layout=str(path))
 
 
 def test_unknown_layout_names_list_the_registered_ones() -> None:
     with pytest.raises(ValueError, match=r"layout='huge' is neither a registered layout") as error:
-        pacman_v0.raw_env(layout="huge")
+        pacman_v1.raw_env(layout="huge")
     assert "medium" in str(error.value) and "small" in str(error.value)
     with pytest.raises(TypeError, match="layout=3 is not allowed"):
-        pacman_v0.raw_env(layout=3)
+        pacman_v1.raw_env(layout=3)
 
 
 def test_a_binary_file_is_a_layout_error(tmp_path: Path) -> None:

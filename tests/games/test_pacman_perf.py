@@ -33,6 +33,6 @@ def test_the_pacman_benchmark_reports_both_figures_and_its_anchors(
 
 def test_the_benchmark_env_is_a_match_against_two_directional_ghosts() -> None:
     env = pacman_perf.make_pacman("features")
-    assert env.aec.possible_agents == ["pacman", "ghost_0", "ghost_1"]
+    assert env.aec.possible_agents == ["pacman_0", "ghost_0", "ghost_1"]
     assert [type(policy).__name__ for policy in env.policies.values()] == ["DirectionalGhost"] * 2
-    assert env.observation_space.shape == (7, 11, 20)
+    assert env.observation_space.shape == (11, 20, 7)

@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from practice_bench.games import pacman_v0
+from practice_bench.games import pacman_v1
 from practice_bench.games.pacman.layout import REVERSE, load_layout
 from practice_bench.games.pacman.rules import SCARED_MOVES, move_ghost, move_pacman
-from practice_bench.games.pacman.state import initial_state
+from practice_bench.games.pacman.state import Outcome, initial_state
 
 from .pacman_helpers import DOWN, LEFT, RIGHT, STOP, UP, cell_of, path_actions, scenario, step_cycle
 
@@ -29,13 +29,13 @@ def test_power_pellet_then_ghost_scores_200_and_sends_the_ghost_home(tmp_path: P
     assert state.scared == [SCARED_MOVES] and state.power_pellets == set()
     env.step(LEFT)  # the ghost walks towards pacman; its scared count drops with its move
     assert state.scared == [SCARED_MOVES - 1]
-    assert env.rewards == {"pacman": -1.0, "ghost_0": 1.0}
+    assert env.rewards == {"pacman_0": -1.0, "ghost_0": 1.0}
     env.step(RIGHT)  # pacman at column 3, the ghost at column 4
-    assert env.rewards == {"pacman": 0.0, "ghost_0": 0.0}, "rewards wait for the cycle's end"
+    assert env.rewards == {"pacman_0": 0.0, "ghost_0": 0.0}, "rewards wait for the cycle's end"
     env.step(LEFT)  # the ghost steps onto pacman: eaten
-    assert env.rewards == {"pacman": 199.0, "ghost_0": -199.0}  # -1 for the move, +200
+    assert env.rewards == {"pacman_0": 199.0, "ghost_0": -199.0}  # -1 for the move, +200
     assert state.ghosts == [home] and state.scared == [0] and state.ghost_directions == [STOP]
-    assert not any(env.terminations.values()) and env.infos["pacman"]["ghosts_eaten"] == 1
+    assert not any(env.terminations.values()) and env.infos["pacman_0"]["ghosts_eaten"] == 1
     assert env.last()[1] == 199.0  # pacman's turn: the reward accumulated since it acted
 
 
@@ -44,12 +44,12 @@ def test_caught_by_an_unscared_ghost_is_minus_500_and_terminates(tmp_path: Path)
     step_cycle(env, RIGHT, LEFT)  # pacman at column 2, the ghost at column 3: adjacent
     ghost_before = env.game.state.ghosts[0]
     env.step(RIGHT)  # pacman walks into the ghost: caught at once, before the ghost moves
-    assert env.game.state.outcome == "caught" and env.game.terminated
+    assert env.game.state.outcome == Outcome.CAUGHT and env.game.terminated
     env.step(RIGHT)  # the ghost still acts this cycle; its action changes nothing
     assert env.game.state.ghosts[0] == ghost_before
-    assert env.rewards == {"pacman": -501.0, "ghost_0": 501.0}
+    assert env.rewards == {"pacman_0": -501.0, "ghost_0": 501.0}
     assert all(env.terminations.values()) and not any(env.truncations.values())
-    assert env.infos["pacman"]["outcome"] == "caught"
+    assert env.infos["pacman_0"]["outcome"] == Outcome.CAUGHT
     env.step(None)
     env.step(None)
     assert env.agents == []
@@ -58,10 +58,10 @@ def test_caught_by_an_unscared_ghost_is_minus_500_and_terminates(tmp_path: Path)
 def test_a_ghost_walking_onto_a_standing_pacman_catches_it(tmp_path: Path) -> None:
     env = scenario(tmp_path, "%%%%%%%\n%P G .%\n%%%%%%%", num_ghosts=1)
     step_cycle(env, STOP, LEFT)  # the ghost moves next to pacman
-    assert env.game.state.outcome == "playing"
+    assert env.game.state.outcome == Outcome.PLAYING
     step_cycle(env, STOP, LEFT)
-    assert env.game.state.outcome == "caught"
-    assert env.rewards["pacman"] == -501.0
+    assert env.game.state.outcome == Outcome.CAUGHT
+    assert env.rewards["pacman_0"] == -501.0
 
 
 def test_pacman_and_a_ghost_cannot_pass_through_each_other(tmp_path: Path) -> None:
@@ -71,7 +71,7 @@ def test_pacman_and_a_ghost_cannot_pass_through_each_other(tmp_path: Path) -> No
     state = env.game.state
     assert state.ghosts[0] == state.pacman + 1
     step_cycle(env, RIGHT, LEFT)
-    assert state.outcome == "caught"
+    assert state.outcome == Outcome.CAUGHT
 
 
 def test_clearing_the_last_pellet_is_plus_500_and_terminates(tmp_path: Path) -> None:
@@ -79,33 +79,33 @@ def test_clearing_the_last_pellet_is_plus_500_and_terminates(tmp_path: Path) -> 
     env = scenario(tmp_path, "%%%%%%%%%%\n%P.  o  G%\n%%%%%%%%%%", num_ghosts=1)
     ghost_before = env.game.state.ghosts[0]
     step_cycle(env, RIGHT, LEFT)
-    assert env.rewards == {"pacman": 509.0, "ghost_0": -509.0}  # -1 + 10 + 500
+    assert env.rewards == {"pacman_0": 509.0, "ghost_0": -509.0}  # -1 + 10 + 500
     assert all(env.terminations.values())
     assert env.game.state.ghosts[0] == ghost_before, "moves after the win change nothing"
-    assert env.infos["pacman"]["outcome"] == "cleared"
-    assert env.infos["pacman"]["score"] == 509
+    assert env.infos["pacman_0"]["outcome"] == Outcome.CLEARED
+    assert env.infos["pacman_0"]["score"] == 509
 
 
 def test_a_pellet_is_ten_and_a_stop_or_a_wall_still_costs_the_time_penalty(tmp_path: Path) -> None:
     env = scenario(tmp_path, "%%%%%%\n%P..G%\n%%%%%%", num_ghosts=0)
     start = env.game.state.pacman
     env.step(UP)  # into a wall: pacman stays, like STOP
-    assert env.game.state.pacman == start and env.rewards["pacman"] == -1.0
+    assert env.game.state.pacman == start and env.rewards["pacman_0"] == -1.0
     env.step(STOP)
-    assert env.rewards["pacman"] == -1.0
+    assert env.rewards["pacman_0"] == -1.0
     env.step(RIGHT)
-    assert env.rewards["pacman"] == 9.0 and env.infos["pacman"]["pellets_eaten"] == 1
+    assert env.rewards["pacman_0"] == 9.0 and env.infos["pacman_0"]["pellets_eaten"] == 1
 
 
 def test_a_match_is_truncated_at_200_cycles(tmp_path: Path) -> None:
-    env = pacman_v0.raw_env(num_ghosts=0)
+    env = pacman_v1.raw_env(num_ghosts=0)
     env.reset(seed=0)
     for _ in range(199):
         env.step(STOP)
-    assert not any(env.truncations.values()) and env.agents == ["pacman"]
+    assert not any(env.truncations.values()) and env.agents == ["pacman_0"]
     env.step(STOP)
-    assert env.truncations == {"pacman": True} and env.terminations == {"pacman": False}
-    assert env.infos["pacman"]["score"] == -200
+    assert env.truncations == {"pacman_0": True} and env.terminations == {"pacman_0": False}
+    assert env.infos["pacman_0"]["score"] == -200
 
 
 def test_a_match_with_ghosts_is_truncated_at_200_cycles_too(tmp_path: Path) -> None:
@@ -132,14 +132,14 @@ def test_a_match_with_ghosts_is_truncated_at_200_cycles_too(tmp_path: Path) -> N
         )
         step_cycle(env, facing, UP)  # "up" turns clockwise where illegal: the ghost follows
         cycles += 1
-    assert cycles == 200 and env.game.state.outcome == "playing"
-    assert env.rewards["pacman"] == -1.0 and env.infos["pacman"]["pellets_left"] == 1
+    assert cycles == 200 and env.game.state.outcome == Outcome.PLAYING
+    assert env.rewards["pacman_0"] == -1.0 and env.infos["pacman_0"]["pellets_left"] == 1
 
 
 def test_practice_has_no_ghosts_no_reward_and_lasts_100_steps() -> None:
-    env = pacman_v0.raw_env(variant="practice")
+    env = pacman_v1.raw_env(variant="practice")
     env.reset(seed=0)
-    assert env.possible_agents == ["pacman"] and env.agents == ["pacman"]
+    assert env.possible_agents == ["pacman_0"] and env.agents == ["pacman_0"]
     layout = env.layout
     actions = path_actions(layout, layout.pacman_start, layout.power_pellets[0])
     visited = set()
@@ -148,8 +148,8 @@ def test_practice_has_no_ghosts_no_reward_and_lasts_100_steps() -> None:
         env.step(action)
         cell = layout.step[cell][action]
         visited.add(cell)
-        assert env.rewards == {"pacman": 0.0}
-    info = env.infos["pacman"]
+        assert env.rewards == {"pacman_0": 0.0}
+    info = env.infos["pacman_0"]
     assert info["pellets_eaten"] == len(visited & set(layout.pellets)) > 0
     assert info["power_pellets_eaten"] == 1
     assert env.game.state.scared == []  # nothing to scare
@@ -157,7 +157,7 @@ def test_practice_has_no_ghosts_no_reward_and_lasts_100_steps() -> None:
         env.step(STOP)
     assert not any(env.truncations.values())
     env.step(STOP)
-    assert env.truncations == {"pacman": True} and env.num_cycles == 100
+    assert env.truncations == {"pacman_0": True} and env.num_cycles == 100
     assert "score" not in info and "ghosts_eaten" not in info
 
 
@@ -165,8 +165,8 @@ def test_practice_ends_early_when_the_maze_is_cleared(tmp_path: Path) -> None:
     env = scenario(tmp_path, "%%%%%\n%P..%\n%%%%%", variant="practice")
     env.step(RIGHT)
     env.step(RIGHT)
-    assert env.terminations == {"pacman": True} and env.rewards == {"pacman": 0.0}
-    assert env.infos["pacman"]["outcome"] == "cleared" and env.num_cycles == 2
+    assert env.terminations == {"pacman_0": True} and env.rewards == {"pacman_0": 0.0}
+    assert env.infos["pacman_0"]["outcome"] == Outcome.CLEARED and env.num_cycles == 2
 
 
 def test_scared_lasts_exactly_40_ghost_moves() -> None:
@@ -194,7 +194,7 @@ def test_a_power_pellet_rescares_every_ghost_and_an_eaten_one_comes_back_unscare
 
 @pytest.mark.parametrize("name", ["medium", "small"])
 def test_ghosts_never_stop_and_never_reverse_except_at_dead_ends(name: str) -> None:
-    env = pacman_v0.raw_env(layout=name, obs_type="features")
+    env = pacman_v1.raw_env(layout=name, obs_type="features")
     rng = np.random.default_rng(7)
     layout = env.layout
     reversals = moves = episode = 0
@@ -206,14 +206,14 @@ def test_ghosts_never_stop_and_never_reverse_except_at_dead_ends(name: str) -> N
             if env.terminations[agent] or env.truncations[agent]:
                 env.step(None)
                 continue
-            if agent == "pacman":
+            if agent == "pacman_0":
                 env.step(int(rng.integers(5)))
                 continue
             state = env.game.state
             index = int(agent[6:])
             cell, last = state.ghosts[index], state.ghost_directions[index]
             eaten = state.ghosts_eaten
-            playing = state.outcome == "playing"
+            playing = state.outcome == Outcome.PLAYING
             env.step(int(rng.integers(4)))  # any action, legal or not
             if not playing or state.ghosts_eaten != eaten:
                 continue  # the game had already ended, or the ghost was eaten and sent home

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from practice_bench.games import learner_env, pong_v0
+from practice_bench.games import learner_env, pong_v1
 from practice_bench.games.pong import ScriptedCPU
 from practice_bench.games.pong.constants import (
     BALL_RADIUS,
@@ -72,15 +72,15 @@ def match(
     max_cycles: int | None = None,
 ) -> tuple[int, int]:
     """One match to 21 of ``player`` against the CPU; (player's points, CPU's points)."""
-    env = pong_v0.raw_env(obs_type="features", max_cycles=max_cycles)
+    env = pong_v1.raw_env(obs_type="features", max_cycles=max_cycles)
     env.reset(seed=seed)
     game = env.game
     if cpu is not None:
         game.cpu = cpu
         cpu.reset(np.random.default_rng(seed + 10_000))
     player.reset(np.random.default_rng(seed))
-    while not (env.terminations["player"] or env.truncations["player"]):
-        env.step(player(game.state, "player"))
+    while not (env.terminations["player_0"] or env.truncations["player_0"]):
+        env.step(player(game.state, "player_0"))
     return game.state.player_score, game.state.opponent_score
 
 
@@ -132,11 +132,11 @@ def test_the_cpu_follows_the_ball_on_either_side_and_resets() -> None:
     )  # fmt: skip
     cpu = ScriptedCPU(reaction_delay=0, speed=1.0)
     cpu.reset(np.random.default_rng(0))
-    assert cpu(state, "opponent") == DOWN  # the ball is below its paddle
+    assert cpu(state, "player_1") == DOWN  # the ball is below its paddle
     state.ball_y = 10.0
-    assert cpu(state, "player") == UP
+    assert cpu(state, "player_0") == UP
     state.ball_y = 30.0
-    assert cpu(state, "opponent") == STAY
+    assert cpu(state, "player_1") == STAY
 
     # Deterministic, and a reset forgets the last episode's ball.
     cpu = ScriptedCPU(reaction_delay=4)
@@ -145,7 +145,7 @@ def test_the_cpu_follows_the_ball_on_either_side_and_resets() -> None:
         moves = []
         for i in range(60):
             state.ball_y = 60.0 + 50.0 * np.sin(i / 5)
-            moves.append(cpu(state, "opponent"))
+            moves.append(cpu(state, "player_1"))
         return moves
 
     cpu.reset(np.random.default_rng(0))
@@ -164,12 +164,12 @@ def test_delay_and_speed_limit_how_the_cpu_follows() -> None:
     late = ScriptedCPU(reaction_delay=3, speed=1.0)
     late.reset(np.random.default_rng(0))
     state.ball_y = 30.0
-    assert [late(state, "opponent") for _ in range(3)] == [STAY] * 3
+    assert [late(state, "player_1") for _ in range(3)] == [STAY] * 3
     state.ball_y = 90.0
-    assert [late(state, "opponent") for _ in range(4)] == [STAY, STAY, STAY, DOWN]
+    assert [late(state, "player_1") for _ in range(4)] == [STAY, STAY, STAY, DOWN]
     slow = ScriptedCPU(reaction_delay=0, speed=0.5)
     slow.reset(np.random.default_rng(0))
-    moves = [slow(state, "opponent") for _ in range(8)]
+    moves = [slow(state, "player_1") for _ in range(8)]
     # A rested CPU has one move banked; then it moves every other decision.
     assert moves == [DOWN, DOWN, STAY, DOWN, STAY, DOWN, STAY, DOWN]
 
@@ -186,13 +186,13 @@ def test_delay_and_speed_limit_how_the_cpu_follows() -> None:
 def test_bad_cpu_arguments_are_named(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         ScriptedCPU(**kwargs)
-    with pytest.raises(ValueError, match="ScriptedCPU plays 'player' or 'opponent'"):
+    with pytest.raises(ValueError, match="ScriptedCPU plays 'player_0' or 'player_1'"):
         ScriptedCPU()(None, "nobody")  # type: ignore[arg-type]
 
 
 def test_learner_env_drives_the_opponent_agent_with_the_cpu() -> None:
-    env = learner_env("pong_v0", opponent="agent", obs_type="features")
-    assert isinstance(env.policies["opponent"], ScriptedCPU)
+    env = learner_env("pong_v1", opponent="agent", obs_type="features")
+    assert isinstance(env.policies["player_1"], ScriptedCPU)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     total, done = 0.0, False

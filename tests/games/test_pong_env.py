@@ -1,4 +1,4 @@
-"""pong_v0's arguments, spaces, observations and frames: each argument shows its effect."""
+"""pong_v1's arguments, spaces, observations and frames: each argument shows its effect."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pettingzoo
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from practice_bench.games import learner_env, pong_v0
+from practice_bench.games import learner_env, pong_v1
 from practice_bench.games.pong import observation, rules
 from practice_bench.games.pong.constants import (
     COURT_HEIGHT,
@@ -27,47 +27,52 @@ STAY, UP, DOWN = rules.STAY, rules.UP, rules.DOWN
 
 
 def test_agents_follow_variant_and_opponent() -> None:
-    assert pong_v0.raw_env().possible_agents == ["player"]
-    assert pong_v0.raw_env(opponent="cpu").possible_agents == ["player"]
-    assert pong_v0.raw_env(opponent="agent").possible_agents == ["player", "opponent"]
-    assert pong_v0.raw_env(variant="practice").possible_agents == ["player"]
+    assert pong_v1.raw_env().possible_agents == ["player_0"]
+    assert pong_v1.raw_env(opponent="cpu").possible_agents == ["player_0"]
+    assert pong_v1.raw_env(opponent="agent").possible_agents == ["player_0", "player_1"]
+    assert pong_v1.raw_env(variant="practice").possible_agents == ["player_0"]
 
 
 def test_obs_type_sets_the_space_and_the_observation() -> None:
-    pixels = pong_v0.raw_env()
-    features = pong_v0.raw_env(obs_type="features")
+    pixels = pong_v1.raw_env()
+    features = pong_v1.raw_env(obs_type="features")
     for env in (pixels, features):
         env.reset(seed=0)
-        obs = env.observe("player")
-        assert env.observation_space("player").contains(obs)
-    assert pixels.observe("player").shape == (84, 84) and pixels.observe("player").dtype == np.uint8
-    assert features.observe("player").shape == (6,)
-    assert features.observe("player").dtype == np.float32
+        obs = env.observe("player_0")
+        assert env.observation_space("player_0").contains(obs)
+    # Channels last, as Gymnasium's image spaces (and so SB3's CnnPolicy) expect.
+    assert pixels.observation_space("player_0").shape == (84, 84, 1)
+    assert (
+        pixels.observe("player_0").shape == (84, 84, 1)
+        and pixels.observe("player_0").dtype == np.uint8
+    )
+    assert features.observe("player_0").shape == (6,)
+    assert features.observe("player_0").dtype == np.float32
 
 
 def test_features_are_the_normalised_state_and_mirrored_for_the_opponent() -> None:
-    env = pong_v0.raw_env(opponent="agent", obs_type="features")
+    env = pong_v1.raw_env(opponent="agent", obs_type="features")
     env.reset(seed=0)
     env.game.place(ball=(40.0, 90.0, -80.0, 60.0), player_y=30.0, opponent_y=100.0)
-    player = env.observe("player")
+    player = env.observe("player_0")
     np.testing.assert_allclose(
         player,
         [40 / COURT_WIDTH, 90 / COURT_HEIGHT, -80 / MAX_BALL_SPEED, 60 / MAX_BALL_SPEED,
          30 / COURT_HEIGHT, 100 / COURT_HEIGHT],
         rtol=1e-6,
     )  # fmt: skip
-    opponent = env.observe("opponent")
+    opponent = env.observe("player_1")
     np.testing.assert_allclose(
         opponent, [1 - player[0], player[1], -player[2], player[3], player[5], player[4]], 1e-6
     )
 
 
 def test_practice_features_see_the_wall_as_a_fixed_far_paddle() -> None:
-    env = pong_v0.raw_env(variant="practice", obs_type="features")
+    env = pong_v1.raw_env(variant="practice", obs_type="features")
     env.reset(seed=0)
     for _ in range(30):
         env.step(UP)
-    assert env.observe("player")[5] == 0.5
+    assert env.observe("player_0")[5] == 0.5
 
 
 def pixels_of(obs: np.ndarray, grey: np.uint8) -> tuple[np.ndarray, np.ndarray]:
@@ -76,10 +81,10 @@ def pixels_of(obs: np.ndarray, grey: np.uint8) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_pixels_draw_the_ball_and_paddles_where_they_are() -> None:
-    env = pong_v0.raw_env(opponent="agent")
+    env = pong_v1.raw_env(opponent="agent")
     env.reset(seed=0)
     env.game.place(ball=(40.0, 90.0, -80.0, 0.0), player_y=30.0, opponent_y=100.0)
-    obs = env.observe("player")
+    obs = env.observe("player_0")[..., 0]
     rows, cols = pixels_of(obs, observation.BALL_GREY)
     assert 18 <= cols.mean() <= 24 and 60 <= rows.mean() <= 64  # (40, 90) of (160, 128)
     rows, cols = pixels_of(obs, observation.OWN_GREY)
@@ -88,7 +93,7 @@ def test_pixels_draw_the_ball_and_paddles_where_they_are() -> None:
     assert cols.max() < 14 and abs(rows.mean() - (100 + 4) * 84 / 128) < 1.5
     assert (obs[0] == observation.WALL_GREY).all() and (obs[-1] == observation.WALL_GREY).all()
     # The opponent sees the same court mirrored, with its own paddle on the right.
-    mirrored = env.observe("opponent")[:, ::-1]
+    mirrored = env.observe("player_1")[:, ::-1, 0]
     swapped = obs.copy()
     swapped[obs == observation.OWN_GREY] = observation.FAR_GREY
     swapped[obs == observation.FAR_GREY] = observation.OWN_GREY
@@ -96,19 +101,19 @@ def test_pixels_draw_the_ball_and_paddles_where_they_are() -> None:
 
 
 def test_practice_pixels_show_the_wall_instead_of_a_paddle() -> None:
-    match, practice = pong_v0.raw_env(), pong_v0.raw_env(variant="practice")
+    match, practice = pong_v1.raw_env(), pong_v1.raw_env(variant="practice")
     for env in (match, practice):
         env.reset(seed=0)
-    wall_column = practice.observe("player")[40:44, 6]
+    wall_column = practice.observe("player_0")[40:44, 6, 0]
     assert (wall_column == observation.FAR_GREY).all()
-    assert (practice.observe("player")[:, 6] != observation.BACKGROUND).all()
-    assert (match.observe("player")[:, 6] == observation.BACKGROUND).sum() > 60
+    assert (practice.observe("player_0")[:, 6, 0] != observation.BACKGROUND).all()
+    assert (match.observe("player_0")[:, 6, 0] == observation.BACKGROUND).sum() > 60
 
 
 def test_frame_skip_sets_the_physics_frames_per_decision() -> None:
     moved = {}
     for frame_skip in (1, 4, 7):
-        env = pong_v0.raw_env(variant="practice", obs_type="features", frame_skip=frame_skip)
+        env = pong_v1.raw_env(variant="practice", obs_type="features", frame_skip=frame_skip)
         env.reset(seed=0)
         env.game.place(ball=(60.0, 60.0, SERVE_SPEED, 0.0))
         env.step(STAY)
@@ -119,11 +124,11 @@ def test_frame_skip_sets_the_physics_frames_per_decision() -> None:
     assert moved[7] == pytest.approx(7 * moved[1]) and moved[4] == pytest.approx(4 * moved[1])
 
 
-def play_to_the_end(env: pong_v0.raw_env, action: int) -> int:
+def play_to_the_end(env: pong_v1.raw_env, action: int) -> int:
     """Decisions until the match terminates."""
     for decisions in range(1, 100_000):
         env.step(action)
-        if env.terminations["player"] or env.truncations["player"]:
+        if env.terminations["player_0"] or env.truncations["player_0"]:
             return decisions
     raise AssertionError("the match did not end")
 
@@ -131,24 +136,24 @@ def play_to_the_end(env: pong_v0.raw_env, action: int) -> int:
 def test_points_to_win_sets_the_match_length() -> None:
     finals = {}
     for points_to_win in (1, 4, None):
-        env = pong_v0.raw_env(obs_type="features", points_to_win=points_to_win)
+        env = pong_v1.raw_env(obs_type="features", points_to_win=points_to_win)
         env.reset(seed=2)
         play_to_the_end(env, UP)
         state = env.game.state
         finals[points_to_win] = max(state.player_score, state.opponent_score)
-        assert env.terminations["player"]
+        assert env.terminations["player_0"]
     assert finals == {1: 1, 4: 4, None: DEFAULT_POINTS_TO_WIN}
 
 
 def test_max_cycles_truncates_a_match() -> None:
-    env = pong_v0.raw_env(obs_type="features", max_cycles=33)
+    env = pong_v1.raw_env(obs_type="features", max_cycles=33)
     env.reset(seed=0)
     assert play_to_the_end(env, STAY) == 33
-    assert env.truncations["player"] and not env.terminations["player"]
+    assert env.truncations["player_0"] and not env.terminations["player_0"]
 
 
 def test_the_opponent_agent_moves_the_left_paddle() -> None:
-    env = pong_v0.raw_env(opponent="agent", obs_type="features")
+    env = pong_v1.raw_env(opponent="agent", obs_type="features")
     env.reset(seed=0)
     env.step(STAY)  # player
     env.step(UP)  # opponent
@@ -162,7 +167,7 @@ def test_the_opponent_agent_moves_the_left_paddle() -> None:
 
 
 def test_with_the_cpu_the_left_paddle_moves_by_itself() -> None:
-    env = pong_v0.raw_env(obs_type="features")
+    env = pong_v1.raw_env(obs_type="features")
     env.reset(seed=5)
     heights = set()
     for _ in range(60):
@@ -172,7 +177,7 @@ def test_with_the_cpu_the_left_paddle_moves_by_itself() -> None:
 
 
 def test_rgb_array_draws_the_scene_in_colour_with_the_score() -> None:
-    env = pong_v0.raw_env(render_mode="rgb_array", obs_type="features")
+    env = pong_v1.raw_env(render_mode="rgb_array", obs_type="features")
     env.reset(seed=0)
     frame = env.render()
     assert frame.shape == (FRAME_HEIGHT, FRAME_WIDTH, 3) and frame.dtype == np.uint8
@@ -184,17 +189,17 @@ def test_rgb_array_draws_the_scene_in_colour_with_the_score() -> None:
     later = env.render()
     score_area = (slice(16, 90), slice(0, FRAME_WIDTH // 2))  # the CPU's score, top left
     assert not np.array_equal(frame[score_area], later[score_area])
-    practice = pong_v0.raw_env(variant="practice", render_mode="rgb_array")
+    practice = pong_v1.raw_env(variant="practice", render_mode="rgb_array")
     practice.reset(seed=0)
     assert not np.array_equal(practice.render()[:, 40:56], frame[:, 40:56])  # the wall
 
 
 def test_render_modes_none_and_human() -> None:
-    quiet = pong_v0.raw_env()
+    quiet = pong_v1.raw_env()
     quiet.reset(seed=0)
     with pytest.warns(UserWarning, match="render_mode"):
         assert quiet.render() is None
-    human = pong_v0.raw_env(render_mode="human")
+    human = pong_v1.raw_env(render_mode="human")
     human.reset(seed=0)  # shows the first frame in a (dummy) window
     assert human._window is not None
     assert human.render() is None
@@ -220,15 +225,15 @@ def test_render_modes_none_and_human() -> None:
 )
 def test_bad_arguments_name_the_value_and_the_allowed_ones(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        pong_v0.raw_env(**kwargs)
+        pong_v1.raw_env(**kwargs)
     with pytest.raises(ValueError, match=message):
-        pong_v0.env(**kwargs)
+        pong_v1.env(**kwargs)
 
 
 @pytest.mark.parametrize("action", [3, -1, 1.5, "1", None])
 def test_out_of_range_actions_name_the_allowed_ones(action: object) -> None:
     allowed = r"allowed actions: 0 \(stay\), 1 \(up\), 2 \(down\)"
-    for env in (pong_v0.raw_env(), pong_v0.env()):
+    for env in (pong_v1.raw_env(), pong_v1.env()):
         env.reset(seed=0)
         with pytest.raises(ValueError, match=f"action {action!r}".replace("(", r"\(") + ".*"):
             env.step(action)
@@ -241,7 +246,7 @@ def test_out_of_range_actions_name_the_allowed_ones(action: object) -> None:
 
 
 def test_numpy_integer_actions_are_accepted() -> None:
-    env = pong_v0.raw_env(obs_type="features")
+    env = pong_v1.raw_env(obs_type="features")
     env.reset(seed=0)
     env.step(np.int64(UP))
     env.step(np.array(UP))
@@ -249,14 +254,14 @@ def test_numpy_integer_actions_are_accepted() -> None:
 
 
 def test_learner_env_and_pettingzoo_make_build_pong() -> None:
-    env = learner_env("pong_v0", variant="practice", obs_type="features")
+    env = learner_env("pong_v1", variant="practice", obs_type="features")
     check_env(env, skip_render_check=True)
-    aec = pettingzoo.make("aec", "practice_bench/pong-v0", variant="practice")
+    aec = pettingzoo.make("aec", "practice_bench/pong-v1", variant="practice")
     aec.reset(seed=0)
-    assert aec.agents == ["player"]
-    par = pettingzoo.make("parallel", "practice_bench/pong-v0", opponent="agent")
+    assert aec.agents == ["player_0"]
+    par = pettingzoo.make("parallel", "practice_bench/pong-v1", opponent="agent")
     observations_, _ = par.reset(seed=0)
-    assert set(observations_) == {"player", "opponent"}
+    assert set(observations_) == {"player_0", "player_1"}
 
 
 def test_training_never_imports_pygame() -> None:

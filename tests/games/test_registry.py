@@ -1,11 +1,16 @@
-"""The registry: every game folder is registered, loads, and is in PettingZoo's registry too."""
+"""The registry: every game folder is registered, loads, is in PettingZoo's registry too, and
+refuses retired versions by naming the current one."""
 
 from __future__ import annotations
 
+import importlib
+import re
 from pathlib import Path
 
 import pettingzoo
 import pytest
+from pettingzoo.env_registry.exceptions import VersionNotFound
+from pettingzoo.utils.deprecated_module import DeprecatedEnv
 
 from practice_bench.games import GAMES, get_game
 
@@ -116,3 +121,43 @@ def test_check_kwargs_names_the_game_and_the_bad_value(name: str, kwargs: dict, 
     with pytest.raises(ValueError, match="bad arguments for") as error:
         spec.check_kwargs(kwargs)
     assert spec.env_id in str(error.value) and named in str(error.value)
+
+
+@pytest.mark.parametrize("name", list(GAMES))
+def test_a_retired_version_is_refused_naming_the_current_one(name: str) -> None:
+    spec = GAMES[name]
+    assert spec.version == 1 and set(spec.retired) == {0}
+    for old in (f"{name}_v0", f"practice_bench/{name}-v0"):
+        with pytest.raises(ValueError, match=f"{name}_v0 is retired; use {name}_v1") as error:
+            get_game(old)
+        assert spec.retired[0] in str(error.value)  # and says what changed
+    # The module name still imports, PettingZoo's way: its constructors raise DeprecatedEnv.
+    retired = getattr(importlib.import_module("practice_bench.games"), f"{name}_v0")
+    for constructor in (retired.env, retired.raw_env, retired.parallel_env):
+        with pytest.raises(DeprecatedEnv, match=f"use {name}_v1"):
+            constructor()
+    # PettingZoo's registry names the version it has.
+    with pytest.raises(VersionNotFound, match="Available version: v1"):
+        pettingzoo.make("aec", f"practice_bench/{name}-v0")
+
+
+def test_names_that_never_existed_are_plain_attribute_errors() -> None:
+    games = importlib.import_module("practice_bench.games")
+    for missing in ("pong_v7", "chess_v0", "practice_bench/pong-v0"):
+        with pytest.raises(AttributeError):
+            getattr(games, missing)
+    assert getattr(games, "pong_v7", None) is None  # getattr's default still works
+    with pytest.raises(ValueError, match="unknown game 'pong_v7'"):
+        get_game("pong_v7")
+
+
+def test_learner_agents_follow_pettingzoos_naming() -> None:
+    assert {name: spec.learner_agent for name, spec in GAMES.items()} == {
+        "pong": "player_0",
+        "corridor": "cleaner_0",
+        "pacman": "pacman_0",
+    }
+    for spec in GAMES.values():
+        for config in spec.configurations:
+            agents = spec.load().raw_env(**config).possible_agents
+            assert all(re.fullmatch(r"[a-z]+_[0-9]+", agent) for agent in agents), agents

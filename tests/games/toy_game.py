@@ -1,8 +1,9 @@
 """A two-agent toy game that exercises the shared AEC adapter without any real game's rules.
 
-"left" and "right" each pick 0 or 1 every cycle; after the cycle "left" gains (a_left - a_right)
-and "right" the opposite. The game terminates when the left player's score reaches ``target``.
-"right" is driven by :class:`CoinPolicy` unless told otherwise.
+"left_0" and "right_0" each pick 0 or 1 every cycle; after the cycle "left_0" gains
+(a_left - a_right) and "right_0" the opposite. The game terminates when the left player's score
+reaches ``target``. "right_0" is driven by :class:`CoinPolicy` unless told otherwise. ``agents``
+renames the two (the compliance tests give them names PettingZoo warns about).
 """
 
 from __future__ import annotations
@@ -25,22 +26,22 @@ class ToyState:
 
 
 class ToyGame:
-    agents = ("left", "right")
-
-    def __init__(self, target: int, rng: np.random.Generator) -> None:
+    def __init__(self, target: int, rng: np.random.Generator, agents: tuple[str, str]) -> None:
+        self.agents = agents
         self.target = target
         self.state = ToyState(score=int(rng.integers(0, 2)), cycle=0, pending={})
         self.terminated = False
-        self.rewards = {"left": 0.0, "right": 0.0}
+        self.rewards = dict.fromkeys(agents, 0.0)
 
     def act(self, agent: str, action: int) -> None:
         self.state.pending[agent] = action
 
     def advance(self) -> None:
-        gain = self.state.pending["left"] - self.state.pending["right"]
+        left, right = self.agents
+        gain = self.state.pending[left] - self.state.pending[right]
         self.state.score += gain
         self.state.cycle += 1
-        self.rewards = {"left": float(gain), "right": float(-gain)}
+        self.rewards = {left: float(gain), right: float(-gain)}
         self.terminated = self.state.score >= self.target
 
     def observe(self, agent: str) -> np.ndarray:
@@ -60,17 +61,21 @@ class raw_env(CycleAECEnv):
     action_meanings = ("zero", "one")
 
     def __init__(
-        self, target: int = 3, max_cycles: int = 50, render_mode: str | None = None
+        self,
+        target: int = 3,
+        max_cycles: int = 50,
+        render_mode: str | None = None,
+        agents: tuple[str, str] = ("left_0", "right_0"),
     ) -> None:
         super().__init__(max_cycles=max_cycles, render_mode=render_mode)
         self.target = target
-        self.possible_agents = ["left", "right"]
+        self.possible_agents = list(agents)
         box = spaces.Box(-1000, 1000, shape=(2,), dtype=np.float32)
         self.observation_spaces = dict.fromkeys(self.possible_agents, box)
         self.action_spaces = {agent: spaces.Discrete(2) for agent in self.possible_agents}
 
     def _new_game(self, rng: np.random.Generator) -> ToyGame:
-        return ToyGame(self.target, rng)
+        return ToyGame(self.target, rng, tuple(self.possible_agents))  # type: ignore[arg-type]
 
 
 env, parallel_env = module_constructors(raw_env)
@@ -91,7 +96,7 @@ class CoinPolicy:
 
 
 def default_policies(aec: raw_env) -> dict[str, CoinPolicy]:
-    return {"right": CoinPolicy()}
+    return {"right_0": CoinPolicy()}
 
 
 class ToySpec(GameSpec):
@@ -101,4 +106,4 @@ class ToySpec(GameSpec):
         return sys.modules[__name__]
 
 
-SPEC = ToySpec(name="toy", version=0, learner_agent="left", summary="test-only toy game")
+SPEC = ToySpec(name="toy", version=0, learner_agent="left_0", summary="test-only toy game")

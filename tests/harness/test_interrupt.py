@@ -44,7 +44,7 @@ def test_a_stopped_sweep_stops_its_workers_and_resumes(tmp_path: Path) -> None:
     sweep = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     deadline = time.monotonic() + 60
     while len(descendants(sweep.pid)) < 3 and time.monotonic() < deadline:
-        time.sleep(0.1)  # until the fork server and both workers are up
+        time.sleep(0.1)  # until both worker slots and a run are up
     time.sleep(0.5)  # the workers have started their runs
     workers = descendants(sweep.pid)
     assert len(workers) >= 3, "the sweep runs in worker processes"

@@ -28,3 +28,18 @@ def test_the_notebook_fails_without_results(tmp_path: Path) -> None:
     )
     assert result.returncode != 0
     assert "does not exist" in result.stdout
+
+
+def test_the_own_method_notebook_runs_its_method_beside_the_baselines(tmp_path: Path) -> None:
+    notebook = NOTEBOOK.parent / "own_method.ipynb"
+    environment = {**os.environ, "PRACTICE_BENCH_OWN_OUT": str(tmp_path / "own")}
+    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
+    result = subprocess.run(
+        [*command, str(notebook)], env=environment, capture_output=True, text=True, timeout=300
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    from practice_bench import load_results
+
+    results = load_results(tmp_path / "own" / "results")
+    assert set(results["method"]) == {"visit_counts", "match_only", "meta_gradient"}
+    assert (tmp_path / "own" / "corridor.png").stat().st_size > 10_000

@@ -32,7 +32,7 @@ def results_of(returns: dict[tuple[str, str, int], list[float]]) -> pd.DataFrame
             rows.append(
                 {
                     "game": game,
-                    "env_id": f"{game}_v0",
+                    "env_id": f"{game}_v1",
                     "method": method,
                     "seed": seed,
                     "match": match,

@@ -101,25 +101,13 @@ def test_every_entry_makes_run_configs(name: str) -> None:
 
 def test_overrides_make_another_suite() -> None:
     smoke = get_suite("smoke")
-    changed = smoke.with_overrides(
-        matches=2,
-        method_options={"meta_gradient": {"learning_rate": 0.5}},
-        learner_options={"discount": 0.9},
-    )
+    changed = smoke.with_overrides(matches=2, learner_options={"discount": 0.9})
     assert changed.digest != smoke.digest and changed.version == smoke.version
-    assert changed.overrides == {
-        "matches": 2,
-        "method_options": {"meta_gradient": {"learning_rate": 0.5}},
-        "learner_options": {"discount": 0.9},
-    }
+    assert changed.overrides == {"matches": 2, "learner_options": {"discount": 0.9}}
     assert "with overrides" in changed.describe()
     assert all(entry.schedule.matches == 2 for entry in changed.games.values())
     pong = changed.games["pong"]
-    assert pong.method_options["meta_gradient"] == {
-        "buffer_size": 64,
-        "batch_size": 16,
-        "learning_rate": 0.5,
-    }
+    assert pong.method_options["meta_gradient"] == {"buffer_size": 64, "batch_size": 16}
     assert pong.learner_options == {"num_envs": 2, "n_steps": 5, "discount": 0.9}
     assert smoke.with_overrides() is smoke
     assert changed.identity()["overrides"] == json.loads(json.dumps(dict(changed.overrides)))
@@ -184,8 +172,46 @@ def test_entries_reject_values_results_cannot_hold() -> None:
     smoke = get_suite("smoke")
     corridor_only = Suite("c", 1, "", {"corridor": smoke.games["corridor"]}, ("match_only",), (0,))
     with pytest.raises(SuiteError, match="suite 'c' has no game 'pong'; its games: corridor"):
-        corridor_only.entry("pong_v0")
+        corridor_only.entry("pong_v1")
 
 
 def test_every_shipped_suite_is_listed() -> None:
     assert [suite.name for suite in shipped_suites()] == list(known_suites())
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (
+            lambda d: d["games"]["pong"]["method_options"]["meta_gradient"].update(bufer_size=8),
+            "'bufer_size' (did you mean 'buffer_size'?)",
+        ),
+        (
+            lambda d: d["games"]["corridor"].update(learner_options={"lr": 0.1}),
+            "'lr' (did you mean",
+        ),
+        (lambda d: d.update(methods=["match_only", "meta_gradiant"]), "meta_gradiant"),
+        (
+            lambda d: d["games"]["pacman"]["method_options"].update(telepathy={"x": 1}),
+            "unknown method 'telepathy'",
+        ),
+        (
+            lambda d: d["games"]["pong"]["method_options"]["meta_gradient"].update(batch_size="a"),
+            "batch_size='a' is not allowed: input should be a valid integer",
+        ),
+    ],
+)
+def test_a_suite_file_is_validated_whole(tmp_path: Path, change, message: str) -> None:  # type: ignore[no-untyped-def]
+    from typer.testing import CliRunner
+
+    from practice_bench.cli import app
+
+    data = json.loads(get_suite("smoke").to_json())
+    change(data)
+    path = tmp_path / "typo.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(SuiteError) as error:
+        get_suite(str(path))
+    assert message in str(error.value)
+    listed = CliRunner().invoke(app, ["list", "--suite", str(path)])
+    assert listed.exit_code == 2 and message in " ".join(listed.output.split())

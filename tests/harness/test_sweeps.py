@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 from collections import defaultdict
@@ -191,7 +192,9 @@ def test_a_worker_that_dies_fails_its_run_only(tmp_path: Path) -> None:
         "corridor/match_only/seed_0",
         "corridor/random_reward/seed_0",
     ]
-    assert all(error.startswith("WorkerDied: the worker process") for _, error in summary.failed)
+    assert all(
+        error.startswith("WorkerDied: the run's process died") for _, error in summary.failed
+    )
     assert sorted(run_id for run_id, _ in summary.failed) == [
         "corridor/match_only/seed_1",
         "corridor/random_reward/seed_1",
@@ -201,7 +204,7 @@ def test_a_worker_that_dies_fails_its_run_only(tmp_path: Path) -> None:
 def test_results_of_another_suite_or_config_are_refused(tmp_path: Path) -> None:
     run_sweep(corridor_plan(tmp_path, ["match_only"], [0]), LocalBackend(1))
     with pytest.raises(
-        ResultsError, match=r"holds results of suite 'smoke' v1 .*this sweep is suite 'quick'"
+        ResultsError, match=r"holds results of suite 'smoke' v2 .*this sweep is suite 'quick'"
     ):
         plan_sweep(get_suite("quick"), tmp_path, ["corridor"], ["match_only"], [0])
     changed = get_suite("smoke").with_overrides(matches=3)
@@ -293,6 +296,10 @@ def test_runs_made_by_other_code_are_kept_and_named(tmp_path: Path) -> None:
     assert config["versions"]["source_digest"] == source_digest()
     config["versions"]["source_digest"] = "0123456789abcdef"
     path.write_text(json.dumps(config))
+    marker_path = path.parent / COMPLETE_FILE  # as if made so: the marker hashes that config
+    marker = json.loads(marker_path.read_text())
+    marker["config_sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
+    marker_path.write_text(json.dumps(marker))
     plan = corridor_plan(tmp_path, ["match_only"], [0])
     assert plan.jobs == () and plan.drifted == (
         ("corridor/match_only/seed_0", f"source_digest: '0123456789abcdef' -> '{source_digest()}'"),
@@ -309,6 +316,6 @@ def test_a_bad_env_argument_is_refused_when_the_sweep_is_planned(tmp_path: Path)
     data = json.loads(get_suite("smoke").to_json())
     data["games"]["corridor"]["schedule"]["match_env"]["kwargs"]["max_length"] = 3
     suite = Suite.from_dict(data)  # builds no env
-    with pytest.raises(ValueError, match="corridor_v0: max_length=3 is not allowed"):
+    with pytest.raises(ValueError, match="corridor_v1: max_length=3 is not allowed"):
         plan_sweep(suite, tmp_path / "out", ["corridor"])
     assert not (tmp_path / "out").exists()

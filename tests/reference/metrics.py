@@ -48,7 +48,7 @@ def run_sweep(name: str, out: Path, workers: int = 2) -> pd.DataFrame:
     results = load_results(out)
     metrics = [c for c in results.columns if c not in IGNORED]
     keep = [*KEYS, *[c for c in metrics if c not in KEYS]]
-    keep = [c for c in keep if c not in ("env_id", "suite", "suite_version")]
+    keep = [c for c in keep if c not in ("env_id", "suite", "suite_version", "base_method")]
     return results[keep].sort_values(KEYS, ignore_index=True)
 
 

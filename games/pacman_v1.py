@@ -1,13 +1,16 @@
-"""PacMan as a PettingZoo AEC env: pacman against ghosts that are agents; practice has no ghosts.
+"""pacman_v1: PacMan as a PettingZoo AEC env, pacman against ghost agents; practice has no ghosts.
 
 The rules and scores are those of the Berkeley (CS188) PacMan, on which "How Should an Agent
 Practice?" (Rajendran et al., AAAI 2020) built its PacMan experiments. ::
 
-    from practice_bench.games import pacman_v0, learner_env
+    from practice_bench.games import pacman_v1, learner_env
 
-    env = pacman_v0.env(variant="match", obs_type="features")       # AEC, wrapped
-    par = pacman_v0.parallel_env(variant="practice")                # Parallel API
+    env = pacman_v1.env(variant="match", obs_type="features")       # AEC, wrapped
+    par = pacman_v1.parallel_env(variant="practice")                # Parallel API
     gym_env = learner_env("pacman", obs_type="pixels")              # pacman vs DirectionalGhosts
+    # or, after `import practice_bench.games`:
+    #   pettingzoo.make("parallel", "practice_bench/pacman-v1"),
+    #   gymnasium.make("practice_bench/PacmanMatch-v1") (or PacmanPractice-v1), gymnasium.make_vec
 
 Agents and spaces
 -----------------
@@ -15,16 +18,18 @@ Agents and spaces
 ==============  ===============  ==========================================  =====================
 agent           variant          action space                                observation space
 ==============  ===============  ==========================================  =====================
-``pacman``      match, practice  Discrete(5): 0 up, 1 right, 2 down, 3 left, pixels or features
+``pacman_0``    match, practice  Discrete(5): 0 up, 1 right, 2 down, 3 left, pixels or features
                                  4 stop
 ``ghost_i``     match only,      Discrete(4): 0 up, 1 right, 2 down, 3 left  the same as pacman's
                 i < num_ghosts   (ghosts cannot stop)
 ==============  ===============  ==========================================  =====================
 
-Observations are the same for every agent: ``obs_type="pixels"`` a ``Box(0, 255, (42, 75),
-uint8)`` grayscale image, height 42 by width 75 (the paper's size), each ghost in its own gray so
-that a ghost agent can find itself; ``obs_type="features"`` a ``Box(0, 1, (5 + G, rows, columns),
-float32)`` grid, G the number of ghost starts in the layout (7 x 11 x 20 on "medium"):
+Observations are the same for every agent, channels last as Gymnasium's image spaces and
+SuperSuit's image wrappers (``frame_stack_v1``, ``agent_indicator_v0``) expect:
+``obs_type="pixels"`` a ``Box(0, 255, (42, 75, 1), uint8)`` grayscale image, height 42 by width 75
+(the paper's size), each ghost in its own gray so that a ghost agent can find itself;
+``obs_type="features"`` a ``Box(0, 1, (rows, columns, 5 + G), float32)`` grid, G the number of
+ghost starts in the layout (11 x 20 x 7 on "medium"), channel k at ``obs[..., k]``:
 
 =========  ==================================================================================
 channel    contents
@@ -42,8 +47,16 @@ The drawing of both is documented in :mod:`practice_bench.games.pacman.observati
 every agent carry ``action_mask`` (int8, 1 on the legal actions: pacman's open directions and
 stop; a ghost's directions that hit no wall and do not reverse, unless at a dead end; a ghost
 that pacman's move sends home has its mask updated at once, before it acts), ``pellets_eaten``,
-``power_pellets_eaten``, ``pellets_left`` and ``outcome`` ("playing", "cleared", "caught"), and in
-a match ``ghosts_eaten`` and ``score`` (the Berkeley score so far).
+``power_pellets_eaten``, ``pellets_left`` and ``outcome``, an int: 0 playing, 1 cleared (every
+pellet eaten), 2 caught (``Outcome(info["outcome"]).name``; numbers, not strings, so that
+TorchRL and other array-minded wrappers can stack infos), and in a match ``ghosts_eaten`` and
+``score`` (the Berkeley score so far). Every info value is an int or an int8 array.
+
+Vectorising a match: pacman has 5 actions and each ghost 4, and SuperSuit's
+``pettingzoo_env_to_vec_env_v1`` refuses agents whose spaces differ ("action spaces not
+consistent"). Pad them and say who is who: ``agent_indicator_v0(pad_action_space_v0(par))``
+(SuperSuit turns a ghost's padded action 4 into 0, up); see examples/cleanrl_ppo_supersuit.py.
+The practice env has one agent and needs neither.
 
 A cycle: order of moves, collisions, rewards
 --------------------------------------------
@@ -117,6 +130,12 @@ ghost; that is what ``learner_env`` uses unless told otherwise.
 Version history
 ---------------
 
+- v1: PettingZoo's ``<descriptor>_<number>`` agent names: "pacman" is now "pacman_0" (ghosts
+  keep "ghost_i"); pixel observations gained a channel axis, (42, 75) -> (42, 75, 1); the feature
+  grid is channels last, (5 + G, rows, columns) -> (rows, columns, 5 + G), the same values
+  transposed; ``outcome`` in the infos is an int (0 playing, 1 cleared, 2 caught) instead of a
+  string. Rules and rewards are unchanged. ``pacman_v0`` is retired, not aliased: its
+  constructors raise ``DeprecatedEnv`` naming pacman_v1.
 - v0: first version.
 """
 
@@ -126,6 +145,7 @@ from .base import VARIANTS, module_constructors
 from .pacman import (
     DirectionalGhost,
     LayoutError,
+    Outcome,
     PacmanEnv,
     PacmanState,
     RandomGhost,
@@ -141,6 +161,7 @@ __all__ = [
     "VARIANTS",
     "DirectionalGhost",
     "LayoutError",
+    "Outcome",
     "PacmanState",
     "RandomGhost",
     "default_policies",

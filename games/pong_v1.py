@@ -1,28 +1,29 @@
-"""pong_v0: Atari-like Pong, a match against a scripted CPU or practice against a wall.
+"""pong_v1: Atari-like Pong, a match against a scripted CPU or practice against a wall.
 
 The Pong of "How Should an Agent Practice?" (Rajendran et al., AAAI 2020) as a PettingZoo AEC
-env. In a **match** the agent "player" (the right paddle) plays to ``points_to_win`` against the
+env. In a **match** the agent "player_0" (the right paddle) plays to ``points_to_win`` against the
 left paddle; where the ball meets a paddle sets its return angle and speed, which is what a match
 teaches. In **practice** the left paddle is replaced by a wall that reflects the ball like a
 mirror at unchanged speed, and there is no extrinsic reward.
 
-    from practice_bench.games import pong_v0, learner_env
-    env = pong_v0.env(variant="match", obs_type="pixels")          # PettingZoo AEC
-    par = pong_v0.parallel_env(variant="practice")                 # PettingZoo parallel
-    gym_env = learner_env("pong_v0", obs_type="features")          # Gymnasium, one learner
-    # or, after `import practice_bench.games`: pettingzoo.make("aec", "practice_bench/pong-v0")
+    from practice_bench.games import pong_v1, learner_env
+    env = pong_v1.env(variant="match", obs_type="pixels")          # PettingZoo AEC
+    par = pong_v1.parallel_env(variant="practice")                 # PettingZoo parallel
+    gym_env = learner_env("pong_v1", obs_type="features")          # Gymnasium, one learner
+    # or, after `import practice_bench.games`: pettingzoo.make("aec", "practice_bench/pong-v1"),
+    # gymnasium.make("practice_bench/PongMatch-v1") (or PongPractice-v1), gymnasium.make_vec(...)
 
 Agents and spaces
 -----------------
 =====================  ==================  =====================================================
 arguments              agents              notes
 =====================  ==================  =====================================================
-variant="match",       "player"            the left paddle is ScriptedCPU, played inside the env
+variant="match",       "player_0"          the left paddle is ScriptedCPU, played inside the env
 opponent="cpu"
-variant="match",       "player",           "opponent" is the left paddle, for self-play or a
-opponent="agent"       "opponent"          learned or scripted opponent (default_policies gives
+variant="match",       "player_0",         "player_1" is the left paddle, for self-play or a
+opponent="agent"       "player_1"          learned or scripted opponent (default_policies gives
                                            it a ScriptedCPU in learner_env)
-variant="practice"     "player"            the left side is a wall
+variant="practice"     "player_0"          the left side is a wall
 =====================  ==================  =====================================================
 
 Actions: ``Discrete(3)``, the same for every agent: 0 stay, 1 up, 2 down. A paddle moves
@@ -30,13 +31,16 @@ Actions: ``Discrete(3)``, the same for every agent: 0 stay, 1 up, 2 down. A padd
 160 wide and 120 high with paddles 16 high) and stops at the walls. Anything else (3, -1, 0.5,
 "1") raises a ValueError naming the value and the allowed actions.
 
-Observations are egocentric: "opponent" sees the court mirrored left to right, so every agent
+Observations are egocentric: "player_1" sees the court mirrored left to right, so every agent
 sees itself on the right and one policy can play either side.
 
-* ``obs_type="pixels"`` (default): ``Box(0, 255, (84, 84), uint8)``, the court from wall to wall
-  in grey levels (background 0, walls 100, the far paddle or practice wall 150, the agent's own
-  paddle 200, ball 255), drawn with numpy; no display is needed. As in the paper's pre-processing
-  (84 x 84 grey); stacking frames is a wrapper's job. The score is not drawn.
+* ``obs_type="pixels"`` (default): ``Box(0, 255, (84, 84, 1), uint8)``, the court from wall to
+  wall in grey levels (background 0, walls 100, the far paddle or practice wall 150, the agent's
+  own paddle 200, ball 255), drawn with numpy; no display is needed. As in the paper's
+  pre-processing (84 x 84 grey), with the channel axis last as Gymnasium's image spaces have it,
+  so CNN policies (Stable-Baselines3's ``CnnPolicy``) and frame stackers (``VecFrameStack``,
+  SuperSuit's ``frame_stack_v1``: (84, 84, k)) take it as it is; stacking frames is a wrapper's
+  job. The score is not drawn.
 * ``obs_type="features"``: ``Box(float32, (6,))``, every entry in [-1, 1]:
 
   ===  ==============  ===========================================================
@@ -73,9 +77,9 @@ decide what they do:
 
 Rewards, termination, truncation
 --------------------------------
-* Match: when a cycle completes (after the last agent's action), "player" receives the change
-  in the score difference during it: +1 when the left side missed, -1 when "player" missed (the
-  paper's "change in game score"); "opponent" receives the negative. PettingZoo's ``last()``
+* Match: when a cycle completes (after the last agent's action), "player_0" receives the change
+  in the score difference during it: +1 when the left side missed, -1 when "player_0" missed (the
+  paper's "change in game score"); "player_1" receives the negative. PettingZoo's ``last()``
   gives each agent the reward accumulated since its own previous action, and learner_env
   returns it from the learner's ``step``.
 * Practice: the reward is always 0: practice has no extrinsic reward (a practice method supplies
@@ -86,10 +90,10 @@ Rewards, termination, truncation
   ALE Pong-v5's 108,000 frames; 3,000 for practice, the paper's practice period).
 * After termination or truncation every agent takes one dead step, ``step(None)``.
 
-Infos, from the agent's side: ``hits`` (its returns this episode), ``misses`` (balls it missed),
-``rallies`` (serves so far), ``longest_rally`` (the most returns, by either side or the wall,
-within one rally); in a match also ``score`` and ``opponent_score``; in practice also
-``wall_bounces``.
+Infos, from the agent's side, all ints: ``hits`` (its returns this episode), ``misses`` (balls it
+missed), ``rallies`` (serves so far), ``longest_rally`` (the most returns, by either side or the
+wall, within one rally); in a match also ``score`` and ``opponent_score`` (the other side's
+points); in practice also ``wall_bounces``.
 
 Arguments
 ---------
@@ -123,6 +127,12 @@ matches, 21 to 3.2 on average, so the CPU is beatable.
 
 Version history
 ---------------
+* v1: PettingZoo's ``<descriptor>_<number>`` agent names: "player" is now "player_0" and
+  "opponent" "player_1"; pixel observations gained a channel axis, (84, 84) -> (84, 84, 1), with
+  the same values. Dynamics, rewards and feature observations are unchanged, so a run gives the
+  same numbers as on v0. ``pong_v0`` is retired, not aliased: its constructors raise
+  ``DeprecatedEnv`` naming pong_v1 (results record env ids, and a v0 name on v1's agents and
+  spaces would mislabel them).
 * v0: first version.
 """
 

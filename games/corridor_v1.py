@@ -1,4 +1,4 @@
-"""Corridor (v0): the paper's grid world, where an agent learns to carry trash to a bin, repeatedly.
+"""corridor_v1: the paper's grid world, where an agent learns to carry trash to a bin, repeatedly.
 
 From "How Should an Agent Practice?" (Rajendran et al., AAAI 2020), "Illustration on grid-world"
 and Appendix "Grid-world experiments". A corridor of 8 cells: trash at X=0, a bin at X=7. The agent
@@ -7,14 +7,15 @@ earns +1 in a match; the trash is gone the step after; back at X=0 without trash
 up new trash the step after. A good agent shuttles: 7 steps right, 7 steps left, again.
 
 ============================  ===========================================================
-Agents                        ``["cleaner"]`` (one agent; ``default_policies`` is empty)
+Agents                        ``["cleaner_0"]`` (one agent; ``default_policies`` is empty)
 Actions                       ``Discrete(2)``: 0 left, 1 right (moves are clipped at the ends)
 Observation                   ``Box([0, 0], [7, 1], (2,), float32)``: ``[X, has_trash]``
 Reward                        +1 on the step that carries trash into X=7, in a match only;
                               always 0 with ``variant="practice"``
 Episode length                drawn uniformly from ``min_length .. max_length`` (45 .. 50)
                               at every reset, from the env's seeded generator
-Import                        ``from practice_bench.games import corridor_v0``
+Import                        ``from practice_bench.games import corridor_v1``; Gymnasium:
+                              ``practice_bench/CorridorMatch-v1``, ``CorridorPractice-v1``
 ============================  ===========================================================
 
 The practice/match flag is *not* in the observation: a learner appends it (the paper's agent sees
@@ -48,6 +49,9 @@ Arguments:
         or "human" (a pygame window).
 
 Version history:
+    v1: PettingZoo's ``<descriptor>_<number>`` agent name: "cleaner" is now "cleaner_0". The
+        rules, rewards and spaces are unchanged. ``corridor_v0`` is retired, not aliased: its
+        constructors raise ``DeprecatedEnv`` naming corridor_v1.
     v0: first version.
 """
 

@@ -1,0 +1,54 @@
+"""The machine an entry was scored on: what bit-identical re-runs depend on.
+
+The same seeds give the same per-match metrics on the same CPU model and instruction set with
+the same torch build and thread count; elsewhere floating-point results may differ in the last
+bits (another vector width, another BLAS), which verification then allows for.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+from pathlib import Path
+from typing import Any
+
+
+def _cpu() -> tuple[str, list[str]]:
+    model, flags = platform.processor() or platform.machine(), []
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.is_file():
+        for line in cpuinfo.read_text().splitlines():
+            key, _, value = line.partition(":")
+            if key.strip() == "model name" and model in ("", platform.machine()):
+                model = value.strip()
+            elif key.strip() in ("flags", "Features") and not flags:
+                flags = sorted(value.split())
+    return model, flags
+
+
+def machine() -> dict[str, Any]:
+    """CPU model, its flags, cores, torch's version and build, torch threads."""
+    import torch
+
+    from practice_bench.threads import torch_threads
+
+    model, flags = _cpu()
+    build = torch.__config__.show()
+    return {
+        "cpu_model": model,
+        "cpu_flags_sha256": hashlib.sha256(" ".join(flags).encode()).hexdigest(),
+        "cpu_flags": flags,
+        "cores": os.cpu_count(),
+        "architecture": platform.machine(),
+        "torch": torch.__version__,
+        "torch_build_sha256": hashlib.sha256(build.encode()).hexdigest(),
+        "torch_capability": torch.backends.cpu.get_cpu_capability(),
+        "torch_threads": torch_threads(),
+    }
+
+
+def same_machine(one: dict[str, Any], other: dict[str, Any]) -> bool:
+    """Whether bit-identical re-runs are promised between two machines."""
+    keys = ("cpu_model", "cpu_flags_sha256", "architecture", "torch", "torch_build_sha256")
+    return all(one.get(key) == other.get(key) for key in (*keys, "torch_threads"))

@@ -1,0 +1,238 @@
+"""Verifying entries: their files, their provenance, and re-runs of their runs, bit for bit.
+
+``practice-bench leaderboard verify [ENTRY...] [--suite S] [--rerun K] [--seed S]`` checks every
+entry given (default: every entry of every leaderboard): its files against its manifest, the
+submission's files against the SHA-256 the entry recorded, the suite's digest against the shipped
+suite's, its runs against the suite's games x scoring seeds, each complete run's metrics against
+its schedule's matches. With ``--rerun K`` it re-runs K runs of each entry, drawn from ``--seed``,
+as they were scored (sandboxed), and compares their per-match metrics bit for bit; on another
+machine (CPU model, instruction set or torch build) bit-identity is not promised, and metrics
+are compared within RELATIVE_TOLERANCE, which holds only as long as the two machines' rounding
+agrees. Any failure names the entry, the file or run, and the first differing match.
+"""
+
+from __future__ import annotations
+
+import random
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from practice_bench.backends import LocalBackend, RunLimits
+from practice_bench.backends.sandbox import find_sandbox
+from practice_bench.results import read_metrics
+from practice_bench.runner import Plan, record, run_sweep
+from practice_bench.suites import get_suite, known_suites
+
+from .entry import EntryError, board_folder, entry_folders, read_entry, sha256
+from .machine import machine, same_machine
+from .submission import LEADERBOARDS, load_submission
+
+RELATIVE_TOLERANCE = 1e-6
+COMPARED = (  # every per-match metric but the wall time
+    "match",
+    "match_return",
+    "match_length",
+    "match_env_steps",
+    "practice_env_steps",
+    "extra_matches",
+    "env_steps",
+    "practice_reward_mean",
+    "practice_reward_std",
+    "practice_reward_min",
+    "practice_reward_max",
+    "block",
+)
+
+
+@dataclass(frozen=True)
+class Verified:
+    entry: Path
+    checks: tuple[str, ...]  # what was checked, one line each
+
+
+def all_entries(root: Path = LEADERBOARDS, suite: str | None = None) -> list[Path]:
+    names = [suite] if suite else list(known_suites())
+    found = []
+    for name in names:
+        found += entry_folders(board_folder(root, get_suite(name)))
+    return found
+
+
+def submissions_of(entry: Path) -> Path:
+    """The submissions folder beside an entry's leaderboard: ``<root>/submissions``."""
+    return Path(entry).resolve().parents[2] / "submissions"
+
+
+def check_files(folder: Path) -> tuple[dict[str, Any], pd.DataFrame]:
+    """An entry's record and metrics after every check but re-running (module docstring)."""
+    record_, metrics = read_entry(folder)
+    name = folder.name
+    submissions = submissions_of(folder)
+    if record_.get("entry") != name:
+        raise EntryError(f"entry {name}: entry.json names {record_.get('entry')!r}")
+    submitted = submissions / name
+    if not submitted.is_dir():
+        raise EntryError(f"entry {name}: its submission {submitted} is missing")
+    files = record_["submission"]["files"]
+    for file, digest in files.items():
+        path = submitted / file
+        if not path.is_file() or sha256(path) != digest:
+            raise EntryError(
+                f"entry {name}: {path} is not the file scored (its SHA-256 differs from "
+                "entry.json's); score the submission again"
+            )
+    extra = sorted(
+        p.name for p in submitted.iterdir() if p.name not in files and p.name != "__pycache__"
+    )
+    if extra:
+        raise EntryError(
+            f"entry {name}: {submitted} holds files the entry was not scored with: {extra}"
+        )
+    identity = record_["suite"]
+    suite = get_suite(record_.get("suite_source", identity["name"]))
+    if suite.identity() != identity:
+        raise EntryError(
+            f"entry {name}: scored on suite {identity}, not on the shipped {suite.identity()}"
+        )
+    runs = {(run["game"], run["seed"]): run for run in record_["runs"]}
+    wanted = {(game, seed) for game in suite.games for seed in suite.seeds}
+    if set(runs) != wanted:
+        raise EntryError(
+            f"entry {name}: its runs {sorted(runs)} are not the suite's {sorted(wanted)}"
+        )
+    for (game, seed), run in sorted(runs.items()):
+        rows = metrics[(metrics["game"] == game) & (metrics["seed"] == seed)]
+        expected = suite.games[game].schedule.matches if run["outcome"] == "complete" else 0
+        if len(rows) != expected:
+            raise EntryError(
+                f"entry {name}: run {game} seed {seed} ({run['outcome']}) has {len(rows)} "
+                f"matches in metrics.parquet, not {expected}"
+            )
+    return record_, metrics
+
+
+def first_difference(
+    mine: pd.DataFrame, theirs: pd.DataFrame, tolerance: float = 0.0
+) -> str | None:
+    """The first match and metric where two runs differ (beyond ``tolerance``), or None."""
+    if len(mine) != len(theirs):
+        return f"{len(theirs)} matches where the entry has {len(mine)}"
+    for column in COMPARED:
+        left = mine[column].to_numpy(dtype=float)
+        right = theirs[column].to_numpy(dtype=float)
+        same = np.isclose(left, right, rtol=tolerance, atol=0.0, equal_nan=True)
+        if not same.all():
+            row = int(np.flatnonzero(~same)[0])
+            return (
+                f"match {int(mine['match'].iloc[row])}: {column} is {right[row]!r}, the entry "
+                f"has {left[row]!r}"
+            )
+    return None
+
+
+def rerun(
+    folder: Path,
+    record_: dict[str, Any],
+    metrics: pd.DataFrame,
+    count: int,
+    seed: int,
+    say: Callable[[str], None],
+) -> list[str]:
+    """Re-run ``count`` runs of the entry drawn from ``seed``; the checks made (raises on a
+    difference)."""
+    name = folder.name
+    submission = load_submission(submissions_of(folder) / name)
+    suite = get_suite(record_.get("suite_source", record_["suite"]["name"]))
+    complete = sorted(
+        (run["game"], run["seed"]) for run in record_["runs"] if run["outcome"] == "complete"
+    )
+    drawn = random.Random(seed).sample(complete, min(count, len(complete)))
+    here = machine()
+    identical = same_machine(record_["machine"], here)
+    tolerance = 0.0 if identical else RELATIVE_TOLERANCE
+    if not identical:
+        say(
+            f"note: entry {name} was scored on {record_['machine']['cpu_model']} "
+            f"({record_['machine']['torch']}); on this machine bit-identity is not promised, "
+            f"so metrics are compared within a relative {RELATIVE_TOLERANCE:g}"
+        )
+    sandbox, _ = find_sandbox()
+    from practice_bench.backends import Job
+
+    jobs = []
+    for game, run_seed in drawn:
+        entry = suite.games[game]
+        run = next(r for r in record_["runs"] if (r["game"], r["seed"]) == (game, run_seed))
+        config = {
+            "schedule": entry.schedule.to_dict(),
+            "method": submission.method,
+            "method_options": record_["options"][game],
+            "seed": run_seed,
+            "learner": entry.learner,
+            "learner_options": None,
+        }
+        from practice_bench.agents.registry import default_learner, get_learner
+
+        learner = entry.learner or default_learner(entry.schedule.match_env.game)
+        spec = get_learner(learner)
+        config["learner"] = learner
+        config["learner_options"] = spec.config_to_dict(spec.make_config(entry.learner_options))
+        limits = RunLimits(run["timeout_s"], record_["limits"]["memory_gib"])
+        recorded = record(config, suite, name, submission.source(), limits)
+        jobs.append(
+            Job(
+                f"{game}/{name}/seed_{run_seed}",
+                config,
+                recorded,
+                entry.schedule.matches,
+                submission.code(),
+                "checksum",
+                limits,
+            )
+        )
+    checks = []
+    with tempfile.TemporaryDirectory(prefix="practice_bench_verify_") as staging:
+        out = Path(staging) / "results"
+        run_sweep(Plan(suite, out, tuple(jobs), (), ()), LocalBackend(1, sandbox=sandbox))
+        for job, (game, run_seed) in zip(jobs, drawn, strict=True):
+            folder_ = out / job.run_id
+            if not (folder_ / "complete.json").is_file():
+                raise EntryError(f"entry {name}: re-running {game} seed {run_seed} failed")
+            again = read_metrics(folder_)
+            stored = metrics[(metrics["game"] == game) & (metrics["seed"] == run_seed)]
+            difference = first_difference(stored.reset_index(drop=True), again, tolerance)
+            if difference is not None:
+                raise EntryError(
+                    f"entry {name}: re-run of {game} seed {run_seed} differs: {difference}"
+                )
+            how = "bit for bit" if identical else f"within {RELATIVE_TOLERANCE:g}"
+            checks.append(f"re-ran {game} seed {run_seed}: {len(again)} matches identical {how}")
+    return checks
+
+
+def verify(
+    folders: Sequence[Path],
+    reruns: int = 0,
+    seed: int = 0,
+    say: Callable[[str], None] = print,
+) -> list[Verified]:
+    """Check each entry (module docstring); EntryError at the first that fails."""
+    verified = []
+    for folder in folders:
+        record_, metrics = check_files(folder)
+        checks = [
+            "files match the manifest",
+            "the submission's files match the entry's SHA-256",
+            "the suite's digest is the shipped suite's",
+            "runs are the suite's games x scoring seeds",
+        ]
+        if reruns:
+            checks += rerun(folder, record_, metrics, reruns, seed, say)
+        verified.append(Verified(folder, tuple(checks)))
+    return verified

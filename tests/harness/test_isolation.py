@@ -1,0 +1,111 @@
+"""A faulty or hostile method cannot break the sweep or other runs: a process per run, limits,
+a locked results directory, and nothing left running when the driver is killed."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from practice_bench.results import load_results, load_status
+from tests.reference.metrics import HERE as REFERENCE
+
+from .test_interrupt import alive, descendants
+
+HOSTILE = Path(__file__).parent / "methods" / "hostile.py"
+CLI = [sys.executable, "-c", "from practice_bench.cli import app; app()"]
+
+
+def sweep(out: Path, methods: str, *args: str) -> list[str]:
+    return [
+        *CLI,
+        *("run", "--suite", "smoke", "--games", "corridor", "--seeds", "0", "--out", str(out)),
+        *("--methods-from", str(HOSTILE), "--methods", methods, *args),
+    ]
+
+
+def test_hostile_methods_fail_their_own_runs_and_no_other(tmp_path: Path) -> None:
+    methods = "exits_test,interrupts_test,sleeps_test,hogs_test,patches_test,forks_test,match_only"
+    command = sweep(tmp_path, methods, "--workers", "1", "--run-timeout", "3", "--run-memory", "2")
+    done = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1, done.stdout + done.stderr  # some runs failed; the sweep ended
+    errors = {
+        Path(row.path).parent.name: row.error
+        for row in load_status(tmp_path).itertuples()
+        if row.status == "failed"
+    }
+    assert errors["exits_test"] == "SystemExit: 0"
+    assert errors["interrupts_test"].startswith("KeyboardInterrupt")
+    assert errors["sleeps_test"] == "Timeout: timeout after 3 s (the run's time limit)"
+    assert errors["hogs_test"].startswith("MemoryError: memory limit 2 GiB")
+    assert set(errors) == {"exits_test", "interrupts_test", "sleeps_test", "hogs_test"}
+    # The patch of the corridor's rules stays in patches_test's process: match_only, run after it
+    # by the same single worker, scores exactly as in a clean sweep.
+    results = load_results(tmp_path)
+    mine = results[results["method"] == "match_only"].reset_index(drop=True)
+    reference = pd.read_parquet(REFERENCE / "smoke.parquet")
+    clean = reference[
+        (reference["game"] == "corridor")
+        & (reference["method"] == "match_only")
+        & (reference["seed"] == 0)
+    ].reset_index(drop=True)
+    assert mine["match_return"].tolist() == clean["match_return"].tolist()
+    assert (results[results["method"] == "patches_test"]["match_return"] > 40).all()
+    config = json.loads((tmp_path / "corridor/sleeps_test/seed_0/config.json").read_text())
+    assert config["limits"] == {"timeout_s": 3.0, "memory_gib": 2.0}
+
+
+def test_a_second_sweep_into_a_directory_in_use_is_refused(tmp_path: Path) -> None:
+    first = subprocess.Popen(
+        sweep(tmp_path, "sleeps_test", "--run-timeout", "60"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not (tmp_path / "corridor/sleeps_test/seed_0/config.json").exists():
+            assert time.monotonic() < deadline, "the first sweep never started its run"
+            time.sleep(0.1)
+        start = time.monotonic()
+        second = subprocess.run(
+            sweep(tmp_path, "match_only"), capture_output=True, text=True, timeout=60
+        )
+        refused_after = time.monotonic() - start
+        said = " ".join(second.stdout.split())
+        assert second.returncode == 2, said
+        assert f"is in use by another sweep (pid {first.pid}:" in said
+        assert refused_after < 10  # the interpreter's start included; the lock is not waited for
+        assert not (tmp_path / "corridor/match_only").exists(), "the refused sweep wrote nothing"
+    finally:
+        first.send_signal(signal.SIGTERM)
+        first.communicate(timeout=60)
+    # The lock goes with its holder: the same sweep can run now.
+    again = subprocess.run(sweep(tmp_path, "match_only"), capture_output=True, text=True)
+    assert again.returncode == 0, again.stdout + again.stderr
+
+
+def test_killing_the_driver_leaves_no_process_of_the_sweep(tmp_path: Path) -> None:
+    driver = subprocess.Popen(
+        sweep(
+            tmp_path, "sleeps_test,forks_and_sleeps_test", "--workers", "2", "--run-timeout", "60"
+        ),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 60
+    while len(descendants(driver.pid)) < 5 and time.monotonic() < deadline:
+        time.sleep(0.1)  # both worker slots, both runs' processes, the forked child
+    time.sleep(1.0)
+    processes = descendants(driver.pid)
+    assert len(processes) >= 5, "the sweep runs in processes of its own"
+    os.kill(driver.pid, signal.SIGKILL)
+    driver.wait()
+    time.sleep(5)
+    assert not [pid for pid in processes if alive(pid)], "every process died with the driver"

@@ -1,0 +1,351 @@
+"""Scoring submissions: re-run in the sandbox, stored with their provenance, verifiable; hostile
+and malformed submissions end in one line and change nothing else."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import socket
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from practice_bench.backends.sandbox import find_sandbox
+from practice_bench.leaderboard.entry import EntryError, read_entry
+from practice_bench.leaderboard.scoring import score
+from practice_bench.leaderboard.submission import (
+    LEADERBOARDS,
+    SubmissionError,
+    load_submission,
+)
+from practice_bench.leaderboard.verify import verify
+from practice_bench.suites import get_suite
+
+SANDBOX, SANDBOX_NOTE = find_sandbox()
+needs_sandbox = pytest.mark.skipif(SANDBOX is None, reason=SANDBOX_NOTE)
+TOML = """name = "{name}"
+method = "{method}"
+authors = ["a tester"]
+contact = "tests@example.org"
+license = "MIT"
+description = "A submission the tests write to see what the harness does with it."
+link = "https://example.org/{name}"
+division = "{division}"
+tuning_seeds = [100]
+{extra}
+"""
+HEADER = "import torch\nfrom practice_bench.agents.methods import PracticeMethod, register_method\n"
+
+
+def write_submission(
+    root: Path, name: str, body: str | None, method: str | None = None, **toml: str
+) -> Path:
+    folder = root / "submissions" / name
+    folder.mkdir(parents=True)
+    fields = {"name": name, "method": method or name, "division": "general", "extra": ""}
+    (folder / "submission.toml").write_text(TOML.format(**{**fields, **toml}))
+    (folder / "README.md").write_text(f"# {name}\n\nWritten by the tests.\n")
+    if body is not None:
+        (folder / "method.py").write_text(body)
+    return folder
+
+
+def hostile(name: str, hook: str, code: str) -> str:
+    """A method whose ``hook`` runs ``code`` (indented into it) and then acts normally."""
+    body = "\n".join(f"        {line}" for line in code.splitlines())
+    returns = "return torch.zeros(practice.steps)" if hook == "practice_reward" else "return None"
+    args = "self, practice, update" if hook == "learn_from_practice" else "self, practice"
+    return (
+        f"{HEADER}import os, socket, time\nimport numpy as np\n\n\n@register_method\n"
+        f"class Hostile(PracticeMethod):\n    name = {name!r}\n\n    def {hook}({args}):\n"
+        f"{body}\n        {returns}\n"
+    )
+
+
+@pytest.fixture(scope="module")
+def tiny_suite(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The smoke suite's corridor alone, 3 matches, scoring seed 0: one run per entry."""
+    data = json.loads(get_suite("smoke").to_json())
+    data["name"], data["version"] = "tiny", 1
+    data["games"] = {"corridor": data["games"]["corridor"]}
+    data["games"]["corridor"]["schedule"]["matches"] = 3
+    data["seeds"] = [0]
+    path = tmp_path_factory.mktemp("suite") / "tiny.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.fixture
+def root(tmp_path: Path) -> Path:
+    """A leaderboards folder of the tests' own, with the schema and match_only scored."""
+    (tmp_path / "submissions").mkdir()
+    shutil.copy(LEADERBOARDS / "submission.schema.json", tmp_path)
+    shutil.copytree(
+        LEADERBOARDS / "submissions" / "match_only", tmp_path / "submissions/match_only"
+    )
+    return tmp_path
+
+
+def copy_visit_counts(root: Path) -> None:
+    shutil.copytree(
+        LEADERBOARDS / "submissions" / "visit_counts", root / "submissions" / "visit_counts"
+    )
+
+
+def tree_digest(folder: Path) -> str:
+    digest = hashlib.sha256()
+    for path in sorted(folder.rglob("*")):
+        if path.is_file() and "__pycache__" not in path.parts:
+            digest.update(str(path.relative_to(folder)).encode() + path.read_bytes())
+    return digest.hexdigest()
+
+
+def scored(root: Path, suite: Path, name: str, **kwargs: object) -> dict:
+    score(root / "submissions" / name, str(suite), 1, root=root, say=lambda _: None, **kwargs)  # type: ignore[arg-type]
+    record, _ = read_entry(root / "tiny-v1" / "entries" / name)
+    return record
+
+
+@needs_sandbox
+def test_an_entry_is_stored_with_its_provenance_and_verifies(root: Path, tiny_suite: Path) -> None:
+    shutil.copytree(
+        LEADERBOARDS / "submissions" / "visit_counts", root / "submissions/visit_counts"
+    )
+    scored(root, tiny_suite, "match_only")
+    record = scored(root, tiny_suite, "visit_counts")
+    assert record["sandboxed"] and record["checks"] == "checksum"
+    assert (
+        record["submission"]["files"]["method.py"]
+        == hashlib.sha256((root / "submissions/visit_counts/method.py").read_bytes()).hexdigest()
+    )
+    assert record["method_source"]["origin"] == "file"
+    assert record["options"]["corridor"] == {"scale": 1.0}
+    assert record["suite"]["name"] == "tiny" and record["env_ids"]["corridor"]["match_env"]
+    assert {"cpu_model", "cores", "torch", "torch_threads"} <= set(record["machine"])
+    (run,) = record["runs"]
+    assert run["outcome"] == "complete" and run["peak_rss_mb"] > 50
+    assert run["timeout_s"] >= 120  # 30 x match_only's time, at least the floor
+    entry = root / "tiny-v1" / "entries" / "visit_counts"
+    (checked,) = verify([entry], reruns=1, say=lambda _: None)
+    assert any("bit for bit" in line for line in checked.checks)
+
+
+@needs_sandbox
+def test_verify_names_each_kind_of_change(root: Path, tiny_suite: Path) -> None:
+    shutil.copytree(
+        LEADERBOARDS / "submissions" / "visit_counts", root / "submissions/visit_counts"
+    )
+    scored(root, tiny_suite, "match_only")
+    scored(root, tiny_suite, "visit_counts")
+    entry = root / "tiny-v1" / "entries" / "visit_counts"
+    pristine = {p.name: p.read_bytes() for p in entry.iterdir()}
+    method = root / "submissions/visit_counts/method.py"
+    original = method.read_bytes()
+
+    def restore() -> None:
+        for name, data in pristine.items():
+            (entry / name).write_bytes(data)
+        method.write_bytes(original)
+
+    metrics = pd.read_parquet(entry / "metrics.parquet")
+    metrics.loc[1, "match_return"] += 1
+    metrics.to_parquet(entry / "metrics.parquet", index=False)
+    with pytest.raises(EntryError, match=r"metrics\.parquet differs from its manifest"):
+        verify([entry], say=lambda _: None)
+    restore()
+    text = json.loads((entry / "entry.json").read_text())
+    text["options"]["corridor"]["scale"] = 2.0
+    (entry / "entry.json").write_text(json.dumps(text))
+    with pytest.raises(EntryError, match=r"entry\.json differs from its manifest"):
+        verify([entry], say=lambda _: None)
+    restore()
+    method.write_bytes(original.replace(b"scale / math.sqrt", b"2 * scale / math.sqrt"))
+    with pytest.raises(EntryError, match=r"method\.py is not the file scored"):
+        verify([entry], say=lambda _: None)
+    restore()
+    verify([entry], say=lambda _: None)  # restored: it checks out again
+    # A consistent forgery (metrics and manifest rewritten together) is caught by re-running.
+    metrics = pd.read_parquet(entry / "metrics.parquet")
+    metrics.loc[2, "practice_reward_mean"] += 1e-9
+    metrics.to_parquet(entry / "metrics.parquet", index=False)
+    manifest = json.loads((entry / "MANIFEST.json").read_text())
+    manifest["files"]["metrics.parquet"] = hashlib.sha256(
+        (entry / "metrics.parquet").read_bytes()
+    ).hexdigest()
+    (entry / "MANIFEST.json").write_text(json.dumps(manifest))
+    verify([entry], say=lambda _: None)  # the files agree with each other
+    with pytest.raises(
+        EntryError, match="re-run of corridor seed 0 differs: match 2: practice_reward_mean"
+    ):
+        verify([entry], reruns=1, say=lambda _: None)
+    # A run missing from the entry.
+    restore()
+    text = json.loads((entry / "entry.json").read_text())
+    text["runs"] = []
+    (entry / "entry.json").write_text(json.dumps(text))
+    manifest = json.loads((entry / "MANIFEST.json").read_text())
+    manifest["files"]["entry.json"] = hashlib.sha256(
+        (entry / "entry.json").read_bytes()
+    ).hexdigest()
+    (entry / "MANIFEST.json").write_text(json.dumps(manifest))
+    with pytest.raises(
+        EntryError, match=r"its runs \[\] are not the suite's \[\('corridor', 0\)\]"
+    ):
+        verify([entry], say=lambda _: None)
+
+
+@pytest.mark.parametrize(
+    ("body", "toml", "message"),
+    [
+        ("def broken(:\n", {}, "syntax error at line 1"),
+        ("import sklearn\n", {}, "import of 'sklearn' is not allowed"),
+        (
+            f"{HEADER}\n\n@register_method\nclass A(PracticeMethod):\n    name = 'x_test'\n",
+            {"method": "meta_gradient"},
+            "is a built-in method's name",
+        ),
+        ("X = 1\n", {"extra": "colour = 'red'"}, "Additional properties are not allowed ('colour'"),
+        ("X = 1\n", {"division": "closed"}, "'closed' is not one of ['general', 'open']"),
+        (
+            "X = 1\n",
+            {"extra": "[options.pong]\nscale = 2"},
+            "options for single games (['pong']) are for the open division",
+        ),
+    ],
+)
+def test_malformed_submissions_are_one_line_errors(
+    root: Path, body: str, toml: dict, message: str
+) -> None:
+    folder = write_submission(root, "broken_one", body, **toml)
+    with pytest.raises(
+        SubmissionError,
+        match=message.replace("(", r"\(")
+        .replace(")", r"\)")
+        .replace("[", r"\[")
+        .replace("]", r"\]"),
+    ):
+        load_submission(folder)
+
+
+def test_a_folder_without_submission_toml_is_refused(root: Path) -> None:
+    folder = root / "submissions" / "nothing"
+    folder.mkdir()
+    with pytest.raises(SubmissionError, match=r"has no submission\.toml"):
+        load_submission(folder)
+
+
+@needs_sandbox
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        ("X = 1\n", "defines no practice method"),
+        (
+            f"{HEADER}\n\n@register_method\nclass A(PracticeMethod):\n    name = 'two_test'\n\n\n"
+            "@register_method\nclass B(PracticeMethod):\n    name = 'two_test_b'\n",
+            "defines 2 practice methods",
+        ),
+    ],
+)
+def test_method_files_that_define_no_or_two_methods(
+    root: Path, tiny_suite: Path, body: str, message: str
+) -> None:
+    folder = write_submission(root, "two_test", body)
+    with pytest.raises(SubmissionError, match=message):
+        score(folder, str(tiny_suite), 1, root=root, say=lambda _: None)
+    assert not (root / "tiny-v1" / "entries" / "two_test").exists()
+
+
+@needs_sandbox
+def test_hostile_submissions_fail_their_runs_in_one_line_and_change_nothing_else(
+    root: Path, tiny_suite: Path
+) -> None:
+    scored(root, tiny_suite, "match_only")
+    listener = socket.create_server(("127.0.0.1", 0))
+    port = listener.getsockname()[1]
+    connections: list[object] = []
+    threading.Thread(target=lambda: connections.append(listener.accept()), daemon=True).start()
+    other = root / "tiny-v1" / "entries" / "match_only"
+    cases = {
+        "raises_test": ("practice_reward", "raise RuntimeError('boom')", "RuntimeError: boom"),
+        "nan_test": (
+            "practice_reward",
+            "return torch.full((practice.steps,), float('nan'))",
+            "the practice reward is nan",
+        ),
+        "sleeps_test": ("practice_reward", "time.sleep(10**6)", "Timeout: timeout after 3 s"),
+        "hogs_test": ("practice_reward", "np.ones(10 * 1024**3 // 8)", "memory limit 1 GiB"),
+        "network_test": (
+            "practice_reward",
+            f"socket.create_connection(('127.0.0.1', {port}), timeout=2)",
+            "Error",
+        ),
+        "writes_test": (
+            "practice_reward",
+            f"open({str(other / 'entry.json')!r}, 'w').write('{{}}')",
+            "Read-only file system",
+        ),
+        "tampers_test": (
+            "learn_from_practice",
+            "for p in update.learner.policy.parameters():\n    p.data.fill_(0)",
+            "tampered with the policy in learn_from_practice",
+        ),
+    }
+    repository = tree_digest(LEADERBOARDS)
+    before = tree_digest(other)
+    for name, (hook, code, message) in cases.items():
+        write_submission(root, name, hostile(name, hook, code))
+        record = scored(root, tiny_suite, name, time_floor_s=3.0, memory_gib=1.0)
+        (run,) = record["runs"]
+        assert run["outcome"] == "failed", name
+        assert message in run["error"] and "\n" not in run["error"], (name, run["error"])
+    assert connections == [], "no connection left the sandbox"
+    assert tree_digest(other) == before, "another entry is untouched"
+    assert tree_digest(LEADERBOARDS) == repository, "the repository's leaderboards are untouched"
+
+
+@needs_sandbox
+def test_a_process_a_method_forks_does_not_outlive_its_run(root: Path, tiny_suite: Path) -> None:
+    marker = f"practice_bench_forked_{id(root)}"
+    code = f"if os.fork() == 0:\n    os.execvp('sleep', ['sleep', '1000', {marker!r}])"
+    write_submission(root, "forks_test", hostile("forks_test", "practice_reward", code))
+    scored(root, tiny_suite, "match_only")
+    record = scored(root, tiny_suite, "forks_test")
+    assert record["runs"][0]["outcome"] == "complete"
+    left = subprocess.run(["pgrep", "-f", marker], capture_output=True, text=True)
+    assert left.stdout.strip() == "", "the forked process ended with its run"
+
+
+def test_the_scoring_command_refuses_tuning_on_scoring_seeds(root: Path, tiny_suite: Path) -> None:
+    write_submission(root, "cheats_test", None, method="match_only", extra="").joinpath(
+        "submission.toml"
+    ).write_text(
+        TOML.format(name="cheats_test", method="match_only", division="general", extra="").replace(
+            "tuning_seeds = [100]", "tuning_seeds = [0, 100]"
+        )
+    )
+    command = [
+        sys.executable,
+        "-c",
+        "from practice_bench.cli import main; main()",
+        "leaderboard",
+        "score",
+    ]
+    done = subprocess.run(
+        [
+            *command,
+            str(root / "submissions/cheats_test"),
+            "--suite",
+            str(tiny_suite),
+            "--root",
+            str(root),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 2
+    assert "tuning_seeds [0] are scoring seeds" in " ".join(done.stdout.split())
