@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import gymnasium
@@ -81,10 +82,19 @@ def check_choice(name: str, value: object, allowed: tuple[object, ...]) -> None:
         raise ValueError(f"{name}={value!r} is not allowed; choose one of {list(allowed)}")
 
 
-def check_int(name: str, value: object, minimum: int) -> int:
-    """Raise a ValueError unless ``value`` is an integer >= minimum."""
+# An episode past this many cycles is a typo, not a study (Pong's longest match: 27,000).
+MAX_CYCLES = 1_000_000
+
+
+def check_int(name: str, value: object, minimum: int, maximum: int | None = None) -> int:
+    """Raise a ValueError unless ``value`` is an integer >= minimum (and <= maximum)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
         raise ValueError(f"{name}={value!r} is not allowed; it must be an integer >= {minimum}")
+    if maximum is not None and value > maximum:
+        raise ValueError(
+            f"{name}={value!r} is not allowed; it must be at most {maximum:,} (larger values are "
+            "beyond any study's and would run for days)"
+        )
     return int(value)
 
 
@@ -108,7 +118,7 @@ class CycleAECEnv(AECEnv[str, np.ndarray, int]):
 
     def __init__(self, max_cycles: int, render_mode: str | None) -> None:
         super().__init__()
-        self.max_cycles = check_int("max_cycles", max_cycles, 1)
+        self.max_cycles = check_int("max_cycles", max_cycles, 1, MAX_CYCLES)
         if render_mode is not None:
             check_choice("render_mode", render_mode, (None, *RENDER_MODES))
         self.render_mode = render_mode
@@ -127,6 +137,12 @@ class CycleAECEnv(AECEnv[str, np.ndarray, int]):
         constructor arguments it depends on (e.g. ``variant``), by name."""
         raise NotImplementedError("this game has no default for max_cycles=None")
 
+    @classmethod
+    def data_files(cls, kwargs: Mapping[str, Any]) -> dict[str, Path]:
+        """The files an env built with ``kwargs`` reads, by argument (none by default): results
+        record their content, so that an edited file is never served as the same run."""
+        return {}
+
     # -- the episode limit, without building an env ------------------------------------------------
 
     @classmethod
@@ -143,7 +159,7 @@ class CycleAECEnv(AECEnv[str, np.ndarray, int]):
         if max_cycles is None:
             depends_on = inspect.signature(cls.default_max_cycles).parameters
             max_cycles = cls.default_max_cycles(**{name: values[name] for name in depends_on})
-        return check_int("max_cycles", max_cycles, 1)
+        return check_int("max_cycles", max_cycles, 1, MAX_CYCLES)
 
     # -- what the learner view and scripted policies read ------------------------------------------
 

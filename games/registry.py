@@ -19,6 +19,7 @@ import importlib
 import inspect
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -91,6 +92,10 @@ class GameSpec:
         kwargs are not validated here (:meth:`check_kwargs` does that).
         """
         return int(self.load().raw_env.resolve_max_cycles(kwargs))
+
+    def data_files(self, kwargs: Mapping[str, Any]) -> dict[str, Path]:
+        """The files an env built with ``kwargs`` reads (PacMan's layout), by argument."""
+        return dict(self.load().raw_env.data_files(kwargs))
 
     def check_kwargs(self, kwargs: Mapping[str, Any]) -> None:
         """Build the raw env once with ``kwargs`` and close it, so that a bad argument fails now.

@@ -15,6 +15,7 @@ completion marker, or the error.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 import time
@@ -142,10 +143,23 @@ def record(
             "match_env": schedule["match_env"]["game"],
             "practice_env": schedule["practice_env"]["game"],
         },
+        "env_files": {where: env_files(schedule[where]) for where in ("match_env", "practice_env")},
         "method_source": source.to_dict(),
         "torch_threads": torch_threads(),
         "limits": (limits or RunLimits()).to_dict(),
         "versions": library_versions(),
+    }
+
+
+def env_files(env: Mapping[str, Any]) -> dict[str, dict[str, str]]:
+    """The files an env reads (PacMan's layout), each with its path and the SHA-256 of its
+    content: a file edited after a run makes another run of it."""
+    from practice_bench.games import get_game
+
+    files = get_game(env["game"]).data_files(env["kwargs"])
+    return {
+        name: {"path": str(path), "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest()}
+        for name, path in sorted(files.items())
     }
 
 

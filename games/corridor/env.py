@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ..base import VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
+from ..base import MAX_CYCLES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
 from .game import CorridorGame
 from .observation import observation_space
 from .rules import ACTION_MEANINGS
@@ -33,8 +33,8 @@ class CorridorEnv(CycleAECEnv):
         render_mode: str | None = None,
     ) -> None:
         check_choice("variant", variant, VARIANTS)
-        self.min_length = check_int("min_length", min_length, 1)
-        self.max_length = check_int("max_length", max_length, self.min_length)
+        self.min_length = check_int("min_length", min_length, 1, MAX_CYCLES)
+        self.max_length = check_int("max_length", max_length, self.min_length, MAX_CYCLES)
         if max_cycles is None:
             max_cycles = self.default_max_cycles(self.max_length)
         super().__init__(max_cycles=max_cycles, render_mode=render_mode)

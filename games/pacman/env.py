@@ -7,13 +7,16 @@ The manual (agents, spaces, reward timing, arguments) is the docstring of
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
 from ..base import OBS_TYPES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
 from .game import PacmanGame
-from .layout import DIRECTION_NAMES, load_layout
+from .layout import DIRECTION_NAMES, load_layout, registered_layouts
 from .observation import PIXEL_SHAPE, FeatureDrawer, PixelDrawer, feature_shape
 from .rules import GHOST_ACTIONS, PACMAN_ACTIONS
 from .state import PACMAN, ghost_names
@@ -28,6 +31,16 @@ class PacmanEnv(CycleAECEnv):
     """PacMan as an AEC env; see :mod:`practice_bench.games.pacman_v1` for the manual."""
 
     metadata = env_metadata("pacman_v1", render_fps=10)
+
+    @classmethod
+    def data_files(cls, kwargs: Mapping[str, Any]) -> dict[str, Path]:
+        """The layout's file: a registered layout's shipped one, or the path given."""
+        layout = kwargs.get("layout", "medium")
+        registered = registered_layouts()
+        if isinstance(layout, str) and layout in registered:
+            return {"layout": registered[layout]}
+        return {"layout": Path(layout)}
+
     action_meanings = PACMAN_MEANINGS
 
     def __init__(

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import functools
 import os
-from collections import deque
+from collections import OrderedDict, deque
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,6 +49,11 @@ LEGEND = {
 }
 LAYOUT_DIR = Path(__file__).with_name("layouts")
 UNREACHABLE = 1 << 20  # the maze distance between cells that no path joins
+# The largest layout: Berkeley's biggest is 40 x 20; past this, loading and play slow down for
+# no study's sake. A row of maze distances costs cells x 8 bytes; this many are kept.
+MAX_HEIGHT = MAX_WIDTH = 100
+ROWS_KEPT = 2048
+MAX_FILE_BYTES = 2 * (MAX_WIDTH + 2) * MAX_HEIGHT  # room for \r\n line ends
 
 
 class LayoutError(ValueError):
@@ -87,8 +92,8 @@ class Layout:
     # illegal action turns clockwise (up, right, down, left) to the first legal direction
     ghost_resolved: tuple[tuple[tuple[int, ...], ...], ...]
     # distance[a][b]: the maze distance (fewest moves) between open cells a and b; UNREACHABLE
-    # when no path joins them or either is a wall
-    distance: tuple[tuple[int, ...], ...]
+    # when no path joins them or either is a wall (MazeDistances: rows made as they are asked for)
+    distance: MazeDistances
     row: tuple[int, ...]  # row[cell]
     column: tuple[int, ...]  # column[cell]
 
@@ -124,6 +129,11 @@ def load_layout(layout: str | os.PathLike[str]) -> Layout:
             f"layout={str(layout)!r} is neither a registered layout "
             f"({', '.join(known)}) nor an existing layout file"
         )
+    if path.stat().st_size > MAX_FILE_BYTES:  # never read a huge file to find it is too large
+        raise LayoutError(
+            f"{path}: {path.stat().st_size:,} bytes; a layout of at most {MAX_WIDTH} x "
+            f"{MAX_HEIGHT} cells is under {MAX_FILE_BYTES:,}"
+        )
     try:
         text = path.read_text()
     except UnicodeDecodeError as error:
@@ -144,6 +154,11 @@ def parse_layout(text: str, source: str = "<layout>") -> Layout:
     if not lines:
         raise LayoutError(f"{source}: the layout is empty")
     width = len(lines[0])
+    if len(lines) > MAX_HEIGHT or width > MAX_WIDTH:  # before any per-cell work
+        raise LayoutError(
+            f"{source}: the layout is {width} wide and {len(lines)} high; at most {MAX_WIDTH} x "
+            f"{MAX_HEIGHT} cells are allowed"
+        )
     for number, line in enumerate(lines, start=1):
         if len(line) != width:
             raise LayoutError(
@@ -193,10 +208,7 @@ def parse_layout(text: str, source: str = "<layout>") -> Layout:
     ghost_resolved = tuple(
         tuple(_resolve(moves) for moves in ghost_moves[cell]) for cell in range(len(grid))
     )
-    distance = tuple(
-        _distances_from(cell, step) if not walls.flat[cell] else (UNREACHABLE,) * len(grid)
-        for cell in range(len(grid))
-    )
+    distance = MazeDistances(step, walls)
     return Layout(
         name=source,
         height=height,
@@ -214,6 +226,37 @@ def parse_layout(text: str, source: str = "<layout>") -> Layout:
         row=tuple(cell // width for cell in range(len(grid))),
         column=tuple(cell % width for cell in range(len(grid))),
     )
+
+
+class MazeDistances:
+    """``distances[a][b]``: maze distances, each row a breadth-first search from ``a`` made when
+    first asked for, the latest ROWS_KEPT kept: a large maze costs memory for the rows its games
+    use (scripted policies ask from pacman's cells), not for cells squared up front."""
+
+    def __init__(self, step: tuple[tuple[int, ...], ...], walls: np.ndarray) -> None:
+        self._step = step
+        self._walls = walls.reshape(-1)
+        self._rows: OrderedDict[int, tuple[int, ...]] = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._step)
+
+    def __getitem__(self, cell: int) -> tuple[int, ...]:
+        row = self._rows.get(cell)
+        if row is None:
+            if not 0 <= cell < len(self._step):
+                raise IndexError(f"cell {cell} is not in a maze of {len(self._step)} cells")
+            row = (
+                (UNREACHABLE,) * len(self._step)
+                if self._walls[cell]
+                else _distances_from(cell, self._step)
+            )
+            self._rows[cell] = row
+            if len(self._rows) > ROWS_KEPT:
+                self._rows.popitem(last=False)
+        else:
+            self._rows.move_to_end(cell)
+        return row
 
 
 def _step_table(walls: np.ndarray) -> tuple[tuple[int, ...], ...]:

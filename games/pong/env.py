@@ -22,6 +22,8 @@ from .rules import ACTION_MEANINGS
 from .state import OPPONENTS, PongConfig
 
 ENV_NAME = "pong_v1"
+MAX_POINTS = 1_000  # a match past this is a typo: Atari Pong plays to 21
+MAX_FRAME_SKIP = 600  # ten seconds of play a decision
 
 
 class PongEnv(CycleAECEnv):
@@ -55,9 +57,9 @@ class PongEnv(CycleAECEnv):
             check_choice("opponent", opponent, OPPONENTS)
             if points_to_win is None:
                 points_to_win = DEFAULT_POINTS_TO_WIN
-            points_to_win = check_int("points_to_win", points_to_win, 1)
+            points_to_win = check_int("points_to_win", points_to_win, 1, MAX_POINTS)
         check_choice("obs_type", obs_type, OBS_TYPES)
-        frame_skip = check_int("frame_skip", frame_skip, 1)
+        frame_skip = check_int("frame_skip", frame_skip, 1, MAX_FRAME_SKIP)
         super().__init__(
             max_cycles=self.default_max_cycles(variant) if max_cycles is None else max_cycles,
             render_mode=render_mode,

@@ -1,0 +1,159 @@
+"""Bad input is refused in one line, exit code 2, before anything is written; data files and
+thread counts are part of a run's identity."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from practice_bench.games.pacman.layout import LayoutError, load_layout
+
+CLI = [sys.executable, "-c", "from practice_bench.cli import main; main()"]
+
+
+def practice_bench(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [*CLI, *args], capture_output=True, text=True, timeout=300, env=env or dict(os.environ)
+    )
+
+
+def corridor(out: Path | str, *args: str) -> list[str]:
+    return ["run", "--suite", "smoke", "--games", "corridor", "--methods", "match_only",
+            "--seeds", "0", "--out", str(out), *args]  # fmt: skip
+
+
+def smoke_file(tmp_path: Path, change) -> Path:  # type: ignore[no-untyped-def]
+    from practice_bench.suites import get_suite
+
+    data = json.loads(get_suite("smoke").to_json())
+    change(data)
+    path = tmp_path / "suite.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--workers", "abc"], "Invalid value for '--workers'"),
+        (["--workers", "100000"], "--workers=100000 is not allowed: input should be less than"),
+        (["--seeds", "0-1000000"], "at most 10,000 seeds in one sweep"),
+        (["--matches", "1000000000000"], "matches=1000000000000 is not allowed"),
+        (["--learner-option", "learning_rate=NaN"], "learning_rate=nan is not allowed"),
+        (["--learner-option", "learning_rate=Infinity"], "learning_rate=inf is not allowed"),
+        (["--learner-option", "hidden_sizes=ab"], "hidden_sizes='ab' is not allowed"),
+        (["--run-timeout", "nan"], "timeout_s=nan is not allowed"),
+        (["--run-memory", "-1"], "memory_gib=-1.0 is not allowed"),
+    ],
+)
+def test_bad_values_are_one_line_errors(tmp_path: Path, args: list[str], message: str) -> None:
+    out = tmp_path / "out"
+    done = practice_bench(*corridor(out, *args))
+    said = " ".join((done.stdout + done.stderr).split())
+    assert done.returncode == 2, said
+    assert message in said
+    assert len((done.stdout + done.stderr).strip().splitlines()) <= 2, (
+        "one line (or two: rich wraps)"
+    )
+    assert "Traceback" not in done.stdout + done.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda d: d.update(seeds=None), "suite seeds must be a JSON list, not None"),
+        (lambda d: d["games"]["corridor"]["schedule"]["match_env"]["kwargs"].update(
+            min_length=10**9), "min_length=1000000000 is not allowed; it must be at most"),
+        (lambda d: d["games"]["corridor"].update(method_options={"ghost_method": {}}),
+         "unknown method 'ghost_method'"),
+    ],
+)  # fmt: skip
+def test_bad_suite_files_are_one_line_errors(tmp_path: Path, change, message: str) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "out"
+    done = practice_bench("run", "--suite", str(smoke_file(tmp_path, change)), "--out", str(out))
+    said = " ".join((done.stdout + done.stderr).split())
+    assert done.returncode == 2 and message in said, said
+    assert not out.exists()
+
+
+def test_an_empty_or_unwritable_out_is_refused(tmp_path: Path) -> None:
+    empty = practice_bench(*corridor(""))
+    assert empty.returncode == 2 and "--out is empty" in empty.stdout
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    under = practice_bench(*corridor(blocker / "out"))
+    assert under.returncode == 2 and "(Not a directory)" in " ".join(under.stdout.split())
+
+
+def test_report_bounds_and_plots_under_a_file(tmp_path: Path) -> None:
+    assert practice_bench(*corridor(tmp_path / "r")).returncode == 0
+    many = practice_bench("report", str(tmp_path / "r"), "--replicates", "1000000000")
+    assert many.returncode == 2 and "Invalid value for '--replicates'" in many.stdout
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    plots = practice_bench("report", str(tmp_path / "r"), "--plots", str(blocker / "figures"))
+    assert plots.returncode == 2 and "cannot write there (Not a directory)" in plots.stdout
+
+
+def test_a_huge_layout_is_refused_at_once_and_a_large_one_loads_fast(tmp_path: Path) -> None:
+    huge = tmp_path / "huge.txt"
+    huge.write_text(("%" * 5000 + "\n") * 5000)
+    start = time.perf_counter()
+    with pytest.raises(LayoutError, match="bytes; a layout of at most 100 x 100 cells"):
+        load_layout(huge)
+    wide = tmp_path / "wide.txt"
+    wide.write_text("%" * 101 + "\n")
+    with pytest.raises(LayoutError, match="101 wide and 1 high; at most 100 x 100"):
+        load_layout(wide)
+    assert time.perf_counter() - start < 1.0
+    rows = ["%" * 100] + ["%" + "." * 98 + "%"] * 98 + ["%" * 100]
+    rows[1] = "%P" + "." * 97 + "%"
+    largest = tmp_path / "largest.txt"
+    largest.write_text("\n".join(rows) + "\n")
+    start = time.perf_counter()
+    layout = load_layout(largest)
+    far = layout.distance[layout.pacman_start][98 * 100 + 98]
+    assert time.perf_counter() - start < 1.0
+    assert far == 97 + 97 - 0  # corner to corner of the open 98 x 98 room, less the start's offset
+
+
+def test_a_layout_edited_after_a_run_makes_another_run(tmp_path: Path) -> None:
+    from practice_bench.games.pacman.layout import registered_layouts
+
+    layout = tmp_path / "maze.txt"
+    layout.write_text(registered_layouts()["small"].read_text())
+    path = smoke_file(
+        tmp_path,
+        lambda d: [
+            d["games"]["pacman"]["schedule"][env]["kwargs"].update(layout=str(layout))
+            for env in ("match_env", "practice_env")
+        ],
+    )
+    out = tmp_path / "out"
+    run = ["run", "--suite", str(path), "--games", "pacman", "--methods", "match_only"]
+    run += ["--seeds", "0", "--out", str(out)]
+    assert practice_bench(*run).returncode == 0
+    config = json.loads((out / "pacman/match_only/seed_0/config.json").read_text())
+    recorded = config["env_files"]["match_env"]["layout"]
+    assert recorded["path"] == str(layout) and len(recorded["sha256"]) == 64
+    assert config["torch_threads"] == 1
+    layout.write_text(layout.read_text().replace("%G..", "%G .", 1))
+    again = practice_bench(*run)
+    assert again.returncode == 2
+    assert "env_files.match_env.layout.sha256" in " ".join(again.stdout.split())
+    assert practice_bench(*run, "--rerun-changed").returncode == 0
+
+
+def test_another_torch_thread_count_is_another_run(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    assert practice_bench(*corridor(out)).returncode == 0
+    two = practice_bench(*corridor(out), env={**os.environ, "PRACTICE_BENCH_TORCH_THREADS": "2"})
+    assert two.returncode == 2
+    assert "torch_threads: 1 -> 2" in " ".join(two.stdout.split())
