@@ -71,6 +71,30 @@ class ScriptedPolicy(Protocol):
     def __call__(self, state: Any, agent: str) -> int: ...
 
 
+class UniformRandomPlayer:
+    """Every action with equal probability, drawn from the generator ``reset`` gives it: the
+    uniformly random player, one end of each game's score range (a suite's ``random_score``).
+
+    Args:
+        n_actions: the size of the agent's ``Discrete`` action space.
+    """
+
+    def __init__(self, n_actions: int) -> None:
+        self.n_actions = check_int("n_actions", n_actions, 1)
+        self._rng: np.random.Generator | None = None
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self._rng = rng
+
+    def __call__(self, state: Any, agent: str) -> int:
+        if self._rng is None:
+            raise RuntimeError("UniformRandomPlayer.reset(rng) must be called before it acts")
+        return int(self._rng.integers(self.n_actions))
+
+    def __repr__(self) -> str:
+        return f"UniformRandomPlayer(n_actions={self.n_actions})"
+
+
 def env_metadata(name: str, render_fps: int) -> dict[str, Any]:
     """The PettingZoo metadata of a game's env."""
     return {**CycleAECEnv.metadata, "name": name, "render_fps": render_fps}
@@ -83,7 +107,7 @@ def check_choice(name: str, value: object, allowed: tuple[object, ...]) -> None:
 
 
 # An episode past this many cycles is a typo, not a study (Pong's longest match: 27,000).
-MAX_CYCLES = 1_000_000
+MAX_CYCLES = 10_000_000
 
 
 def check_int(name: str, value: object, minimum: int, maximum: int | None = None) -> int:

@@ -48,6 +48,23 @@ Arguments:
         blue with its trash; a grey bar shows the episode's time used; practice floors are green)
         or "human" (a pygame window).
 
+Reference player and score anchors:
+    ``reference_policy()`` is ``Shuttle()``: right while carrying trash, left while not, turning
+    at the pile and at the bin. It delivers on steps 7, 21, 35 and 49, which no policy beats
+    (tests check it against dynamic programming over every state): 3 deliveries in episodes of
+    45..48 steps, 4 in 49 and 50, an expected return of 10/3 = 3.33 over the uniform lengths.
+
+    Every suite stores two anchors for the corridor (``random_score``, ``reference_score``;
+    ``practice-bench anchors --suite NAME`` re-measures them): the mean match return of
+    ``UniformRandomPlayer(2)`` and of the shuttle in the suite's match env
+    (``learner_env("corridor", **match_env.kwargs)``). For each of the suite's seeds s, 200
+    episodes are played in one env, the first after ``reset(seed=s)``, the rest after plain
+    ``reset()`` (their lengths are drawn from the env's generator); the random player draws from
+    ``default_rng(SeedSequence(s).spawn(1)[0])``; the anchor is the mean over all episodes,
+    rounded to 2 decimals (practice_bench/anchors.py). Stored: quick (seeds 0-4) 0.57 and 3.35,
+    paper (seeds 0-9) 0.56 and 3.34, smoke (seeds 0-1) 0.58 and 3.38 (the expected 3.33 up to
+    the draw of the lengths).
+
 Version history:
     v1: PettingZoo's ``<descriptor>_<number>`` agent name: "cleaner" is now "cleaner_0". The
         rules, rewards and spaces are unchanged. ``corridor_v0`` is retired, not aliased: its
@@ -58,9 +75,17 @@ Version history:
 from __future__ import annotations
 
 from .base import VARIANTS, module_constructors
-from .corridor import CorridorEnv, default_policies
+from .corridor import CorridorEnv, Shuttle, default_policies, reference_policy
 
 raw_env = CorridorEnv
 env, parallel_env = module_constructors(raw_env)
 
-__all__ = ["VARIANTS", "default_policies", "env", "parallel_env", "raw_env"]
+__all__ = [
+    "VARIANTS",
+    "Shuttle",
+    "default_policies",
+    "env",
+    "parallel_env",
+    "raw_env",
+    "reference_policy",
+]

@@ -127,6 +127,29 @@ moves, precomputed for the layout) or "manhattan" (as Berkeley). Both are
 from the generator given to ``reset``. ``default_policies(env)`` gives a DirectionalGhost per
 ghost; that is what ``learner_env`` uses unless told otherwise.
 
+Reference player and score anchors
+----------------------------------
+``reference_policy()`` is ``GreedyPacman(keep_away=2, chase=2, scared_margin=2)``: each move it
+looks at the cells its open directions reach (it never walks into a wall and never stops while a
+move exists) and prefers, first, a cell that every threatening ghost is more than ``keep_away``
+moves (maze distance) away from: a ghost threatens unless it stays scared for more than
+``scared_margin`` further moves. Among those it takes the one nearest its goal by maze distance:
+a scared ghost within ``chase`` moves (to eat it, +200), else the nearest pellet or power
+pellet; ties go to up, right, down, left in that order. When no move is safe it takes the one
+farthest from the nearest threat. It is deterministic; against two DirectionalGhosts on "medium"
+it eats about 80 pellets a match and clears the maze in roughly half of its matches.
+
+Every suite stores two anchors for PacMan (``random_score``, ``reference_score``;
+``practice-bench anchors --suite NAME`` re-measures them): the mean match return of
+``UniformRandomPlayer(5)`` (all five actions, stop and moves into walls included) and of the
+reference player in the suite's match env (``learner_env("pacman", **match_env.kwargs)``, the
+DirectionalGhosts of ``default_policies``). For each of the suite's seeds s, 200 matches are
+played in one env, the first after ``reset(seed=s)``, the rest after plain ``reset()`` (the env's
+generator seeds the ghosts); the random player draws from ``default_rng(SeedSequence(s).spawn(1)
+[0])``; the anchor is the mean over all those matches, rounded to 2 decimals
+(practice_bench/anchors.py). Stored: quick (features, seeds 0-4) -477.33 and +726.03; paper
+(pixels, seeds 0-9) -477.23 and +729.29; smoke ("small", 30 cycles, seeds 0-1) -484.33 and +365.4.
+
 Version history
 ---------------
 
@@ -144,6 +167,7 @@ from __future__ import annotations
 from .base import VARIANTS, module_constructors
 from .pacman import (
     DirectionalGhost,
+    GreedyPacman,
     LayoutError,
     Outcome,
     PacmanEnv,
@@ -151,6 +175,7 @@ from .pacman import (
     RandomGhost,
     default_policies,
     load_layout,
+    reference_policy,
     registered_layouts,
 )
 
@@ -160,6 +185,7 @@ env, parallel_env = module_constructors(raw_env)
 __all__ = [
     "VARIANTS",
     "DirectionalGhost",
+    "GreedyPacman",
     "LayoutError",
     "Outcome",
     "PacmanState",
@@ -169,5 +195,6 @@ __all__ = [
     "load_layout",
     "parallel_env",
     "raw_env",
+    "reference_policy",
     "registered_layouts",
 ]

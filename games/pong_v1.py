@@ -125,6 +125,24 @@ points of a match to 21 on average (the test asserts at most 3); a scripted play
 every ball a little off its paddle's centre, on the side away from the CPU, wins every one of 10
 matches, 21 to 3.2 on average, so the CPU is beatable.
 
+Reference player and score anchors
+----------------------------------
+``reference_policy()`` is that player, ``AimingPlayer(edge=0.5)``: it moves its paddle to where
+the ball will meet its face (the bounces off the top and bottom walls folded in) and meets it
+half-way from the paddle's centre to its end farther from the CPU, so the return leaves steep and
+fast into the half of the court the CPU is not in; between returns it waits at the centre. It is
+deterministic and plays "player" only.
+
+Every suite stores two anchors for Pong (``random_score``, ``reference_score`` in its game entry;
+``practice-bench anchors --suite NAME`` re-measures them): the mean match return of
+``UniformRandomPlayer(3)`` and of the reference player in the suite's match env
+(``learner_env("pong", **match_env.kwargs)``, the CPU driving the left paddle). For each of the
+suite's seeds s, 10 matches are played in one env, the first after ``reset(seed=s)``, the rest
+after plain ``reset()``; the random player draws from ``default_rng(SeedSequence(s).spawn(1)[0])``,
+one generator per seed; the anchor is the mean over all those matches, rounded to 2 decimals
+(practice_bench/anchors.py). Stored: quick (features, seeds 0-4) -18.82 and +17.44; paper (pixels,
+seeds 0-9) -18.96 and +17.56; smoke (1 point, seeds 0-1) -0.8 and +0.7.
+
 Version history
 ---------------
 * v1: PettingZoo's ``<descriptor>_<number>`` agent names: "player" is now "player_0" and
@@ -139,17 +157,26 @@ Version history
 from __future__ import annotations
 
 from .base import VARIANTS, module_constructors
-from .pong import PongEnv, PongState, ScriptedCPU, default_policies
+from .pong import (
+    AimingPlayer,
+    PongEnv,
+    PongState,
+    ScriptedCPU,
+    default_policies,
+    reference_policy,
+)
 
 raw_env = PongEnv
 env, parallel_env = module_constructors(raw_env)
 
 __all__ = [
     "VARIANTS",
+    "AimingPlayer",
     "PongState",
     "ScriptedCPU",
     "default_policies",
     "env",
     "parallel_env",
     "raw_env",
+    "reference_policy",
 ]

@@ -9,7 +9,8 @@ rules.py        pure rule functions: the actions and ``next_state``
 game.py         the rules core (``CorridorGame``): one episode of a drawn length
 observation.py  the numpy observation ``[X, has_trash]``
 viewer.py       colour frames for rendering (numpy), imported only when a frame is drawn
-policies.py     scripted policies: none (one agent), so ``default_policies`` is empty
+policies.py     scripted policies: the reference player ``Shuttle`` (``reference_policy``);
+                no opponents (one agent), so ``default_policies`` is empty
 env.py          the AEC adapter (``CorridorEnv``): arguments, agents, spaces
 ==============  ===========================================================================
 """
@@ -19,7 +20,7 @@ from __future__ import annotations
 from .constants import BIN_X, LENGTH, TRASH_X
 from .env import CorridorEnv
 from .game import CorridorGame
-from .policies import default_policies
+from .policies import Shuttle, default_policies, reference_policy
 from .rules import LEFT, RIGHT, next_state
 from .state import CorridorState, initial_state
 
@@ -32,7 +33,9 @@ __all__ = [
     "CorridorEnv",
     "CorridorGame",
     "CorridorState",
+    "Shuttle",
     "default_policies",
     "initial_state",
     "next_state",
+    "reference_policy",
 ]

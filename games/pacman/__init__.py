@@ -9,7 +9,8 @@ rules.py        pure rule functions: moves, legal actions, collisions, scoring
 game.py         the rules core (``PacmanGame``) the AEC adapter drives
 observation.py  numpy observations: 42 x 75 x 1 grey pixels and feature channels (channels last)
 viewer.py       pygame colour frames for rendering, imported only when a frame is drawn
-policies.py     scripted policies: ``RandomGhost``, ``DirectionalGhost``, and ``default_policies``
+policies.py     scripted policies: ``RandomGhost``, ``DirectionalGhost``, ``default_policies``;
+                the reference player ``GreedyPacman`` (``reference_policy``)
 env.py          the AEC adapter (``PacmanEnv``): arguments, agents, spaces
 ==============  ===========================================================================
 """
@@ -17,11 +18,18 @@ env.py          the AEC adapter (``PacmanEnv``): arguments, agents, spaces
 from .env import PacmanEnv
 from .game import PacmanGame
 from .layout import LayoutError, load_layout, registered_layouts
-from .policies import DirectionalGhost, RandomGhost, default_policies
+from .policies import (
+    DirectionalGhost,
+    GreedyPacman,
+    RandomGhost,
+    default_policies,
+    reference_policy,
+)
 from .state import Outcome, PacmanState
 
 __all__ = [
     "DirectionalGhost",
+    "GreedyPacman",
     "LayoutError",
     "Outcome",
     "PacmanEnv",
@@ -30,5 +38,6 @@ __all__ = [
     "RandomGhost",
     "default_policies",
     "load_layout",
+    "reference_policy",
     "registered_layouts",
 ]

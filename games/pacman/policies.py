@@ -1,5 +1,6 @@
 """PacMan's scripted policies: ghosts that are callables on the game state, as the Berkeley (CS188)
-ghosts, and the policies ``learner_env`` gives the ghosts by default.
+ghosts, the policies ``learner_env`` gives the ghosts by default, and :class:`GreedyPacman`, the
+game's reference player (``reference_policy``).
 
 Both ghosts follow :class:`practice_bench.games.base.ScriptedPolicy`: ``reset(rng)`` at the start
 of every episode, then ``policy(state, "ghost_i") -> action``. They draw randomness only from the
@@ -13,8 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from ..base import check_choice
-from .state import PacmanState, ghost_index
+from ..base import check_choice, check_int
+from .layout import STOP, UNREACHABLE
+from .state import PACMAN, PacmanState, ghost_index
 
 DISTANCES = ("maze", "manhattan")
 _UNIFORM_BATCH = 256  # uniforms drawn from the generator at a time; the stream is the same
@@ -131,6 +133,78 @@ class DirectionalGhost(_SeededPolicy):
             f"DirectionalGhost(prob_attack={self.prob_attack}, "
             f"prob_scared_flee={self.prob_scared_flee}, distance={self.distance!r})"
         )
+
+
+class GreedyPacman:
+    """Pacman heading for the nearest pellet by maze distance, clear of the ghosts it must fear.
+
+    Each move it looks at the cells its open directions lead to (never into a wall) and takes
+    the best by, in order:
+
+    1. *safe*: every threatening ghost is more than ``keep_away`` moves (maze distance) from the
+       cell. A ghost threatens unless it stays scared for more than ``scared_margin`` further
+       moves: a ghost turns dangerous again the move its scared count runs out;
+    2. the distance to its goal from the cell, the nearer the better. The goal is a scared ghost
+       within ``chase`` moves (its scared moves left beyond the margin covering the chase), to be
+       eaten for +200; else the nearest pellet or power pellet. Ties go to the first direction
+       in the order up, right, down, left.
+
+    When no open direction is safe, it takes the one farthest from the nearest threat. It never
+    stops while a move exists, and is deterministic (the ghosts are the game's chance).
+
+    Args:
+        keep_away: moves a threatening ghost must stay beyond (2: one move of slack past the move
+            after pacman's).
+        chase: the farthest scared ghost it goes after, in moves.
+        scared_margin: scared moves left at or below which a ghost is a threat.
+    """
+
+    def __init__(self, keep_away: int = 2, chase: int = 2, scared_margin: int = 2) -> None:
+        self.keep_away = check_int("keep_away", keep_away, 0)
+        self.chase = check_int("chase", chase, 0)
+        self.scared_margin = check_int("scared_margin", scared_margin, 0)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        pass
+
+    def __call__(self, state: PacmanState, agent: str) -> int:
+        if agent != PACMAN:
+            raise ValueError(f"agent={agent!r}: GreedyPacman plays {PACMAN!r}")
+        layout = state.layout
+        distance = layout.distance
+        cell = state.pacman
+        margin = self.scared_margin
+        threats = [
+            g for g, scared in zip(state.ghosts, state.scared, strict=True) if scared <= margin
+        ]
+        prey = [
+            g
+            for g, scared in zip(state.ghosts, state.scared, strict=True)
+            if scared > margin and distance[cell][g] <= min(self.chase, scared - margin)
+        ]
+        goals = prey or [*state.pellets, *state.power_pellets]
+        best, best_key = STOP, None
+        for move in layout.open_directions[cell]:
+            to = distance[layout.step[cell][move]]
+            nearest_threat = min((to[g] for g in threats), default=UNREACHABLE)
+            safe = nearest_threat > self.keep_away
+            to_goal = min((to[g] for g in goals), default=0)
+            # Safe first; among unsafe moves the farthest from a threat; then the nearest goal.
+            key = (safe, nearest_threat if not safe else 0, -to_goal)
+            if best_key is None or key > best_key:
+                best, best_key = move, key
+        return best
+
+    def __repr__(self) -> str:
+        return (
+            f"GreedyPacman(keep_away={self.keep_away}, chase={self.chase}, "
+            f"scared_margin={self.scared_margin})"
+        )
+
+
+def reference_policy() -> GreedyPacman:
+    """The game's reference player for the learner agent: :class:`GreedyPacman`'s defaults."""
+    return GreedyPacman()
 
 
 def default_policies(aec: Any) -> dict[str, DirectionalGhost]:

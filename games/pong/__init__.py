@@ -9,14 +9,24 @@ rules.py        pure rule functions: returns off a paddle, reflections, serves, 
 game.py         the rules core (``PongGame``): one episode on a pymunk Space
 observation.py  numpy observations: 84 x 84 grey pixels and 6 features
 viewer.py       pygame colour frames for rendering, imported only when a frame is drawn
-policies.py     scripted policies: ``ScriptedCPU``, and ``default_policies``
+policies.py     scripted policies: ``ScriptedCPU``, ``default_policies``; the reference
+                player ``AimingPlayer`` (``reference_policy``)
 env.py          the AEC adapter (``PongEnv``): arguments, agents, spaces
 ==============  ===========================================================================
 """
 
 from .env import PongEnv
 from .game import PongGame
-from .policies import ScriptedCPU, default_policies
+from .policies import AimingPlayer, ScriptedCPU, default_policies, reference_policy
 from .state import PongConfig, PongState
 
-__all__ = ["PongConfig", "PongEnv", "PongGame", "PongState", "ScriptedCPU", "default_policies"]
+__all__ = [
+    "AimingPlayer",
+    "PongConfig",
+    "PongEnv",
+    "PongGame",
+    "PongState",
+    "ScriptedCPU",
+    "default_policies",
+    "reference_policy",
+]

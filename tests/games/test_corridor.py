@@ -7,6 +7,7 @@ import pytest
 
 from practice_bench.games import corridor_v1, learner_env
 from practice_bench.games.corridor import BIN_X, LEFT, RIGHT, CorridorState, next_state
+from practice_bench.games.corridor.state import AGENT
 
 SHUTTLE = [RIGHT] * 7 + [LEFT] * 7  # carry the trash to the bin, walk back to the pile
 
@@ -144,3 +145,50 @@ def test_frames_show_the_agent_and_the_variant() -> None:
     practice = corridor_v1.raw_env(variant="practice", render_mode="rgb_array")
     practice.reset(seed=0)
     assert not np.array_equal(first, practice.render())
+
+
+# -- the reference player ------------------------------------------------------------------------
+
+
+def best_deliveries(length: int) -> int:
+    """The most deliveries any policy makes in an episode of ``length`` steps, by dynamic
+    programming over every state and step left (the rules are deterministic)."""
+    states = [CorridorState(x, trash) for x in range(BIN_X + 1) for trash in (False, True)]
+    best = dict.fromkeys(((s.x, s.has_trash) for s in states), 0)  # 0 steps left
+    for _ in range(length):
+        best = {
+            (s.x, s.has_trash): max(
+                delivered + best[(after.x, after.has_trash)]
+                for after, delivered in (next_state(s, action) for action in (LEFT, RIGHT))
+            )
+            for s in states
+        }
+    return best[(0, True)]
+
+
+def shuttle_return(length: int) -> float:
+    env = learner_env("corridor", min_length=length, max_length=length)
+    env.reset(seed=0)
+    shuttle = corridor_v1.reference_policy()
+    shuttle.reset(np.random.default_rng(0))
+    total, done = 0.0, False
+    while not done:
+        _, reward, terminated, truncated, _ = env.step(shuttle(env.aec.game_state, env.agent))
+        total += reward
+        done = terminated or truncated
+    return total
+
+
+def test_the_shuttle_is_optimal_and_expects_3_33_deliveries() -> None:
+    """Exact enumeration of the episode lengths 45..50 (each equally likely): the shuttle makes
+    as many deliveries as the best policy at every length, 10/3 on average."""
+    lengths = range(45, 51)
+    returns = [shuttle_return(length) for length in lengths]
+    assert returns == [best_deliveries(length) for length in lengths] == [3, 3, 3, 3, 4, 4]
+    assert np.mean(returns) == pytest.approx(10 / 3)
+    assert [shuttle_return(length) for length in (7, 20, 21, 35)] == [1, 1, 2, 3]
+
+
+def test_the_shuttle_plays_only_the_cleaner() -> None:
+    with pytest.raises(ValueError, match=f"the shuttle plays {AGENT!r}"):
+        corridor_v1.Shuttle()(CorridorState(0, True), "nobody")

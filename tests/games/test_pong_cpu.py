@@ -10,63 +10,20 @@ import numpy as np
 import pytest
 
 from practice_bench.games import learner_env, pong_v1
-from practice_bench.games.pong import ScriptedCPU
-from practice_bench.games.pong.constants import (
-    BALL_RADIUS,
-    COURT_HEIGHT,
-    PADDLE_HALF_WIDTH,
-    PLAYER_X,
-)
-from practice_bench.games.pong.rules import DOWN, PADDLE_REACH, STAY, UP
-from practice_bench.games.pong.state import PongState
+from practice_bench.games.base import ScriptedPolicy, UniformRandomPlayer
+from practice_bench.games.pong import AimingPlayer, ScriptedCPU
+from practice_bench.games.pong.rules import DOWN, STAY, UP
+from practice_bench.games.pong.state import PLAYER, PongState
 
 MATCHES = 40
 
 
-class RandomPlayer:
-    def reset(self, rng: np.random.Generator) -> None:
-        self.rng = rng
-
-    def __call__(self, state: PongState, agent: str) -> int:
-        return int(self.rng.integers(3))
-
-
-def intercept_y(state: PongState) -> float | None:
-    """The height at which the ball will meet the player's paddle face, folding wall bounces."""
-    if state.ball_vx <= 0.0:
-        return None
-    face = PLAYER_X - PADDLE_HALF_WIDTH - BALL_RADIUS
-    low, high = BALL_RADIUS, COURT_HEIGHT - BALL_RADIUS
-    span = high - low
-    y = (state.ball_y + state.ball_vy * (face - state.ball_x) / state.ball_vx - low) % (2 * span)
-    return low + (2 * span - y if y > span else y)
-
-
-class EdgePlayer:
-    """A good player: it meets every ball with the edge of its paddle farther from the CPU,
-    sending it steep and fast where the CPU is not (what a learner has to discover)."""
-
-    def __init__(self, edge: float = 0.5) -> None:
-        self.edge = edge
-
-    def reset(self, rng: np.random.Generator) -> None:
-        pass
-
-    def __call__(self, state: PongState, agent: str) -> int:
-        y = intercept_y(state)
-        if y is None:
-            target = COURT_HEIGHT / 2
-        else:
-            away = 1.0 if state.opponent_y < COURT_HEIGHT / 2 else -1.0
-            target = y - away * self.edge * PADDLE_REACH
-        gap = target - state.player_y
-        if abs(gap) <= state.paddle_step / 2:
-            return STAY
-        return DOWN if gap > 0 else UP
+def RandomPlayer() -> UniformRandomPlayer:
+    return UniformRandomPlayer(3)
 
 
 def match(
-    player: RandomPlayer | EdgePlayer,
+    player: ScriptedPolicy,
     seed: int,
     cpu: ScriptedCPU | None = None,
     max_cycles: int | None = None,
@@ -93,10 +50,10 @@ def test_a_random_player_wins_at_most_3_of_21_points_a_match() -> None:
     assert points[:, 0].sum() > 0, "the CPU is not perfect: a random player does score"
 
 
-def test_a_good_player_beats_the_cpu() -> None:
-    points = np.array([match(EdgePlayer(), seed) for seed in range(10)])
+def test_the_reference_player_beats_the_cpu() -> None:
+    points = np.array([match(pong_v1.reference_policy(), seed) for seed in range(10)])
     wins = (points[:, 0] == 21).sum()
-    # Measured: the edge player wins all 10 of these matches, by 21 to 3.2 on average.
+    # Measured: the aiming player wins all 10 of these matches, by 21 to 3.2 on average.
     assert wins >= 9, points
     assert points[:, 0].mean() > points[:, 1].mean() + 10, points
 
@@ -106,7 +63,7 @@ def test_returns_off_the_edge_are_what_beats_it() -> None:
     point of a match is learning where to meet the ball."""
 
     def points(edge: float) -> int:
-        return sum(match(EdgePlayer(edge), seed, max_cycles=2_000)[0] for seed in range(4))
+        return sum(match(AimingPlayer(edge), seed, max_cycles=2_000)[0] for seed in range(4))
 
     assert points(0.5) > 4 * points(0.0)
 
@@ -202,3 +159,10 @@ def test_learner_env_drives_the_opponent_agent_with_the_cpu() -> None:
         done = terminated or truncated
     assert info["opponent_score"] == 21 and info["score"] <= 6
     assert total == info["score"] - 21
+
+
+def test_the_aiming_player_plays_the_right_paddle_only() -> None:
+    with pytest.raises(ValueError, match=f"AimingPlayer plays {PLAYER!r}"):
+        AimingPlayer()(None, "nobody")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"edge=1\.5 must be in"):
+        AimingPlayer(1.5)
