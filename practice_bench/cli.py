@@ -522,6 +522,58 @@ def report(
 
 
 @app.command()
+def anchors(
+    suite: Annotated[
+        str, typer.Option(help="smoke, quick, paper, or a suite .json file.")
+    ] = "quick",
+    games: Annotated[
+        str | None, typer.Option(help="Comma-separated games of the suite (default: all of them).")
+    ] = None,
+) -> None:
+    """Measure each game's random and reference scores on the suite's seeds (practice_bench/
+    anchors.py says how) and compare them with the ones the suite stores; exit 1 if any differ."""
+    from practice_bench.anchors import EPISODES, measure_anchors
+    from practice_bench.suites import get_suite
+
+    try:
+        spec = get_suite(suite)
+        names = None if games is None else parse_names(games, "games")
+        measured = measure_anchors(spec, names)
+    except ValueError as error:
+        raise fail(str(error)) from None
+    seeds = f"{len(spec.seeds)} ({spec.seeds[0]}-{spec.seeds[-1]})"
+    table = Table(title=f"score anchors of {spec.describe()}, seeds {seeds}")
+    for column in ("game", "episodes a seed", "random", "stored", "reference", "stored", "same"):
+        table.add_column(column)
+    differ = []
+    for game, scores in measured.items():
+        entry = spec.games[game]
+        same = (scores.random_score, scores.reference_score) == (
+            entry.random_score,
+            entry.reference_score,
+        )
+        if not same:
+            differ.append(game)
+        table.add_row(
+            game,
+            str(EPISODES[game]),
+            f"{scores.random_score:g}",
+            "-" if entry.random_score is None else f"{entry.random_score:g}",
+            f"{scores.reference_score:g}",
+            "-" if entry.reference_score is None else f"{entry.reference_score:g}",
+            "[green]yes[/]" if same else "[red]no[/]",
+        )
+    console.print(table)
+    if differ:
+        console.print(
+            f"[bold red]error:[/] the stored anchors of {', '.join(differ)} are not what the "
+            "players score now",
+            highlight=False,
+        )
+        raise typer.Exit(code=1)
+
+
+@app.command()
 def perf(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print one flat JSON object of the figures.")

@@ -31,6 +31,7 @@ A suite can also be read from a JSON file (``--suite my_suite.json``) in the for
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import json
@@ -58,11 +59,19 @@ class SuiteError(ValueError):
     """A suite name, file or content that is not allowed."""
 
 
+def _mapping_as_dict(value: Any) -> dict[str, Any]:
+    """JSON's fallback for nested mappings (an entry copied by dataclasses.replace holds frozen
+    ones); anything else is not a JSON value."""
+    if isinstance(value, Mapping):
+        return dict(value)
+    raise TypeError(f"{value!r} is not a JSON value")
+
+
 def _frozen(mapping: Mapping[str, Any], what: str) -> Mapping[str, Any]:
     if not isinstance(mapping, Mapping) or not all(isinstance(key, str) for key in mapping):
         raise SuiteError(f"{what} must be a mapping with string keys, not {mapping!r}")
     try:
-        json.dumps(dict(mapping))
+        json.dumps(dict(mapping), default=_mapping_as_dict)
     except (TypeError, ValueError):
         raise SuiteError(f"{what} must hold JSON values only, not {dict(mapping)!r}") from None
     return MappingProxyType(dict(mapping))
@@ -70,18 +79,32 @@ def _frozen(mapping: Mapping[str, Any], what: str) -> Mapping[str, Any]:
 
 @dataclass(frozen=True)
 class GameEntry:
-    """One game of a suite: its schedule, learner and per-method options."""
+    """One game of a suite: its schedule, learner and per-method options, and its score anchors.
+
+    The anchors are the mean match return of a uniformly random player and of the game's scripted
+    reference player in the schedule's match env on the suite's seeds, measured as
+    :mod:`practice_bench.anchors` defines (``practice-bench anchors --suite NAME`` re-measures
+    them); None in a suite that has not measured them.
+    """
 
     schedule: Schedule
     learner: str | None = None  # a registered learner; None: the game's default
     learner_options: Mapping[str, Any] = field(default_factory=dict)
     method_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    random_score: float | None = None  # the uniformly random player's mean match return
+    reference_score: float | None = None  # the scripted reference player's mean match return
 
     def __post_init__(self) -> None:
         if not isinstance(self.schedule, Schedule):
             raise SuiteError(f"schedule must be a Schedule, not {self.schedule!r}")
         if self.learner is not None and not isinstance(self.learner, str):
             raise SuiteError(f"learner must be a learner name or None, not {self.learner!r}")
+        for name in ("random_score", "reference_score"):
+            try:
+                value = check_value(name, getattr(self, name), float | None)
+            except ValueError as error:
+                raise SuiteError(str(error)) from None
+            object.__setattr__(self, name, value)
         object.__setattr__(
             self, "learner_options", _frozen(self.learner_options, "learner_options")
         )
@@ -110,16 +133,25 @@ class GameEntry:
             "method_options": {
                 method: _plain(values) for method, values in self.method_options.items()
             },
+            "random_score": self.random_score,
+            "reference_score": self.reference_score,
         }
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> GameEntry:
-        _check_keys(data, {"schedule"}, {"learner", "learner_options", "method_options"}, "game")
+        _check_keys(
+            data,
+            {"schedule"},
+            {"learner", "learner_options", "method_options", "random_score", "reference_score"},
+            "game",
+        )
         return cls(
             schedule=Schedule.from_dict(data["schedule"]),
             learner=data.get("learner"),
             learner_options=data.get("learner_options", {}),
             method_options=data.get("method_options", {}),
+            random_score=data.get("random_score"),
+            reference_score=data.get("reference_score"),
         )
 
 
@@ -258,11 +290,13 @@ class Suite:
             return self
         games = {}
         for name, entry in self.games.items():
-            games[name] = GameEntry(
-                entry.schedule if matches is None else entry.schedule.replace(matches=matches),
-                entry.learner,
-                {**entry.learner_options, **(learner_options or {})},
-                {method: dict(values) for method, values in entry.method_options.items()},
+            games[name] = dataclasses.replace(
+                entry,
+                schedule=entry.schedule
+                if matches is None
+                else entry.schedule.replace(matches=matches),
+                learner_options={**entry.learner_options, **(learner_options or {})},
+                method_options={m: dict(v) for m, v in entry.method_options.items()},
             )
         return Suite(
             self.name,
@@ -388,6 +422,37 @@ def paper_schedule(game: str, matches: int | None = None) -> Schedule:
 # Each builder is the one place its suite's numbers live. Changing one changes the digest: bump
 # the version and record the new digest in RELEASED (the test says which).
 
+# Each game's (random_score, reference_score) in each shipped suite: the mean match return of a
+# uniformly random player and of the game's scripted reference player in the suite's match env on
+# its seeds, measured as practice_bench.anchors defines (`practice-bench anchors --suite NAME`
+# re-measures them; tests/harness/test_anchors.py checks them).
+ANCHORS: Mapping[str, Mapping[str, tuple[float, float]]] = MappingProxyType(
+    {
+        "smoke": {"corridor": (0.58, 3.38), "pong": (-0.8, 0.7), "pacman": (-484.33, 365.4)},
+        "quick": {
+            "corridor": (0.57, 3.35),
+            "pong": (-18.82, 17.44),
+            "pacman": (-477.33, 726.03),
+        },
+        "paper": {
+            "corridor": (0.56, 3.34),
+            "pong": (-18.96, 17.56),
+            "pacman": (-477.23, 729.29),
+        },
+    }
+)
+
+
+def _anchored(suite: str, games: Mapping[str, GameEntry]) -> dict[str, GameEntry]:
+    """``games`` with the anchors ANCHORS records for ``suite``."""
+    anchors = ANCHORS[suite]
+    return {
+        name: dataclasses.replace(
+            entry, random_score=anchors[name][0], reference_score=anchors[name][1]
+        )
+        for name, entry in games.items()
+    }
+
 
 def _corridor(matches: int) -> GameEntry:
     """The paper's corridor schedule (3 practice episodes before every match), REINFORCE."""
@@ -400,53 +465,58 @@ def _smoke() -> Suite:
     small_buffer = {"buffer_size": 64, "batch_size": 16}
     return Suite(
         name="smoke",
-        version=2,  # 2: the games' ids became *_v1 (PettingZoo agent names); same numbers as 1
+        # 2: the games' ids became *_v1 (PettingZoo agent names); 3: score anchors.
+        version=3,
         description="seconds per run, for tests: every game and method on tiny budgets",
-        games={
-            "corridor": _corridor(6),
-            "pong": GameEntry(
-                Schedule(
-                    match_env=EnvConfig(
-                        "pong", {"variant": "match", "obs_type": "features", "points_to_win": 1}
+        games=_anchored(
+            "smoke",
+            {
+                "corridor": _corridor(6),
+                "pong": GameEntry(
+                    Schedule(
+                        match_env=EnvConfig(
+                            "pong", {"variant": "match", "obs_type": "features", "points_to_win": 1}
+                        ),
+                        practice_env=EnvConfig(
+                            "pong",
+                            {"variant": "practice", "obs_type": "features", "max_cycles": 40},
+                        ),
+                        matches=3,
+                        practice_after=Budget(40, "steps"),
                     ),
-                    practice_env=EnvConfig(
-                        "pong", {"variant": "practice", "obs_type": "features", "max_cycles": 40}
-                    ),
-                    matches=3,
-                    practice_after=Budget(40, "steps"),
+                    learner="a2c",
+                    learner_options=a2c,
+                    method_options={"meta_gradient": small_buffer},
                 ),
-                learner="a2c",
-                learner_options=a2c,
-                method_options={"meta_gradient": small_buffer},
-            ),
-            "pacman": GameEntry(
-                Schedule(
-                    match_env=EnvConfig(
-                        "pacman",
-                        {
-                            "variant": "match",
-                            "obs_type": "features",
-                            "layout": "small",
-                            "max_cycles": 30,
-                        },
+                "pacman": GameEntry(
+                    Schedule(
+                        match_env=EnvConfig(
+                            "pacman",
+                            {
+                                "variant": "match",
+                                "obs_type": "features",
+                                "layout": "small",
+                                "max_cycles": 30,
+                            },
+                        ),
+                        practice_env=EnvConfig(
+                            "pacman",
+                            {
+                                "variant": "practice",
+                                "obs_type": "features",
+                                "layout": "small",
+                                "max_cycles": 20,
+                            },
+                        ),
+                        matches=3,
+                        practice_after=Budget(1, "episodes"),
                     ),
-                    practice_env=EnvConfig(
-                        "pacman",
-                        {
-                            "variant": "practice",
-                            "obs_type": "features",
-                            "layout": "small",
-                            "max_cycles": 20,
-                        },
-                    ),
-                    matches=3,
-                    practice_after=Budget(1, "episodes"),
+                    learner="a2c",
+                    learner_options=a2c,
+                    method_options={"meta_gradient": small_buffer},
                 ),
-                learner="a2c",
-                learner_options=a2c,
-                method_options={"meta_gradient": small_buffer},
-            ),
-        },
+            },
+        ),
         methods=ALL_METHODS,
         seeds=(0, 1),
     )
@@ -484,30 +554,34 @@ def _quick() -> Suite:
     pong, pacman = QUICK_BUDGETS["pong"], QUICK_BUDGETS["pacman"]
     return Suite(
         name="quick",
-        version=2,  # 2: the games' ids became *_v1 (PettingZoo agent names); same numbers as 1
+        # 2: the games' ids became *_v1 (PettingZoo agent names); 3: score anchors.
+        version=3,
         description=(
             "a CPU: features, the whole suite within 60 minutes on 2 cores with --workers 2 "
             "(make bench)"
         ),
-        games={
-            "corridor": _corridor(QUICK_BUDGETS["corridor"]["matches"]),
-            "pong": GameEntry(
-                _features(
-                    paper_schedule("pong"),
-                    matches=pong["matches"],
-                    practice_after=Budget(pong["practice_steps"], "steps"),
+        games=_anchored(
+            "quick",
+            {
+                "corridor": _corridor(QUICK_BUDGETS["corridor"]["matches"]),
+                "pong": GameEntry(
+                    _features(
+                        paper_schedule("pong"),
+                        matches=pong["matches"],
+                        practice_after=Budget(pong["practice_steps"], "steps"),
+                    ),
+                    learner="a2c",
                 ),
-                learner="a2c",
-            ),
-            "pacman": GameEntry(
-                _features(
-                    paper_schedule("pacman"),
-                    matches=pacman["matches"],
-                    practice_after=Budget(pacman["practice_episodes"], "episodes"),
+                "pacman": GameEntry(
+                    _features(
+                        paper_schedule("pacman"),
+                        matches=pacman["matches"],
+                        practice_after=Budget(pacman["practice_episodes"], "episodes"),
+                    ),
+                    learner="a2c",
                 ),
-                learner="a2c",
-            ),
-        },
+            },
+        ),
         methods=ALL_METHODS,
         seeds=(0, 1, 2, 3, 4),
     )
@@ -519,21 +593,25 @@ def _paper() -> Suite:
     baselines' defaults, the Appendix's replay buffers for the meta-gradient, 10 seeds."""
     return Suite(
         name="paper",
-        version=2,  # 2: the games' ids became *_v1 (PettingZoo agent names); same numbers as 1
+        # 2: the games' ids became *_v1 (PettingZoo agent names); 3: score anchors.
+        version=3,
         description="the paper's setting: pixels, its schedules and buffers, 10 seeds (a GPU)",
-        games={
-            "corridor": GameEntry(paper_schedule("corridor"), learner="reinforce"),
-            "pong": GameEntry(
-                paper_schedule("pong"),
-                learner="a2c",
-                method_options={"meta_gradient": {"buffer_size": 12000, "batch_size": 1000}},
-            ),
-            "pacman": GameEntry(
-                paper_schedule("pacman"),
-                learner="a2c",
-                method_options={"meta_gradient": {"buffer_size": 4000, "batch_size": 1000}},
-            ),
-        },
+        games=_anchored(
+            "paper",
+            {
+                "corridor": GameEntry(paper_schedule("corridor"), learner="reinforce"),
+                "pong": GameEntry(
+                    paper_schedule("pong"),
+                    learner="a2c",
+                    method_options={"meta_gradient": {"buffer_size": 12000, "batch_size": 1000}},
+                ),
+                "pacman": GameEntry(
+                    paper_schedule("pacman"),
+                    learner="a2c",
+                    method_options={"meta_gradient": {"buffer_size": 4000, "batch_size": 1000}},
+                ),
+            },
+        ),
         methods=ALL_METHODS,
         seeds=tuple(range(10)),
     )
@@ -543,9 +621,9 @@ _BUILDERS: dict[str, Callable[[], Suite]] = {"smoke": _smoke, "quick": _quick, "
 # The digest of each shipped suite's current version (tests fail when content and digest differ).
 RELEASED: Mapping[str, tuple[int, str]] = MappingProxyType(
     {
-        "smoke": (2, "1181c17c3dcbc8c2"),
-        "quick": (2, "7d25677cba0cd046"),
-        "paper": (2, "2c3cf62b0bced706"),
+        "smoke": (3, "2658eb8d39e141d4"),
+        "quick": (3, "7ce32d15daa68352"),
+        "paper": (3, "f971ec96a8d9ce9a"),
     }
 )
 
