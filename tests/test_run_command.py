@@ -102,7 +102,7 @@ def test_rerunning_skips_complete_runs_and_refuses_overrides(results_dir: Path) 
     assert "0 runs written, 2 already complete" in said(again)
     changed = smoke(results_dir, "--methods", "match_only", "--seeds", "0", "--matches", "4")
     assert changed.exit_code == 2
-    assert "holds results of suite 'smoke' v2" in said(changed)
+    assert f"holds results of suite 'smoke' v{get_suite('smoke').version}" in said(changed)
     assert 'with overrides {"matches": 4}' in said(changed)
     quick = invoke(
         "run",
@@ -115,7 +115,7 @@ def test_rerunning_skips_complete_runs_and_refuses_overrides(results_dir: Path) 
         "--out",
         str(results_dir),
     )
-    assert quick.exit_code == 2 and "this sweep is suite 'quick' v2" in said(quick)
+    assert quick.exit_code == 2 and f"this sweep is suite 'quick' v{get_suite('quick').version}" in said(quick)
     assert (results_dir / "corridor/match_only/seed_0/metrics.parquet").read_bytes() == before
 
 

@@ -203,8 +203,10 @@ def test_a_worker_that_dies_fails_its_run_only(tmp_path: Path) -> None:
 
 def test_results_of_another_suite_or_config_are_refused(tmp_path: Path) -> None:
     run_sweep(corridor_plan(tmp_path, ["match_only"], [0]), LocalBackend(1))
+    smoke_version = get_suite("smoke").version
     with pytest.raises(
-        ResultsError, match=r"holds results of suite 'smoke' v2 .*this sweep is suite 'quick'"
+        ResultsError,
+        match=rf"holds results of suite 'smoke' v{smoke_version} .*this sweep is suite 'quick'",
     ):
         plan_sweep(get_suite("quick"), tmp_path, ["corridor"], ["match_only"], [0])
     changed = get_suite("smoke").with_overrides(matches=3)
