@@ -329,10 +329,13 @@ class A2CPracticeUpdate:
     rmsprop_before: optimizers.RMSPropState  # the optimiser's state before the step
     learning_rate: float  # the step size it was taken with
 
-    def reward_gradient(self, match: Rollout | MatchSamples) -> torch.Tensor:
+    def reward_gradient(
+        self, match: Rollout | MatchSamples, how: amg.Outer = amg.PAPER
+    ) -> torch.Tensor:
         """[T] ∂L^ex(θ'')/∂r_t on ``match`` (replayed samples, or a match rollout with returns),
         importance weighted by π_θ''/μ, for each practice reward r_t the update learned from;
-        the fast form (maths/a2c_meta_gradient.py)."""
+        the fast form (maths/a2c_meta_gradient.py). ``how``: the outer objective, the second
+        moment held or differentiated, the ratios' truncation (amg.Outer)."""
         learner = self.learner
         reward_weights_t, loss = amg.a2c_reward_gradient(
             learner.forward,
@@ -341,20 +344,27 @@ class A2CPracticeUpdate:
             self._match(match),
             learner.coefficients,
             learner.network.functional_jvp,
+            how,
         )
         where = f"meta-gradient of practice update {learner.updates['practice']}"
         check_finite(loss.total.detach(), learner.method_name, where, "extrinsic loss at θ''")
         return reward_weights_t
 
     def meta_gradient(
-        self, match: Rollout | MatchSamples, wrt: Sequence[torch.Tensor]
+        self,
+        match: Rollout | MatchSamples,
+        wrt: Sequence[torch.Tensor],
+        how: amg.Outer = amg.PAPER,
     ) -> tuple[torch.Tensor, ...]:
         """∇_wrt L^ex(θ'') on ``match``: :meth:`reward_gradient` carried back through the
         practice rewards' autograd graph to ``wrt``."""
-        return through_rewards(self.reward_gradient(match), self.samples.r_t, wrt)
+        return through_rewards(self.reward_gradient(match, how), self.samples.r_t, wrt)
 
     def reference_meta_gradient(
-        self, match: Rollout | MatchSamples, wrt: Sequence[torch.Tensor]
+        self,
+        match: Rollout | MatchSamples,
+        wrt: Sequence[torch.Tensor],
+        how: amg.Outer = amg.PAPER,
     ) -> tuple[torch.Tensor, ...]:
         """The same gradient by double backward (for tests and the perf check)."""
         learner = self.learner
@@ -368,7 +378,48 @@ class A2CPracticeUpdate:
             self._match(match),
             learner.coefficients,
             wrt,
+            how,
         )
+
+    # -- diagnostics (meta_gradient's; none of them moves θ, η or a random generator) ----------
+
+    @property
+    def clipped(self) -> bool:
+        """Whether the step's gradient was clipped to the learner's max_grad_norm."""
+        return self.step.grad_norm > self.step.max_grad_norm
+
+    def importance_ratios(self, match: Rollout | MatchSamples) -> torch.Tensor:
+        """[M] π_θ''(a|s) / μ(a|s) on ``match``, untruncated (their spread is the diagnostic)."""
+        samples = self._match(match)
+        with torch.no_grad():
+            logits, _ = self.learner.forward(self.step.params_after, samples.obs, False)
+            log_pi = torch.log_softmax(logits, 1).gather(1, samples.actions[:, None]).squeeze(1)
+            return torch.exp(log_pi - samples.behaviour_log_probs)
+
+    def gradient_norms(self) -> dict[str, float]:
+        """The global norms of the practice loss's terms at θ' (before clipping): "policy",
+        "value" (times c_v) and "entropy" (times c_e); two more backward passes."""
+        learner, samples = self.learner, self.samples
+        returns = discounted_returns(
+            samples.r_t.detach(), samples.discount_t, samples.continues_t, samples.bootstrap_t
+        )
+        before = self.step.params_before
+        leaves = {name: p.detach().requires_grad_(True) for name, p in before.items()}
+        logits, values = learner.forward(leaves, samples.obs, True)
+        loss = a2c_loss(logits, values, samples.actions, returns, learner.coefficients)
+        terms = {
+            "policy": loss.policy,
+            "value": learner.coefficients.value * loss.value,
+            "entropy": learner.coefficients.entropy * loss.entropy,
+        }
+        norms = {}
+        for index, (name, term) in enumerate(terms.items()):
+            grads = torch.autograd.grad(
+                term, list(leaves.values()), retain_graph=index < 2, allow_unused=True
+            )
+            present = [g for g in grads if g is not None]
+            norms[name] = float(optimizers.global_norm(present)) if present else 0.0
+        return norms
 
     @staticmethod
     def _match(match: Rollout | MatchSamples) -> MatchSamples:

@@ -56,11 +56,13 @@ class ReplayBuffer:
         self._next = int((self._next + count) % self.capacity)
         self.size = min(self.size + count, self.capacity)
 
-    def sample(self, count: int) -> MatchSamples:
-        """``min(count, len(self))`` distinct stored samples, drawn uniformly."""
+    def sample(self, count: int, rng: np.random.Generator | None = None) -> MatchSamples:
+        """``min(count, len(self))`` distinct stored samples, drawn uniformly (with ``rng``, or
+        the buffer's own generator: a diagnostic's draws must not move the learning's)."""
         if self.size == 0 or self._obs is None:
             raise ValueError("the replay buffer is empty")
-        rows = np.sort(self.rng.choice(self.size, size=min(count, self.size), replace=False))
+        rng = self.rng if rng is None else rng
+        rows = np.sort(rng.choice(self.size, size=min(count, self.size), replace=False))
         return MatchSamples(
             obs=torch.from_numpy(self._obs[rows]),
             actions=torch.from_numpy(self._actions[rows]),

@@ -122,6 +122,16 @@ def check_int(name: str, value: object, minimum: int, maximum: int | None = None
     return int(value)
 
 
+def check_fraction(name: str, value: object, meaning: str) -> float:
+    """Raise a ValueError unless ``value`` is a real number in [0, 1]; ``meaning`` says what it
+    is a fraction of, for the message."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+        raise ValueError(f"{name}={value!r} is not allowed; it must be in [0, 1], {meaning}")
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"{name}={value!r} is not allowed; it must be in [0, 1], {meaning}")
+    return float(value)
+
+
 class CycleAECEnv(AECEnv[str, np.ndarray, int]):
     """AEC adapter shared by the games; a subclass builds its :class:`Game` in ``_new_game``.
 

@@ -75,7 +75,7 @@ Version history:
 from __future__ import annotations
 
 from .base import VARIANTS, module_constructors
-from .corridor import CorridorEnv, Shuttle, default_policies, reference_policy
+from .corridor import CorridorEnv, Shuttle, default_policies, oracle_reward, reference_policy
 
 raw_env = CorridorEnv
 env, parallel_env = module_constructors(raw_env)
@@ -85,6 +85,7 @@ __all__ = [
     "Shuttle",
     "default_policies",
     "env",
+    "oracle_reward",
     "parallel_env",
     "raw_env",
     "reference_policy",

@@ -23,7 +23,7 @@ import gymnasium
 import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
-from .base import VARIANTS, ScriptedPolicy, reset_policies
+from .base import VARIANTS, ScriptedPolicy, check_int, reset_policies
 from .registry import GameSpec, get_game
 
 
@@ -184,8 +184,7 @@ def learner_vector_env(
     adds ``infos["episode"]``). Each copy gets its own deep copy of ``policies``; ``reset(seed=s)``
     seeds copy i with ``s + i``. The other arguments are :class:`LearnerEnv`'s.
     """
-    if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
-        raise ValueError(f"num_envs={num_envs!r} is not allowed; it must be an integer >= 1")
+    check_int("num_envs", num_envs, 1)
 
     def make_copy() -> LearnerEnv:
         return LearnerEnv(game, agent, copy.deepcopy(policies), **env_kwargs)

@@ -175,6 +175,7 @@ from .pacman import (
     RandomGhost,
     default_policies,
     load_layout,
+    oracle_reward,
     reference_policy,
     registered_layouts,
 )
@@ -193,6 +194,7 @@ __all__ = [
     "default_policies",
     "env",
     "load_layout",
+    "oracle_reward",
     "parallel_env",
     "raw_env",
     "reference_policy",

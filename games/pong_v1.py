@@ -163,6 +163,7 @@ from .pong import (
     PongState,
     ScriptedCPU,
     default_policies,
+    oracle_reward,
     reference_policy,
 )
 
@@ -176,6 +177,7 @@ __all__ = [
     "ScriptedCPU",
     "default_policies",
     "env",
+    "oracle_reward",
     "parallel_env",
     "raw_env",
     "reference_policy",

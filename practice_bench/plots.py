@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from practice_bench.games.base import check_int
+
 X_AXES = ("match", "env_steps")
 # The order methods are listed and drawn in: the baseline first, the paper's method last.
 METHOD_ORDER = (
@@ -101,8 +103,7 @@ def learning_curves(
     """
     if x not in X_AXES:
         raise ValueError(f"x={x!r} is not allowed; choose one of {X_AXES}")
-    if isinstance(window, bool) or not isinstance(window, int) or window < 1:
-        raise ValueError(f"window={window!r} is not allowed; it must be an integer >= 1")
+    check_int("window", window, 1)
     missing = {"game", "method", "seed", "match", "match_return", "env_steps"} - set(results)
     if missing:
         raise ValueError(f"results lack the columns {sorted(missing)}; pass load_results(DIR)")

@@ -28,9 +28,10 @@ play the same first match.
 from __future__ import annotations
 
 import math
+import numbers
 import time
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Annotated, Any
 
 import numpy as np
@@ -47,7 +48,6 @@ from practice_bench.schedule import Schedule
 from practice_bench.threads import set_torch_threads
 
 ONE_MATCH = Budget(1, "episodes")
-THREADS_VARIABLE = "PRACTICE_BENCH_TORCH_THREADS"
 
 
 @dataclass(frozen=True)
@@ -137,6 +137,18 @@ class MatchRecord:
     practice_reward_max: float
     wall_time: float  # seconds for the block, shared equally by its matches
     block: int  # the block the match was played in (its matches were played at the same time)
+    # What the method measured in the block (PracticeMethod.diagnostics), the same for each of
+    # its matches; the metrics hold each as a column "diag_<name>".
+    diagnostics: Mapping[str, float] = field(default_factory=dict)
+
+    def row(self) -> dict[str, Any]:
+        """The record as one row of the metrics: its fields, the diagnostics as diag_ columns."""
+        row = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "diagnostics"}
+        row.update({f"{DIAGNOSTIC_PREFIX}{name}": float(v) for name, v in self.diagnostics.items()})
+        return row
+
+
+DIAGNOSTIC_PREFIX = "diag_"
 
 
 def _seeds(seed: int) -> dict[str, int]:
@@ -245,6 +257,7 @@ class Session:
         rewards = before.practice_rewards + after.practice_rewards
         stats = _summary(torch.cat(rewards) if rewards else torch.zeros(0))
         wall_time = (time.perf_counter() - start) / copies
+        diagnostics = self._diagnostics()
         records = []
         for copy in range(copies):
             practice_steps = before.steps_of(copy) + after.steps_of(copy)
@@ -266,9 +279,34 @@ class Session:
                     practice_reward_max=stats[3],
                     wall_time=wall_time,
                     block=block,
+                    diagnostics=diagnostics,
                 )
             )
         return records
+
+    def _diagnostics(self) -> dict[str, float]:
+        """The method's diagnostics of the block, checked: names of letters, digits and
+        underscores, float values (a hook that changes the policy fails the run, as any)."""
+        reported = self.learner.call_hook(self.method, "diagnostics")
+        if not isinstance(reported, Mapping):
+            raise TypeError(
+                f"{type(self.method).__name__}.diagnostics() returned {type(reported).__name__}; "
+                "it must return a mapping of names to floats"
+            )
+        checked = {}
+        for name, value in reported.items():
+            if not (isinstance(name, str) and name.isidentifier()):
+                raise ValueError(
+                    f"{type(self.method).__name__}.diagnostics() named a value {name!r}; names "
+                    "are identifiers (letters, digits, underscores)"
+                )
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise TypeError(
+                    f"{type(self.method).__name__}.diagnostics()[{name!r}] is {value!r}; "
+                    "values are floats (NaN where nothing was measured)"
+                )
+            checked[name] = float(value)
+        return checked
 
     def close(self) -> None:
         self.match_env.close()

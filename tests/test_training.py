@@ -227,6 +227,15 @@ def test_pong_and_pacman_run_a2c_by_default_and_record_it() -> None:
         "replay_matches": 0,
         "buffer_size": 12_000,
         "batch_size": 1_000,
+        "objective": "full",
+        "second_moment": "held",
+        "max_ratio": None,
+        "eta_max_grad_norm": None,
+        "reward_scale": 1.0,
+        "eta_initial_square": "ones",
+        "eta_step_sign": 1,
+        "freeze_eta_after": None,
+        "diagnostics_every": 10,
     }
     pacman = RunConfig(paper_schedule("pacman"), "meta_gradient", 0).to_dict()
     assert pacman["method_options"]["buffer_size"] == 4_000

@@ -51,6 +51,10 @@ class LossCoefficients:
     value: float  # c_v
     entropy: float  # c_e
 
+    def policy_only(self) -> LossCoefficients:
+        """The loss's policy term alone (LIRPG's outer objective)."""
+        return LossCoefficients(0.0, 0.0)
+
 
 @dataclass(frozen=True)
 class A2CLoss:
@@ -72,6 +76,7 @@ def a2c_loss(
     returns: torch.Tensor,
     coefficients: LossCoefficients,
     behaviour_log_probs: torch.Tensor | None = None,
+    max_ratio: float | None = None,
 ) -> A2CLoss:
     """The A2C loss of the module docstring on a batch of B samples.
 
@@ -81,6 +86,8 @@ def a2c_loss(
         coefficients: c_v and c_e.
         behaviour_log_probs: [B] log μ(a_t|s_t) for the importance-weighted (off-policy) policy
             term; None for the on-policy term.
+        max_ratio: ρ̄, the importance ratios truncated to min(ρ_t, ρ̄) (their gradient is 0 where
+            truncated, as IMPALA's); None: untruncated.
     """
     if logits.ndim != 2 or values.shape != (logits.shape[0],):
         raise ValueError(
@@ -93,6 +100,8 @@ def a2c_loss(
         policy = -(advantage_t * log_pi_t).mean()
     else:
         ratio_t = torch.exp(log_pi_t - behaviour_log_probs)
+        if max_ratio is not None:
+            ratio_t = torch.clamp(ratio_t, max=max_ratio)
         policy = -(ratio_t * advantage_t).mean()
     value = ((values - returns) ** 2).mean()
     entropy = -(log_probs.exp() * log_probs).sum(1).mean()

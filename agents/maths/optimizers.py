@@ -196,9 +196,13 @@ class InnerStep:
     grads: dict[str, torch.Tensor]  # g, the loss gradient before clipping
     grad_norm: float  # ‖g‖
     max_grad_norm: float  # m
-    step_jacobian: dict[str, torch.Tensor]  # D = ∂θ''/∂(c g), diagonal
+    step_jacobian: dict[str, torch.Tensor]  # D = ∂θ''/∂(c g), diagonal, the second moment held
     # Where the η-gradient builds its tangent; a learner shares one between its steps.
     buffer: FlatBuffer | None = None
+    # The new second moment v and the step's α and ε, for the Jacobian with v differentiated.
+    square_average: dict[str, torch.Tensor] | None = None
+    alpha: float = 0.0
+    eps: float = 0.0
 
     def __post_init__(self) -> None:
         # The flat vectors below are laid out in params_before's order, as the buffer must be.
@@ -220,6 +224,17 @@ class InnerStep:
     @functools.cached_property
     def flat_step_jacobian(self) -> torch.Tensor:
         return flat(self.step_jacobian, self.params_before)
+
+    @functools.cached_property
+    def flat_step_jacobian_moment(self) -> torch.Tensor:
+        """∂θ''/∂(c g) with the second moment v = α v_0 + (1 - α) (c g)² differentiated too (as
+        LIRPG's code does): D ⊙ (1 - (1 - α) (c g)² / (v + ε)), still diagonal."""
+        if self.square_average is None:
+            raise ValueError("this step kept no second moment to differentiate")
+        clipped = self.flat_grads * self.clip_scale
+        moment = flat(self.square_average, self.params_before)
+        factor = 1 - (1 - self.alpha) * clipped.square() / (moment + self.eps)
+        return self.flat_step_jacobian * factor
 
     @functools.cached_property
     def tangent_buffer(self) -> FlatBuffer:
@@ -244,4 +259,16 @@ def clipped_rmsprop_step(
     scale = clip_scale(norm, max_norm)
     clipped = {name: g * scale for name, g in raw.items()}
     after, new_state, jacobian = rmsprop_update(before, clipped, state, learning_rate, settings)
-    return InnerStep(before, after, raw, norm, max_norm, jacobian, buffer), new_state
+    step = InnerStep(
+        before,
+        after,
+        raw,
+        norm,
+        max_norm,
+        jacobian,
+        buffer,
+        new_state.square_average,
+        settings.alpha,
+        settings.eps,
+    )
+    return step, new_state

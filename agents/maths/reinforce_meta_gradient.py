@@ -11,9 +11,9 @@ The meta-gradient (the paper's Eqs. intrinsic_update, intrinsic_update_1a/1b, in
     L^ex(θ'') = -(1/M) Σ_k ρ_k (G^ex_k - b_k),   ρ_k = π_θ''(a_k|s_k) / μ(a_k|s_k)   (match samples)
 
 with μ the policy that played the match (μ = π_θ'' for the next match, so ρ = 1 at the value and
-the gradient is the paper's on-policy Eq. 1a). With the step's second moment held constant (Adam's,
-as LIRPG's code does with RMSProp), θ'' is linear in the practice gradient g with the diagonal
-Jacobian D = ∂θ''/∂g (plain SGD: D = -α), so::
+the gradient is the paper's on-policy Eq. 1a). With the step's second moment held constant (Adam's;
+LIRPG's code differentiates RMSProp's, which A2C offers), θ'' is linear in the practice gradient g
+with the diagonal Jacobian D = ∂θ''/∂g (plain SGD: D = -α), so::
 
     ∂L^ex/∂G^in_t = -(1/N) ∇_θ log π_θ'(a_t|s_t) · (D ⊙ ∇_θ'' L^ex)        (one forward-mode JVP)
     ∇_η L^ex = Σ_i W_i ∇_η r^in_η(i),   W = returns_vjp(∂L^ex/∂G^in)    (one backward through r_η)

@@ -1,5 +1,6 @@
 """Practice methods, registered by name: match_only, extra_matches, random_reward,
-reward_prediction, meta_gradient.
+reward_prediction, meta_gradient; and the reproduction study's controls, zero_reward and
+oracle_reward.
 
 See :mod:`.base` for the interface a new method implements.
 """
@@ -26,6 +27,7 @@ from .extra_matches import ExtraMatches
 from .random_reward import RandomReward
 from .reward_prediction import RewardPrediction
 from .meta_gradient import MetaGradient
+from .controls import OracleReward, ZeroReward
 
 # isort: on
 from .loading import (
@@ -48,10 +50,12 @@ __all__ = [
     "MetaGradient",
     "MethodLoadError",
     "MethodSource",
+    "OracleReward",
     "PracticeMethod",
     "PracticeUpdate",
     "RandomReward",
     "RewardPrediction",
+    "ZeroReward",
     "entry_points",
     "get_method",
     "known_methods",

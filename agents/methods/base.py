@@ -21,6 +21,10 @@ method returns). A method subclasses :class:`PracticeMethod` and overrides up to
     exactly what the policy that played it saw): REINFORCE's match episodes, A2C's n-step windows
     (with ``match.returns``, the learner's return targets). Extra matches (the paper's Question 4)
     are included.
+``diagnostics() -> Mapping[str, float]``
+    Called after every block: what the method measured in it (agents/methods/diagnostics.py),
+    stored beside the block's matches as ``diag_<name>`` columns of the metrics. The same names
+    every block (NaN where a block measured nothing); the default reports nothing.
 
 Class attributes: ``name`` (the registered name), ``practises`` (False skips practice periods:
 match_only), ``plays_extra_matches`` (True spends the practice budgets on extra matches:
@@ -92,6 +96,10 @@ class PracticeMethod:
 
     def learn_from_match(self, match: Rollout) -> None:
         """Learn from one match rollout."""
+
+    def diagnostics(self) -> Mapping[str, float]:
+        """What the method measured in the block just played (see the module docstring)."""
+        return {}
 
 
 METHODS: dict[str, type[PracticeMethod]] = {}

@@ -20,25 +20,37 @@ next/previous, Adam at β = 0.01 (tuned on the corridor's seeds 100-109, with th
 plain-SGD practice steps); with replay, the paper's: RMSProp (decay 0.99, ε 1e-5, TensorFlow's
 form) at β = 7e-4 annealed linearly to 0 over the run (β (1 - progress), progress the fraction of
 blocks played).
+
+Options beyond the paper's, each recorded in results, for the reproduction study (README, "Does
+practice help?"): the η-gradient's outer objective, RMSProp's second moment in the lookahead and
+the importance ratios' truncation (A2C; agents/maths/a2c_meta_gradient.Outer), the η-gradient's
+clipping, the practice reward's scale, η's RMSProp starting state; and two controls: the η step
+with its sign flipped (η ascends L^ex), and η frozen after k steps. Diagnostics per block (besides
+random_reward's): ``eta_steps``, ``eta_grad_norm`` (before clipping), ``eta_clip_rate``; with
+replay, on one η step in ``diagnostics_every``, ``eta_grad_cosine`` (between the η-gradients of
+two independent batches), ``eta_policy_share`` (‖∇_η of the policy term alone‖ / ‖∇_η‖) and
+``importance_ess`` (the batch's importance weights' effective sample fraction).
 """
 
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, replace
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 import torch
 from annotated_types import Ge, Gt
 
 from ..errors import check_finite
+from ..maths import a2c_meta_gradient as amg
 from ..maths import optimizers
 from ..networks import FlaggedNetwork, SavedPass
 from ..replay import ReplayBuffer
 from ..rollout import Rollout
 from ..settings import check_fields
 from .base import PracticeUpdate, register_method
+from .diagnostics import cosine, effective_sample_fraction
 from .random_reward import RandomReward
 
 # η's RMSProp with replay: the paper's Appendix (decay 0.99, ε 1e-5), not clipped.
@@ -77,14 +89,40 @@ class MetaGradient(RandomReward):
         # replay only; None: 12,000 on Pong, 4,000 elsewhere.
         buffer_size: Annotated[int, Ge(1)] | None = None
         batch_size: Annotated[int, Ge(1)] | None = None  # replay only; None: 1,000
+        # A2C only (amg.Outer); None: the paper's. The outer loss: "full" A2C loss or its
+        # "policy" term (LIRPG's).
+        objective: Literal["full", "policy"] | None = None
+        # A2C only; None: "held". RMSProp's new second moment in the lookahead: "held" a constant,
+        # or "differentiated" (LIRPG's code).
+        second_moment: Literal["held", "differentiated"] | None = None
+        max_ratio: Annotated[float, Gt(0)] | None = None  # A2C only: ρ truncated here; None: not
+        # The η-gradient clipped to this global norm before each η step; None: not clipped.
+        eta_max_grad_norm: Annotated[float, Gt(0)] | None = None
+        reward_scale: Annotated[float, Gt(0)] = 1.0  # as random_reward's
+        # replay only; None: "ones". η's RMSProp second moment at the start: TensorFlow's ones,
+        # or zeros (torch's; the first steps are then about β (1 - α)^-1/2 per entry).
+        eta_initial_square: Literal["ones", "zeros"] | None = None
+        # Controls. -1: each η step ascends L^ex (the sign-flipped step).
+        eta_step_sign: Literal[1, -1] = 1
+        freeze_eta_after: Annotated[int, Ge(0)] | None = None  # η stops after this many steps
+        diagnostics_every: Annotated[int, Ge(1)] | None = 10  # as random_reward's
 
         def __post_init__(self) -> None:
             check_fields(self)
+
+    A2C_ONLY: ClassVar[tuple[str, ...]] = ("objective", "second_moment", "max_ratio")
 
     @classmethod
     def resolve_options(cls, options: Any, learner: str, game: str) -> Any:
         """Fill the defaults of ``learner`` and ``game``; refuse settings the mode ignores."""
         samples = options.match_samples or ("replay" if learner == "a2c" else "next")
+        if learner != "a2c":
+            for name in cls.A2C_ONLY:
+                if getattr(options, name) is not None:
+                    raise ValueError(
+                        f"{name}={getattr(options, name)!r} applies to the a2c learner's "
+                        f"η-gradient, not {learner!r}'s"
+                    )
         if learner == "a2c" and samples != "replay":
             raise ValueError(
                 f"match_samples={samples!r} is not allowed with the a2c learner: it updates η "
@@ -102,8 +140,11 @@ class MetaGradient(RandomReward):
                 buffer_size=options.buffer_size
                 or (PONG_BUFFER if game.startswith("pong_v") else OTHER_BUFFER),
                 batch_size=options.batch_size or BATCH,
+                objective=options.objective or amg.PAPER.objective,
+                second_moment=options.second_moment or amg.PAPER.second_moment,
+                eta_initial_square=options.eta_initial_square or "ones",
             )
-        for name in ("buffer_size", "batch_size"):
+        for name in ("buffer_size", "batch_size", "eta_initial_square"):
             if getattr(options, name) is not None:
                 raise ValueError(f"{name} applies to match_samples='replay' (A2C), not {samples!r}")
         return replace(options, match_samples=samples, learning_rate=options.learning_rate or 0.01)
@@ -129,11 +170,40 @@ class MetaGradient(RandomReward):
         self.parameters = list(named.values())
         self.meta_updates = 0
 
+    DIAGNOSTICS: tuple[str, ...] = (
+        *RandomReward.DIAGNOSTICS,
+        "eta_steps",
+        "eta_grad_norm",
+        "eta_clip_rate",
+        "eta_grad_cosine",
+        "eta_policy_share",
+        "importance_ess",
+    )
+    DIAGNOSTIC_TOTALS: tuple[str, ...] = ("eta_steps",)
+
+    @property
+    def frozen(self) -> bool:
+        """Whether η has taken all the steps ``freeze_eta_after`` allows."""
+        limit = self.options.freeze_eta_after
+        return limit is not None and self.meta_updates >= limit
+
     def _descend(self, grads: list[tuple[torch.Tensor, ...]]) -> None:
-        """One step on η per gradient, in order."""
+        """One step on η per gradient, in order (clipped, its sign as the options say)."""
+        limit, sign = self.options.eta_max_grad_norm, self.options.eta_step_sign
         for grad in grads:
+            if self.frozen:
+                return
             for name, g in zip(self.named_parameters, grad, strict=True):
                 check_finite(g, self.name, f"η step {self.meta_updates + 1}", f"gradient of {name}")
+            norm = float(optimizers.global_norm(list(grad)))
+            self.measured.add("eta_grad_norm", norm)
+            self.measured.add("eta_steps", 1)
+            scale = float(sign)
+            if limit is not None:
+                self.measured.add("eta_clip_rate", float(norm > limit))
+                scale *= optimizers.clip_scale(norm, limit)
+            if scale != 1.0:
+                grad = tuple(g * scale for g in grad)
             self._eta_step(grad)
             self.meta_updates += 1
 
@@ -155,9 +225,12 @@ class EpisodeMetaGradient(MetaGradient):
         self.recent_matches: deque[Rollout] = deque(maxlen=self.options.replay_matches + 1)
 
     def practice_reward(self, practice: Rollout) -> torch.Tensor:
-        return self.reward_network(practice.next_obs, practice=True).squeeze(1)  # with its graph
+        return self._scaled(self.reward_network(practice.next_obs, practice=True))  # with graph
 
     def learn_from_practice(self, practice: Rollout, update: PracticeUpdate) -> None:
+        self.monitor.observe(update, self.measured)
+        if self.frozen:
+            return
         if self.options.match_samples == "next":
             self.pending.append(update)
         elif self.recent_matches:
@@ -191,7 +264,19 @@ class ReplayMetaGradient(MetaGradient):
         assert self.options.buffer_size is not None
         seed = int(torch.randint(2**62, ()).item())  # drawn under the run's method seed
         self.buffer = ReplayBuffer(self.options.buffer_size, np.random.default_rng(seed))
+        # The diagnostics' second batches come from a generator of their own (derived from the
+        # same seed), so that measuring changes nothing the run learns.
+        self.diagnostic_rng = np.random.default_rng([seed, 1])
         self.rmsprop = optimizers.RMSPropState.initial(self.named_parameters)
+        if self.options.eta_initial_square == "zeros":
+            self.rmsprop = optimizers.RMSPropState(
+                {name: torch.zeros_like(v) for name, v in self.rmsprop.square_average.items()}
+            )
+        self.outer = amg.Outer(
+            self.options.objective or amg.PAPER.objective,
+            self.options.second_moment or amg.PAPER.second_moment,
+            self.options.max_ratio,
+        )
         self.reward_pass: tuple[Rollout, SavedPass] | None = None  # the latest practice's
 
     def practice_reward(self, practice: Rollout) -> torch.Tensor:
@@ -202,36 +287,73 @@ class ReplayMetaGradient(MetaGradient):
                 self.named_parameters, practice.next_obs, True
             )
         self.reward_pass = (practice, saved)
-        return rewards.squeeze(1)
+        return self._scaled(rewards)
 
     def learn_from_practice(self, practice: Rollout, update: PracticeUpdate) -> None:
-        if len(self.buffer):
+        self.monitor.observe(update, self.measured)
+        if len(self.buffer) and not self.frozen:
             assert self.options.batch_size is not None
             batch = self.buffer.sample(self.options.batch_size)
-            self._descend([self._replay_gradient(practice, update, batch)])
+            saved = self._take_pass(practice)
+            grad = self._carried(saved, update, batch)
+            every = self.options.diagnostics_every
+            if every is not None and (self.meta_updates + 1) % every == 0:
+                self._measure(saved, update, batch, grad)
+            self._descend([grad])
+
+    def _measure(
+        self, saved: SavedPass, update: Any, batch: Any, grad: tuple[torch.Tensor, ...]
+    ) -> None:
+        """The costly η diagnostics, at the η before the step: the cosine with the η-gradient
+        of an independent batch, the policy term's share, the importance weights' spread."""
+        assert self.options.batch_size is not None
+        other = self.buffer.sample(self.options.batch_size, self.diagnostic_rng)
+        self.measured.add("eta_grad_cosine", cosine(grad, self._carried(saved, update, other)))
+        policy = self._carried(saved, update, batch, replace(self.outer, objective="policy"))
+        norm, policy_norm = (float(optimizers.global_norm(list(g))) for g in (grad, policy))
+        if norm > 0:
+            self.measured.add("eta_policy_share", policy_norm / norm)
+        self.measured.add(
+            "importance_ess", effective_sample_fraction(update.importance_ratios(batch))
+        )
 
     def learn_from_match(self, match: Rollout) -> None:
         self.buffer.add(match)
 
-    def _replay_gradient(
-        self, practice: Rollout, update: PracticeUpdate, batch: Any
-    ) -> tuple[torch.Tensor, ...]:
-        """∇_η L^ex(θ'') on ``batch``: ∂L^ex/∂r_t from the update, carried back through the
-        reward network's saved pass on ``practice``."""
+    def _take_pass(self, practice: Rollout) -> SavedPass:
+        """The reward network's saved pass on ``practice`` (once: η is about to move)."""
         if self.reward_pass is None or self.reward_pass[0] is not practice:
             raise RuntimeError(
                 "meta_gradient has no saved reward pass for this practice rollout: its rewards "
                 "were computed on another rollout, or the pass was used already"
             )
         saved = self.reward_pass[1]
-        self.reward_pass = None  # η is about to move: the pass is of the η before
+        self.reward_pass = None
+        return saved
+
+    def _replay_gradient(
+        self, practice: Rollout, update: PracticeUpdate, batch: Any
+    ) -> tuple[torch.Tensor, ...]:
+        """∇_η L^ex(θ'') on ``batch``: ∂L^ex/∂r_t from the update, carried back through the
+        reward network's saved pass on ``practice``."""
+        return self._carried(self._take_pass(practice), update, batch)
+
+    def _carried(
+        self, saved: SavedPass, update: Any, batch: Any, how: amg.Outer | None = None
+    ) -> tuple[torch.Tensor, ...]:
+        """∂L^ex/∂r_t on ``batch`` (the η-gradient ``how`` says) carried to η through the
+        reward network's pass (and the rewards' scale)."""
+        weights = update.reward_gradient(batch, self.outer if how is None else how)
         return through_saved_pass(
-            self.reward_network, self.named_parameters, saved, update.reward_gradient(batch)
+            self.reward_network,
+            self.named_parameters,
+            saved,
+            weights * self.options.reward_scale,
         )
 
     def _eta_step(self, grad: tuple[torch.Tensor, ...]) -> None:
-        # TensorFlow's RMSProp (ε inside the square root, v from ones), as the paper's η: neither
-        # is torch.optim.RMSprop's.
+        # TensorFlow's RMSProp (ε inside the square root, v from ones by default), as the
+        # paper's η: torch.optim.RMSprop has ε outside and v from zeros.
         assert self.options.learning_rate is not None
         rate = self.options.learning_rate * (1.0 - self.learner.progress)
         current = {name: p.detach() for name, p in self.named_parameters.items()}

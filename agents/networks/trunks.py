@@ -228,7 +228,7 @@ def is_pixels(space: gymnasium.spaces.Space) -> bool:
     )
 
 
-def make_trunk(space: gymnasium.spaces.Box, hidden_sizes: Sequence[int]) -> ConvTrunk | MLPTrunk:
+def make_trunk(space: gymnasium.spaces.Box, hidden_sizes: Sequence[int]) -> Trunk:
     """The paper's conv trunk for frames (:func:`is_pixels`), an MLP trunk otherwise."""
     if is_pixels(space):
         return ConvTrunk(space.shape)
@@ -243,7 +243,7 @@ class FlaggedTrunk(nn.Module):
     practice), initialised like a trunk layer.
     """
 
-    def __init__(self, trunk: ConvTrunk | MLPTrunk) -> None:
+    def __init__(self, trunk: Trunk) -> None:
         super().__init__()
         self.trunk: Trunk = trunk
         self.width = int(trunk.width)

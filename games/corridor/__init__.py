@@ -20,6 +20,7 @@ from __future__ import annotations
 from .constants import BIN_X, LENGTH, TRASH_X
 from .env import CorridorEnv
 from .game import CorridorGame
+from .observation import delivered as oracle_reward
 from .policies import Shuttle, default_policies, reference_policy
 from .rules import LEFT, RIGHT, next_state
 from .state import CorridorState, initial_state
@@ -37,5 +38,6 @@ __all__ = [
     "default_policies",
     "initial_state",
     "next_state",
+    "oracle_reward",
     "reference_policy",
 ]

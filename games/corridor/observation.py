@@ -21,3 +21,11 @@ def observation_space() -> spaces.Box:
 def observe(state: CorridorState) -> np.ndarray:
     """``[X, has_trash]`` as float32; the practice/match flag is the learner's to append."""
     return np.array([state.x, state.has_trash], dtype=np.float32)
+
+
+def delivered(obs: np.ndarray, next_obs: np.ndarray) -> np.ndarray:
+    """[T] 1.0 for each step (``obs`` -> ``next_obs``, [T, 2] each) that delivered trash, else 0:
+    the step led to (X=7, trash), a state seen only then (rules.next_state drops it next step).
+    The corridor's oracle practice reward: its match reward, read from what practice shows."""
+    del obs  # the state a step leads to tells it all
+    return ((next_obs[:, 0] == BIN_X) & (next_obs[:, 1] == 1)).astype(np.float32)

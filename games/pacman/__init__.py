@@ -18,6 +18,7 @@ env.py          the AEC adapter (``PacmanEnv``): arguments, agents, spaces
 from .env import PacmanEnv
 from .game import PacmanGame
 from .layout import LayoutError, load_layout, registered_layouts
+from .observation import pellets_eaten as oracle_reward
 from .policies import (
     DirectionalGhost,
     GreedyPacman,
@@ -38,6 +39,7 @@ __all__ = [
     "RandomGhost",
     "default_policies",
     "load_layout",
+    "oracle_reward",
     "reference_policy",
     "registered_layouts",
 ]

@@ -194,3 +194,17 @@ class FeatureDrawer(_EatenLayer):
                 at = cell * channels + scared_channel
                 frame[at] = max(frame[at], scared / SCARED_MOVES)
         return frame.reshape(self.shape)
+
+
+def pellets_eaten(obs: np.ndarray, next_obs: np.ndarray) -> np.ndarray:
+    """[T] the pellets and power pellets each step eats (feature grids ``obs`` -> ``next_obs``,
+    [T, rows, columns, channels] each): the drop in the pellet channels' sums. PacMan's oracle
+    practice reward: pellets are what a match scores, and the ghostless maze shows them."""
+    if obs.ndim != 4 or obs.shape[-1] < 5:
+        raise ValueError(
+            f"PacMan's pellets are read from feature grids [T, rows, columns, channels], not "
+            f"{list(obs.shape)}"
+        )
+    before = obs[..., 1:3].reshape(len(obs), -1).sum(1)
+    after = next_obs[..., 1:3].reshape(len(next_obs), -1).sum(1)
+    return (before - after).round().astype(np.float32)

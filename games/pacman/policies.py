@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..base import check_choice, check_int
+from ..base import check_choice, check_fraction, check_int
 from .layout import STOP, UNREACHABLE
 from .state import PACMAN, PacmanState, ghost_index
 
@@ -23,9 +23,7 @@ _UNIFORM_BATCH = 256  # uniforms drawn from the generator at a time; the stream 
 
 
 def _check_probability(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value <= 1:
-        raise ValueError(f"{name}={value!r} is not allowed; it must be a probability in [0, 1]")
-    return float(value)
+    return check_fraction(name, value, "a probability")
 
 
 class _SeededPolicy:

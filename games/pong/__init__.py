@@ -17,6 +17,7 @@ env.py          the AEC adapter (``PongEnv``): arguments, agents, spaces
 
 from .env import PongEnv
 from .game import PongGame
+from .observation import returned as oracle_reward
 from .policies import AimingPlayer, ScriptedCPU, default_policies, reference_policy
 from .state import PongConfig, PongState
 
@@ -28,5 +29,6 @@ __all__ = [
     "PongState",
     "ScriptedCPU",
     "default_policies",
+    "oracle_reward",
     "reference_policy",
 ]

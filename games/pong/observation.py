@@ -142,3 +142,22 @@ def _rows(y: float, half_height: float) -> tuple[int, int]:
     return math.floor((y - half_height - _VIEW_TOP) * _SY), math.ceil(
         (y + half_height - _VIEW_TOP) * _SY
     )
+
+
+# A return leaves the ball beyond this fraction of the court, towards the agent's goal line: the
+# paddle's face is at 0.89, a step moves the ball at most 0.07, and a serve starts at 0.5.
+_RETURN_X = 0.75
+
+
+def returned(obs: np.ndarray, next_obs: np.ndarray) -> np.ndarray:
+    """[T] 1.0 for each step (feature observations ``obs`` -> ``next_obs``, [T, 6] each) in which
+    the agent's paddle returned the ball (it came towards the agent and leaves away from it, on
+    the agent's side of the court), else 0. Pong's oracle practice reward: returning the ball is
+    what scores in a match, and practice against the wall shows it."""
+    if obs.ndim != 2 or obs.shape[1] != len(FEATURES):
+        raise ValueError(
+            f"Pong's returns are read from feature observations [T, {len(FEATURES)}], not "
+            f"{list(obs.shape)} (pixels have no velocities to read)"
+        )
+    vx, next_vx, next_x = obs[:, 2], next_obs[:, 2], next_obs[:, 0]
+    return ((vx > 0) & (next_vx < 0) & (next_x > _RETURN_X)).astype(np.float32)

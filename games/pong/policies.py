@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from ..base import check_fraction, check_int
 from .constants import BALL_RADIUS, COURT_HEIGHT, PADDLE_HALF_WIDTH, PLAYER_X
 from .rules import DOWN, PADDLE_REACH, STAY, UP
 from .state import OPPONENT, PLAYER, PongState
@@ -29,10 +30,7 @@ class ScriptedCPU:
     """
 
     def __init__(self, reaction_delay: int = 1, speed: float = 0.9) -> None:
-        if isinstance(reaction_delay, bool) or not isinstance(reaction_delay, int):
-            raise ValueError(f"reaction_delay={reaction_delay!r} must be an integer >= 0")
-        if reaction_delay < 0:
-            raise ValueError(f"reaction_delay={reaction_delay!r} must be an integer >= 0")
+        check_int("reaction_delay", reaction_delay, 0)
         if not 0.0 < speed <= 1.0:
             raise ValueError(f"speed={speed!r} must be in (0, 1], a fraction of decisions")
         self.reaction_delay = reaction_delay  # decisions between seeing the ball and acting on it
@@ -90,9 +88,7 @@ class AimingPlayer:
     """
 
     def __init__(self, edge: float = 0.5) -> None:
-        if isinstance(edge, bool) or not isinstance(edge, int | float) or not 0.0 <= edge <= 1.0:
-            raise ValueError(f"edge={edge!r} must be in [0, 1], a fraction of the paddle's reach")
-        self.edge = float(edge)
+        self.edge = check_fraction("edge", edge, "a fraction of the paddle's reach")
 
     def reset(self, rng: np.random.Generator) -> None:
         pass

@@ -7,7 +7,6 @@ results directory needs no shared file system on a cluster, and one process writ
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import socket
 import time
@@ -105,7 +104,7 @@ def execute_job(
             import_shipped(source, job.method_code)
         config = RunConfig.from_dict(job.config)
         for record in run(config, job.checks):  # type: ignore[arg-type]
-            records.append(dataclasses.asdict(record))
+            records.append(record.row())
             now = time.perf_counter()
             if report is not None and (
                 now - last_report >= interval or len(records) == job.matches

@@ -59,6 +59,7 @@ def _problem(kind: str, dtype: Any, replay: int, seed: int = 0) -> dict[str, Any
     import torch
     from torch.func import functional_call
 
+    from practice_bench.agents.a2c import A2CConfig
     from practice_bench.agents.maths import losses, optimizers, samples
     from practice_bench.agents.maths.returns import discounted_returns
     from practice_bench.agents.networks import ActorCritic, FlaggedNetwork
@@ -108,7 +109,7 @@ def _problem(kind: str, dtype: Any, replay: int, seed: int = 0) -> dict[str, Any
     loss = losses.a2c_loss(logits, values, actions, returns, coefficients)
     grads = dict(zip(leaves, torch.autograd.grad(loss.total, list(leaves.values())), strict=True))
     step, _ = optimizers.clipped_rmsprop_step(
-        params, grads, state, 7e-4, optimizers.RMSPropSettings(0.99, 1e-5, 0.5)
+        params, grads, state, 7e-4, A2CConfig().rmsprop_settings
     )
     match = samples.MatchSamples(
         observations(replay),
@@ -137,7 +138,7 @@ def _problem(kind: str, dtype: Any, replay: int, seed: int = 0) -> dict[str, Any
     }
 
 
-def _practice_batch(problem: dict[str, Any], r_t: Any) -> Any:
+def _practice_samples(problem: dict[str, Any], r_t: Any) -> Any:
     from practice_bench.agents.maths import samples
 
     return samples.PracticeSamples(
@@ -173,7 +174,7 @@ def _eta_gradient(problem: dict[str, Any], reward_pass: tuple[Any, Any]) -> tupl
     weights, _ = amg.a2c_reward_gradient(
         problem["forward"],
         problem["step"],
-        _practice_batch(problem, r_t),
+        _practice_samples(problem, r_t),
         problem["match"],
         problem["coefficients"],
         problem["jvp"],
@@ -186,16 +187,16 @@ def _fast(problem: dict[str, Any]) -> tuple[Any, ...]:
 
 
 def _reference(problem: dict[str, Any]) -> tuple[Any, ...]:
+    from practice_bench.agents.a2c import A2CConfig
     from practice_bench.agents.maths import a2c_meta_gradient as amg
-    from practice_bench.agents.maths.optimizers import RMSPropSettings
 
     return amg.reference_a2c_meta_gradient(
         problem["module_forward"],
         problem["params"],
         problem["state"],
         7e-4,
-        RMSPropSettings(0.99, 1e-5, 0.5),
-        _practice_batch(problem, problem["reward"](problem["next_obs"], True).squeeze(1)),
+        A2CConfig().rmsprop_settings,
+        _practice_samples(problem, problem["reward"](problem["next_obs"], True).squeeze(1)),
         problem["match"],
         problem["coefficients"],
         list(problem["reward"].parameters()),

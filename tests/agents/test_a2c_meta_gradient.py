@@ -396,3 +396,131 @@ def test_a_shared_tangent_buffer_is_used_and_gives_the_same_gradient() -> None:
     own, _ = amg.a2c_meta_gradient(fast.forward, step, practice, match, COEFFICIENTS, eta)
     for a, b in zip(mine, own, strict=True):
         assert torch.equal(a, b)
+
+
+OUTERS = [
+    amg.Outer(objective, second_moment, max_ratio)
+    for objective in ("full", "policy")
+    for second_moment in ("held", "differentiated")
+    for max_ratio in (None, 1.0)
+]
+
+
+@pytest.mark.parametrize("how", OUTERS, ids=lambda how: f"{how.objective}-{how.second_moment}-"
+                         f"{how.max_ratio}")  # fmt: skip
+@pytest.mark.parametrize("kind", ["features", "pixels"])
+@pytest.mark.parametrize("clipped", [True, False], ids=["clipped", "unclipped"])
+def test_every_outer_option_is_exact_against_double_backward(
+    how: amg.Outer, kind: str, clipped: bool
+) -> None:
+    forward, fast, params, state, step, practice, match, eta = _problem(
+        kind, 7, 1e-3 if clipped else 1e6
+    )
+    settings = SETTINGS(step.max_grad_norm)
+    reference = amg.reference_a2c_meta_gradient(
+        forward, params, state, LR, settings, practice, match, COEFFICIENTS, eta, how
+    )
+    assert max(r.abs().max().item() for r in reference) > 1e-8
+    grads, _ = amg.a2c_meta_gradient(
+        fast.forward, step, practice, match, COEFFICIENTS, eta, fast.jvp, how
+    )
+    assert relative_error(grads, reference) < 1e-5
+    if how != amg.PAPER:  # each option changes the gradient: none of them is a silent no-op
+        paper = amg.reference_a2c_meta_gradient(
+            forward, params, state, LR, settings, practice, match, COEFFICIENTS, eta
+        )
+        assert relative_error(grads, paper) > 1e-9  # float64 rounding is about 1e-15
+
+
+def test_truncation_matters_only_where_ratios_exceed_it() -> None:
+    """With ρ̄ above every ratio at θ'' truncation changes nothing; the problem's ratios reach
+    beyond 1 (so the parametrised test above truncates some)."""
+    _, fast, _, _, step, practice, match, eta = _problem("features", 7, 1e-3)
+    logits, _ = fast.forward(step.params_after, match.obs, False)
+    log_pi = torch.log_softmax(logits, 1).gather(1, match.actions[:, None]).squeeze(1)
+    ratios = torch.exp(log_pi - match.behaviour_log_probs)
+    assert ratios.max() > 1.0 and ratios.min() < 1.0
+    loose = amg.Outer(max_ratio=float(ratios.max()) * 2)
+    a, _ = amg.a2c_meta_gradient(
+        fast.forward, step, practice, match, COEFFICIENTS, eta, None, loose
+    )
+    b, _ = amg.a2c_meta_gradient(fast.forward, step, practice, match, COEFFICIENTS, eta)
+    for x, y in zip(a, b, strict=True):
+        assert torch.equal(x, y)
+
+
+def test_outer_options_refuse_unknown_values() -> None:
+    with pytest.raises(ValueError, match="objective='value': choose 'full' or 'policy'"):
+        amg.Outer(objective="value")
+    with pytest.raises(ValueError, match="second_moment='frozen'"):
+        amg.Outer(second_moment="frozen")
+    with pytest.raises(ValueError, match=r"max_ratio=0.0: must be > 0"):
+        amg.Outer(max_ratio=0.0)
+
+
+def _extrinsic_loss_after_practice(eta_values, fast, params, state, practice, match, how, baseline):  # type: ignore[no-untyped-def]
+    """L^ex(θ''(η)) computed from scratch, with no derivative anywhere: the practice rewards of
+    the reward network at ``eta_values``, their returns, the practice loss's gradient, the
+    clipped RMSProp step, the (truncated) extrinsic loss at θ''. The policy term's advantage
+    uses ``baseline``, V at the unperturbed θ'': the loss stops the gradient there, so its
+    derivative is the loss with that baseline a constant."""
+    reward = fast.reward
+    with torch.no_grad():
+        r_t = functional_call(reward, eta_values, (fast.next_obs, True)).squeeze(1)
+    returns = discounted_returns(
+        r_t, practice.discount_t, practice.continues_t, practice.bootstrap_t
+    )
+    leaves = {name: p.clone().requires_grad_(True) for name, p in params.items()}
+    logits, values = fast.forward(leaves, practice.obs, True)
+    loss = losses.a2c_loss(logits, values, practice.actions, returns, COEFFICIENTS)
+    grads = dict(zip(leaves, torch.autograd.grad(loss.total, list(leaves.values())), strict=True))
+    step, _ = optimizers.clipped_rmsprop_step(params, grads, state, LR, SETTINGS(1e-3))
+    with torch.no_grad():
+        logits, values = fast.forward(step.params_after, match.obs, False)
+        log_probs = torch.log_softmax(logits, 1)
+        log_pi = log_probs.gather(1, match.actions[:, None]).squeeze(1)
+        ratio = torch.exp(log_pi - match.behaviour_log_probs)
+        if how.max_ratio is not None:
+            ratio = torch.clamp(ratio, max=how.max_ratio)
+        policy = -(ratio * (match.returns - baseline)).mean()
+        value = ((values - match.returns) ** 2).mean()
+        entropy = -(log_probs.exp() * log_probs).sum(1).mean()
+        c = how.coefficients(COEFFICIENTS)
+        return (policy + c.value * value - c.entropy * entropy).item()
+
+
+@pytest.mark.parametrize("objective", ["full", "policy"])
+@pytest.mark.parametrize("max_ratio", [None, 1.0])
+def test_the_meta_gradient_is_the_finite_difference_of_the_extrinsic_loss(
+    objective: str, max_ratio: float | None
+) -> None:
+    """The independent check: central differences of L^ex(θ''(η)) along random directions in η
+    (everything recomputed from scratch, the second moment moving with η as it really does)
+    agree with the fast η-gradient with the second moment differentiated."""
+    _, fast, params, state, step, practice, match, eta = _problem("features", 8, 1e-3)
+    assert step.grad_norm > step.max_grad_norm  # the clip's derivative is in play
+    how = amg.Outer(objective=objective, second_moment="differentiated", max_ratio=max_ratio)
+    grads, _ = amg.a2c_meta_gradient(fast.forward, step, practice, match, COEFFICIENTS, eta,
+                                     fast.jvp, how)  # fmt: skip
+    named = {name: p.detach() for name, p in fast.reward.named_parameters()}
+    with torch.no_grad():
+        _, baseline = fast.forward(step.params_after, match.obs, False)
+    generator = torch.Generator().manual_seed(8)
+    h = 1e-6
+    for _ in range(3):
+        direction = {
+            name: torch.randn(p.shape, generator=generator, dtype=torch.float64)
+            for name, p in named.items()
+        }
+        plus = {name: p + h * direction[name] for name, p in named.items()}
+        minus = {name: p - h * direction[name] for name, p in named.items()}
+        args = (fast, params, state, practice, match, how, baseline)
+        numeric = (
+            _extrinsic_loss_after_practice(plus, *args)
+            - _extrinsic_loss_after_practice(minus, *args)
+        ) / (2 * h)
+        analytic = sum(
+            float((g * direction[name]).sum()) for g, name in zip(grads, named, strict=True)
+        )
+        assert analytic == pytest.approx(numeric, rel=1e-5, abs=1e-10)
+        assert abs(numeric) > 1e-7

@@ -51,21 +51,6 @@ class VisitCounts(PracticeMethod):
         assert not match.practice and len(match.episode_returns) == 1
 
 
-@pytest.fixture
-def registered():  # type: ignore[no-untyped-def]
-    """Register test methods for one test, and forget them after it."""
-    added: list[str] = []
-
-    def register(method: type[PracticeMethod]) -> type[PracticeMethod]:
-        register_method(method)
-        added.append(method.name)
-        return method
-
-    yield register
-    for name in added:
-        METHODS.pop(name)
-
-
 def play(config: RunConfig) -> tuple[Session, list]:  # type: ignore[type-arg]
     session = Session(config)
     rows = [row for block in range(session.blocks) for row in session.play_block(block)]
@@ -218,14 +203,14 @@ def test_unknown_methods_and_options_list_the_known_ones() -> None:
         get_method("nope")
     with pytest.raises(
         ValueError,
-        match=r"unknown options 'step' for method 'meta_gradient'; its options: batch_size, "
-        r"buffer_size, learning_rate, match_samples, replay_matches",
+        match=r"unknown options 'batch' \(did you mean 'batch_size'\?\) for method "
+        r"'meta_gradient'; its options: batch_size, buffer_size, diagnostics_every, ",
     ):
-        make_options(get_method("meta_gradient"), {"step": 1})
+        make_options(get_method("meta_gradient"), {"batch": 1})
     with pytest.raises(ValueError, match=r"'bufer_size' \(did you mean 'buffer_size'\?\)"):
         make_options(get_method("meta_gradient"), {"bufer_size": 1})
     with pytest.raises(ValueError, match="its options: none"):
-        make_options(get_method("random_reward"), {"scale": 2})
+        make_options(get_method("match_only"), {"scale": 2})
 
 
 def test_the_registered_methods() -> None:

@@ -1,4 +1,4 @@
-"""Every example trains a few thousand steps, and the ecosystem rows of issue 12 hold.
+"""Every example trains a few thousand steps, and each ecosystem library takes the games as is.
 
 These need the heavy libraries of the ``examples`` extra (``make test-examples`` installs them and
 runs ``pytest -m examples``); each test skips, naming the library, where one is missing. They are

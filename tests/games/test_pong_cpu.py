@@ -164,5 +164,5 @@ def test_learner_env_drives_the_opponent_agent_with_the_cpu() -> None:
 def test_the_aiming_player_plays_the_right_paddle_only() -> None:
     with pytest.raises(ValueError, match=f"AimingPlayer plays {PLAYER!r}"):
         AimingPlayer()(None, "nobody")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match=r"edge=1\.5 must be in"):
+    with pytest.raises(ValueError, match=r"edge=1\.5 is not allowed; it must be in"):
         AimingPlayer(1.5)

@@ -43,3 +43,34 @@ def test_the_own_method_notebook_runs_its_method_beside_the_baselines(tmp_path: 
     results = load_results(tmp_path / "own" / "results")
     assert set(results["method"]) == {"visit_counts", "match_only", "meta_gradient"}
     assert (tmp_path / "own" / "corridor.png").stat().st_size > 10_000
+
+
+def test_the_reproduction_notebook_plots_diagnostics_beside_the_curves(
+    smoke_results: Path,
+) -> None:
+    notebook = NOTEBOOK.parent / "reproduction.ipynb"
+    environment = {**os.environ, "PRACTICE_BENCH_RESULTS": str(smoke_results)}
+    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
+    result = subprocess.run(
+        [*command, str(notebook)], env=environment, capture_output=True, text=True, timeout=300
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "1 passed" in result.stdout
+
+
+def test_the_reproduction_notebook_refuses_results_without_diagnostics(tmp_path: Path) -> None:
+    from practice_bench.backends import LocalBackend
+    from practice_bench.runner import plan_sweep, run_sweep
+    from practice_bench.suites import get_suite
+
+    out = tmp_path / "plain"
+    suite = get_suite("smoke").with_overrides(matches=4)
+    run_sweep(plan_sweep(suite, out, ["corridor"], ["match_only"], [0]), LocalBackend(1))
+    notebook = NOTEBOOK.parent / "reproduction.ipynb"
+    environment = {**os.environ, "PRACTICE_BENCH_RESULTS": str(out)}
+    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
+    result = subprocess.run(
+        [*command, str(notebook)], env=environment, capture_output=True, text=True, timeout=300
+    )
+    assert result.returncode != 0
+    assert "no method of these results logged diagnostics" in result.stdout

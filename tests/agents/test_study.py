@@ -1,0 +1,287 @@
+"""The reproduction study's options, controls and diagnostics (README, "Does practice help?"):
+every option moves what it says and nothing else, the controls reward what they say, and the
+diagnostics reach the metrics without changing a run's learning."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from practice_bench.agents.methods import get_method, make_options
+from practice_bench.agents.methods.diagnostics import (
+    BlockDiagnostics,
+    cosine,
+    effective_sample_fraction,
+    saturated,
+)
+from practice_bench.games import get_game, learner_env
+from practice_bench.games.corridor_v1 import oracle_reward as corridor_oracle
+from practice_bench.games.pacman_v1 import oracle_reward as pacman_oracle
+from practice_bench.games.pong_v1 import oracle_reward as pong_oracle
+from practice_bench.suites import paper_schedule
+from practice_bench.training import RunConfig, Session
+from tests.agents.test_methods import a2c_session, play
+
+REPLAY = {"batch_size": 30, "buffer_size": 50}
+
+
+def eta(session: Session) -> torch.Tensor:
+    return torch.cat([p.detach().flatten() for p in session.method.parameters])
+
+
+def frame(rows: list) -> pd.DataFrame:  # type: ignore[type-arg]
+    return pd.DataFrame([row.row() for row in rows])
+
+
+# -- meta_gradient's options -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "option",
+    [
+        {"objective": "policy"},
+        {"second_moment": "differentiated"},
+        {"max_ratio": 0.9},
+        {"eta_max_grad_norm": 1e-5},
+        {"reward_scale": 0.1},
+        {"eta_initial_square": "zeros"},
+        {"eta_step_sign": -1},
+        {"freeze_eta_after": 1},
+    ],
+    ids=lambda option: next(iter(option)),
+)
+def test_every_meta_gradient_option_changes_where_eta_goes(option: dict) -> None:  # type: ignore[type-arg]
+    paper, _ = a2c_session("meta_gradient", REPLAY)
+    varied, _ = a2c_session("meta_gradient", {**REPLAY, **option})
+    assert not torch.equal(eta(paper), eta(varied))
+    start = eta(Session(RunConfig(paper.config.schedule, "meta_gradient", 0, REPLAY, "a2c",
+                                  {"num_envs": 2})))  # fmt: skip
+    assert not torch.equal(eta(varied), start)  # every option still lets η learn
+
+
+def test_the_sign_flipped_step_mirrors_the_first_eta_step() -> None:
+    """RMSProp's first step is odd in the gradient: the flipped step is its mirror. (From v = 0,
+    so that the step is β (1 - α)^-1/2 per entry, not β ‖g‖ as from v = 1.)"""
+    once = {**REPLAY, "freeze_eta_after": 1, "eta_initial_square": "zeros", "learning_rate": 0.1}
+    start = eta(Session(RunConfig(a2c_session("meta_gradient", once)[0].config.schedule,
+                                  "meta_gradient", 0, once, "a2c", {"num_envs": 2})))  # fmt: skip
+    down, _ = a2c_session("meta_gradient", once)
+    up, _ = a2c_session("meta_gradient", {**once, "eta_step_sign": -1})
+    assert down.method.meta_updates == up.method.meta_updates == 1
+    assert torch.allclose(eta(down) - start, start - eta(up), atol=1e-9)
+    assert (eta(down) - start).abs().max() > 1e-4
+
+
+def test_freezing_eta_stops_its_steps_and_their_cost() -> None:
+    frozen, rows = a2c_session("meta_gradient", {**REPLAY, "freeze_eta_after": 2}, matches=6)
+    assert frozen.method.meta_updates == 2
+    assert frame(rows)["diag_eta_steps"].groupby(frame(rows)["block"]).first().tolist() == [
+        2.0,
+        0.0,
+        0.0,
+    ]
+    never, _ = a2c_session("meta_gradient", {**REPLAY, "freeze_eta_after": 0})
+    assert never.method.meta_updates == 0
+
+
+def test_clipping_the_eta_gradient_is_counted_and_bounds_the_step() -> None:
+    _, rows = a2c_session("meta_gradient", {**REPLAY, "eta_max_grad_norm": 1e-9})
+    assert (frame(rows)["diag_eta_clip_rate"] == 1.0).all()
+    _, loose = a2c_session("meta_gradient", {**REPLAY, "eta_max_grad_norm": 1e9})
+    assert (frame(loose)["diag_eta_clip_rate"] == 0.0).all()
+    _, unclipped = a2c_session("meta_gradient", REPLAY)
+    assert frame(unclipped)["diag_eta_clip_rate"].isna().all()  # no clipping asked: not measured
+
+
+def test_the_reward_scale_scales_the_practice_rewards_exactly() -> None:
+    for method in ("random_reward", "meta_gradient"):
+        _, one = a2c_session(method, {"freeze_eta_after": 0} if method == "meta_gradient" else {})
+        options = {"reward_scale": 0.25}
+        if method == "meta_gradient":
+            options["freeze_eta_after"] = 0
+        _, quarter = a2c_session(method, options)
+        first_one, first_quarter = frame(one).iloc[0], frame(quarter).iloc[0]
+        for column in ("practice_reward_min", "practice_reward_max"):
+            assert first_quarter[column] == pytest.approx(0.25 * first_one[column], rel=1e-6)
+
+
+def test_a2c_only_options_are_refused_with_reinforce() -> None:
+    method = get_method("meta_gradient")
+    for option in ({"objective": "policy"}, {"second_moment": "held"}, {"max_ratio": 2.0}):
+        with pytest.raises(ValueError, match=r"applies to the a2c learner's η-gradient"):
+            make_options(method, option, "reinforce", "corridor_v1")
+    with pytest.raises(ValueError, match="eta_initial_square applies to match_samples='replay'"):
+        make_options(method, {"eta_initial_square": "zeros"}, "reinforce", "corridor_v1")
+    with pytest.raises(ValueError, match="eta_step_sign"):
+        make_options(method, {"eta_step_sign": 2}, "a2c", "pong_v1")
+    resolved = make_options(method, {}, "a2c", "pong_v1")
+    assert (resolved.objective, resolved.second_moment, resolved.eta_initial_square) == (
+        "full",
+        "held",
+        "ones",
+    )
+
+
+def test_the_episode_path_takes_the_controls_too() -> None:
+    """REINFORCE's meta_gradient (next match): the sign flip, the freeze, clipping, the scale."""
+    schedule = paper_schedule("corridor", 4)
+
+    def final_eta(options: dict) -> tuple[torch.Tensor, Session]:  # type: ignore[type-arg]
+        session, _ = play(RunConfig(schedule, "meta_gradient", 0, options))
+        return eta(session), session
+
+    paper, session = final_eta({})
+    assert session.method.meta_updates > 0
+    for option in ({"eta_step_sign": -1}, {"eta_max_grad_norm": 1e-6}, {"reward_scale": 0.5}):
+        assert not torch.equal(final_eta(option)[0], paper), option
+    _, session = final_eta({"freeze_eta_after": 1})
+    assert session.method.meta_updates == 1 and not session.method.pending
+
+
+# -- diagnostics -------------------------------------------------------------------------------
+
+
+def test_diagnostics_change_nothing_the_run_learns() -> None:
+    """With the costly diagnostics on every step or never, the same matches, rewards and η."""
+    every, rows_every = a2c_session("meta_gradient", {**REPLAY, "diagnostics_every": 1}, matches=6)
+    never, rows_never = a2c_session(
+        "meta_gradient", {**REPLAY, "diagnostics_every": None}, matches=6
+    )
+    a, b = frame(rows_every), frame(rows_never)
+    plain = [c for c in a.columns if not c.startswith("diag_") and c != "wall_time"]
+    pd.testing.assert_frame_equal(a[plain], b[plain])
+    assert torch.equal(eta(every), eta(never))
+    costly = ["diag_eta_grad_cosine", "diag_eta_policy_share", "diag_importance_ess"]
+    costly.append("diag_practice_value_share")
+    assert a[costly].notna().all().all() and b[costly].isna().all().all()
+    # The free ones are measured either way, and agree.
+    free = ["diag_eta_steps", "diag_eta_grad_norm", "diag_practice_clip_rate"]
+    free.append("diag_reward_saturated")
+    pd.testing.assert_frame_equal(a[free], b[free])
+
+
+def test_diagnostics_are_in_range() -> None:
+    _, rows = a2c_session("meta_gradient", {**REPLAY, "diagnostics_every": 1}, matches=6)
+    diag = frame(rows).filter(like="diag_")
+    for column in ("reward_saturated", "practice_clip_rate", "practice_value_share",
+                   "eta_policy_share", "importance_ess"):  # fmt: skip
+        values = diag[f"diag_{column}"]
+        assert ((values >= 0) & (values <= 1 + 1e-9)).all(), column
+    assert (diag["diag_eta_grad_cosine"].abs() <= 1 + 1e-9).all()
+    assert (diag["diag_eta_grad_norm"] > 0).all()
+    # Every record of a block shares the block's diagnostics.
+    assert (frame(rows).groupby("block")["diag_eta_grad_norm"].nunique() == 1).all()
+
+
+def test_methods_without_diagnostics_add_no_columns() -> None:
+    _, rows = a2c_session("match_only")
+    assert not any(c.startswith("diag_") for c in frame(rows).columns)
+
+
+def test_bad_diagnostics_fail_the_run_naming_the_method(registered) -> None:  # type: ignore[no-untyped-def]
+    from practice_bench.agents.methods import PracticeMethod
+
+    for name, reported, message in [
+        ("diag_list_test", [1.0], "must return a mapping"),
+        ("diag_name_test", {"a b": 1.0}, "names are identifiers"),
+        ("diag_value_test", {"x": "1"}, "values are floats"),
+    ]:
+        registered(
+            type(
+                "Bad",
+                (PracticeMethod,),
+                {"name": name, "diagnostics": lambda self, reported=reported: reported},
+            )
+        )
+        with pytest.raises((TypeError, ValueError), match=message):
+            a2c_session(name, matches=2)
+
+
+def test_block_diagnostics_means_totals_and_nan() -> None:
+    block = BlockDiagnostics(["a", "b", "n"], totals=["n"])
+    block.add("a", 3.0, 2)
+    block.add("a", 1.0)
+    block.add("n", 1)
+    block.add("n", 1)
+    assert block.report() == {"a": pytest.approx(4 / 3), "b": pytest.approx(math.nan, nan_ok=True),
+                              "n": 2.0}  # fmt: skip
+    assert block.report()["n"] == 0.0  # cleared
+    with pytest.raises(KeyError, match="diagnostic 'c' is not one of"):
+        block.add("c", 1.0)
+    assert saturated(torch.tensor([0.995, -0.999, 0.5])) == (2, 3)
+    assert effective_sample_fraction(torch.ones(8)) == pytest.approx(1.0)
+    assert effective_sample_fraction(torch.tensor([1.0, 0, 0, 0])) == pytest.approx(0.25)
+    x = (torch.tensor([1.0, 0.0]), torch.tensor([2.0]))
+    assert cosine(x, x) == pytest.approx(1.0)
+    assert cosine(x, tuple(-t for t in x)) == pytest.approx(-1.0)
+    assert math.isnan(cosine(x, (torch.zeros(2), torch.zeros(1))))
+
+
+# -- the controls ----------------------------------------------------------------------------
+
+
+def _practice_play(game: str, steps: int, seed: int = 0):  # type: ignore[no-untyped-def]
+    """The practice env (features) played by the game's reference player for up to ``steps``
+    steps: the observations before and after each step, the last info, the env."""
+    kwargs = {} if game.startswith("corridor") else {"obs_type": "features"}
+    env = learner_env(game, variant="practice", **kwargs)
+    policy = get_game(game).load().reference_policy()
+    obs, info = env.reset(seed=seed)
+    policy.reset(np.random.default_rng(seed))
+    before, after = [], []
+    for _ in range(steps):
+        next_obs, _, terminated, truncated, info = env.step(policy(env.aec.game_state, env.agent))
+        before.append(obs)
+        after.append(next_obs)
+        obs = next_obs
+        if terminated or truncated:
+            break
+    return np.array(before), np.array(after), info, env
+
+
+def test_the_corridor_oracle_counts_deliveries() -> None:
+    before, after, _, env = _practice_play("corridor_v1", 1_000)
+    rewards = corridor_oracle(before, after)
+    deliveries = env.aec.game_state.deliveries
+    assert deliveries >= 3 and rewards.sum() == deliveries
+    assert set(np.unique(rewards)) == {0.0, 1.0}
+
+
+def test_the_pong_oracle_counts_returns_off_the_paddle() -> None:
+    before, after, info, _ = _practice_play("pong_v1", 600)
+    rewards = pong_oracle(before, after)
+    assert info["hits"] >= 5 and rewards.sum() == info["hits"]
+    with pytest.raises(ValueError, match="feature observations"):
+        pong_oracle(np.zeros((3, 84, 84, 1)), np.zeros((3, 84, 84, 1)))
+
+
+def test_the_pacman_oracle_counts_pellets() -> None:
+    before, after, info, _ = _practice_play("pacman_v1", 100)
+    rewards = pacman_oracle(before, after)
+    assert rewards.sum() == info["pellets_eaten"] + info["power_pellets_eaten"] > 10
+    with pytest.raises(ValueError, match="feature grids"):
+        pacman_oracle(np.zeros((3, 6)), np.zeros((3, 6)))
+
+
+def test_the_oracle_method_rewards_what_the_game_counts() -> None:
+    session, rows = a2c_session("oracle_reward", matches=2, num_envs=2)
+    assert session.method.options.game == "pong_v1"
+    assert frame(rows)["practice_reward_max"].max() in (0.0, 1.0)
+    with pytest.raises(ValueError, match="unknown game 'tennis'"):
+        make_options(get_method("oracle_reward"), {"game": "tennis"}, "a2c", "pong_v1")
+
+
+def test_zero_reward_practises_with_no_reward() -> None:
+    session, rows = a2c_session("zero_reward")
+    data = frame(rows)
+    assert (data["practice_reward_max"] == 0).all() and (data["practice_env_steps"] > 0).all()
+    only, _ = a2c_session("match_only")
+    changed = any(
+        not torch.equal(a, b)
+        for a, b in zip(session.learner.params.values(), only.learner.params.values(), strict=True)
+    )
+    assert changed  # practice updates on zero reward still move θ
