@@ -9,6 +9,11 @@ as they were scored (sandboxed), and compares their per-match metrics bit for bi
 machine (CPU model, instruction set or torch build) bit-identity is not promised, and metrics
 are compared within RELATIVE_TOLERANCE, which holds only as long as the two machines' rounding
 agrees. Any failure names the entry, the file or run, and the first differing match.
+
+Held-out runs (leaderboard/heldout.py) are checked against the leaderboard's commitment: the
+entry's list hash must be the committed one and its held-out runs the suite's games x the
+committed number of seeds; once the version closes and its list is published, the published
+file must hash to the commitment.
 """
 
 from __future__ import annotations
@@ -30,6 +35,14 @@ from practice_bench.runner import Plan, record, run_sweep
 from practice_bench.suites import get_suite, known_suites
 
 from .entry import EntryError, board_folder, entry_folders, read_entry, sha256
+from .heldout import (
+    HELD_OUT_COLUMN,
+    HeldOutError,
+    held_out_rows,
+    published,
+    read_commitment,
+    scoring_rows,
+)
 from .machine import machine, same_machine
 from .submission import LEADERBOARDS, load_submission
 
@@ -71,7 +84,8 @@ def submissions_of(entry: Path) -> Path:
 
 def check_files(folder: Path) -> tuple[dict[str, Any], pd.DataFrame]:
     """An entry's record and metrics after every check but re-running (module docstring)."""
-    record_, metrics = read_entry(folder)
+    record_, all_metrics = read_entry(folder)
+    metrics = scoring_rows(all_metrics)
     name = folder.name
     submissions = submissions_of(folder)
     if record_.get("entry") != name:
@@ -114,7 +128,58 @@ def check_files(folder: Path) -> tuple[dict[str, Any], pd.DataFrame]:
                 f"entry {name}: run {game} seed {seed} ({run['outcome']}) has {len(rows)} "
                 f"matches in metrics.parquet, not {expected}"
             )
-    return record_, metrics
+    _check_held_out(folder, record_, all_metrics, suite)
+    return record_, all_metrics
+
+
+def _check_held_out(
+    folder: Path, record_: dict[str, Any], metrics: pd.DataFrame, suite: Any
+) -> None:
+    """The entry's held-out runs against the leaderboard's commitment (module docstring)."""
+    name, board = folder.name, Path(folder).parent.parent
+    held = record_.get("held_out")
+    if held is None:
+        if HELD_OUT_COLUMN in metrics and bool(metrics[HELD_OUT_COLUMN].any()):
+            raise EntryError(f"entry {name}: metrics.parquet has held-out rows, entry.json none")
+        return
+    try:
+        committed = read_commitment(board)
+    except HeldOutError as error:
+        raise EntryError(f"entry {name}: {error}") from None
+    if committed is None or held["sha256"] != committed["sha256"]:
+        where = board / "held-out.json"
+        raise EntryError(
+            f"entry {name}: its held-out runs were scored on the list with SHA-256 "
+            f"{held['sha256']}, not on the one {where} commits to "
+            f"({committed['sha256'] if committed else 'none'})"
+        )
+    runs = {(run["game"], run["index"]): run for run in held["runs"]}
+    wanted = {(game, index) for game in suite.games for index in range(committed["seeds"])}
+    if set(runs) != wanted:
+        raise EntryError(
+            f"entry {name}: its held-out runs {sorted(runs)} are not the suite's games x the "
+            f"{committed['seeds']} committed seeds"
+        )
+    rows = held_out_rows(metrics)
+    for (game, index), run in sorted(runs.items()):
+        count = int(((rows["game"] == game) & (rows["seed"] == index)).sum())
+        expected = suite.games[game].schedule.matches if run["outcome"] == "complete" else 0
+        if count != expected:
+            raise EntryError(
+                f"entry {name}: held-out run {game} #{index} ({run['outcome']}) has {count} "
+                f"matches in metrics.parquet, not {expected}"
+            )
+
+
+def check_board(board: Path) -> list[str]:
+    """The leaderboard's own files: a published held-out list must hash to the commitment."""
+    try:
+        held = published(board)
+    except HeldOutError as error:
+        raise EntryError(str(error)) from None
+    if held is None:
+        return []
+    return [f"the published held-out list matches its committed SHA-256 ({len(held.seeds)} seeds)"]
 
 
 def first_difference(
@@ -224,7 +289,11 @@ def verify(
 ) -> list[Verified]:
     """Check each entry (module docstring); EntryError at the first that fails."""
     verified = []
+    boards: dict[Path, list[str]] = {}
     for folder in folders:
+        board = Path(folder).resolve().parent.parent
+        if board not in boards:
+            boards[board] = check_board(board)
         record_, metrics = check_files(folder)
         checks = [
             "files match the manifest",
@@ -232,7 +301,10 @@ def verify(
             "the suite's digest is the shipped suite's",
             "runs are the suite's games x scoring seeds",
         ]
+        if "held_out" in record_:
+            checks.append("held-out runs were scored on the committed list")
+        checks += boards[board]
         if reruns:
-            checks += rerun(folder, record_, metrics, reruns, seed, say)
+            checks += rerun(folder, record_, scoring_rows(metrics), reruns, seed, say)
         verified.append(Verified(folder, tuple(checks)))
     return verified
