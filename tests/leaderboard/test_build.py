@@ -1,0 +1,287 @@
+"""practice-bench leaderboard build on made-up boards (tests/leaderboard/boards.py): what it
+writes, that it writes the same bytes again, how it ranks, and what it refuses."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from practice_bench.leaderboard import scores
+from practice_bench.leaderboard.build import (
+    CSV_FILE,
+    JSON_FILE,
+    PAGE_FILE,
+    README_FILE,
+    SCREENSHOT_FILE,
+    BuildError,
+    build,
+)
+from practice_bench.leaderboard.entry import ENTRY_FILE, METRICS_FILE
+from practice_bench.leaderboard.submission import LEADERBOARDS
+from practice_bench.leaderboard.versions import ClosedLeaderboard
+
+from .boards import HELD_OUT, MADE, Made, make_board, make_entry, suite_file
+
+
+def quiet(_: str) -> None:
+    pass
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """The tests' board built once (no screenshot): the suite file and the board."""
+    folder = tmp_path_factory.mktemp("built")
+    suite = suite_file(folder)
+    board = make_board(folder / "leaderboards", suite)
+    build(str(suite), folder / "leaderboards", screenshot=False, say=quiet)
+    return suite, board
+
+
+def data_of(board: Path) -> dict:
+    return json.loads((board / JSON_FILE).read_text())
+
+
+def test_build_writes_the_tables_the_page_and_its_figures(built: tuple[Path, Path]) -> None:
+    _, board = built
+    for name in (JSON_FILE, CSV_FILE, README_FILE, PAGE_FILE):
+        assert (board / name).is_file(), name
+    data = data_of(board)
+    assert [f["file"] for f in data["figures"]] == [
+        "figures/aggregate.svg",
+        "figures/improvement.svg",
+        "figures/curves-corridor.svg",
+        "figures/curves-pong.svg",
+    ]
+    for figure in data["figures"]:
+        assert (board / figure["file"]).read_text().lstrip().startswith("<?xml")
+    assert not (board / SCREENSHOT_FILE).exists()  # screenshot=False takes none
+
+
+def test_a_rebuild_writes_the_same_bytes(built: tuple[Path, Path], tmp_path: Path) -> None:
+    suite, board = built
+    copy = tmp_path / "leaderboards"
+    shutil.copytree(board.parent, copy)
+    build(str(suite), copy, screenshot=False, say=quiet)
+    for path in sorted(board.rglob("*")):
+        if path.is_file():
+            relative = path.relative_to(board)
+            assert (copy / board.name / relative).read_bytes() == path.read_bytes(), relative
+
+
+def test_committed_leaderboards_are_what_build_makes(tmp_path: Path) -> None:
+    """Every leaderboard.json in the repository is generated: rebuilt from its entries, it is the
+    same file (edited by hand, it is not)."""
+    committed = sorted(LEADERBOARDS.glob(f"*-v*/{JSON_FILE}"))
+    if not committed:
+        pytest.skip("no leaderboard is committed yet (the lead builds quick-v3 from its entries)")
+    for path in committed:
+        data = json.loads(path.read_text())
+        copy = tmp_path / path.parent.name / "leaderboards"
+        copy.mkdir(parents=True)
+        shutil.copytree(LEADERBOARDS / "submissions", copy / "submissions")
+        shutil.copytree(path.parent, copy / path.parent.name)
+        build(data["suite"]["name"], copy, screenshot=False, say=quiet)
+        rebuilt = copy / path.parent.name / JSON_FILE
+        assert rebuilt.read_text() == path.read_text(), f"{path} is not what build writes"
+
+
+def test_entries_are_ranked_in_bands_within_their_division(built: tuple[Path, Path]) -> None:
+    data = data_of(built[1])
+    assert data["divisions"] == {
+        "general": ["strong_test", "extra_matches", "match_only", "weak_test"],
+        "open": ["open_test"],
+    }
+    rows = {row["entry"]: row for row in data["entries"]}
+    # extra_matches and match_only play alike (0.35, 0.3): their intervals overlap, one band.
+    bands = {name: row["rank_band"] for name, row in rows.items()}
+    assert bands == {
+        "strong_test": 1,
+        "extra_matches": 2,
+        "match_only": 2,
+        "weak_test": 3,
+        "open_test": 1,
+    }
+    low, high = (
+        rows["match_only"]["aggregate"]["final"],
+        rows["extra_matches"]["aggregate"]["final"],
+    )
+    assert low["high"] >= high["low"]
+    assert rows["strong_test"]["improvement"]["match_only"]["value"] > 0.8
+    assert rows["match_only"]["improvement"]["match_only"] is None  # none over itself
+    assert rows["weak_test"]["improvement"]["extra_matches"]["value"] < 0.2
+
+
+def test_a_failed_run_counts_as_the_random_player(built: tuple[Path, Path]) -> None:
+    data = data_of(built[1])
+    strong = next(row for row in data["entries"] if row["entry"] == "strong_test")
+    assert strong["runs"]["failed"] == 1 and strong["runs"]["total"] == 10
+    (failure,) = strong["runs"]["failures"]
+    assert failure == {
+        "game": "pong",
+        "seed": 4,
+        "outcome": "failed",
+        "error": "RuntimeError: boom",
+    }
+    assert strong["games"]["pong"]["failed"] == 1 and strong["games"]["pong"]["runs"] == 5
+    # The aggregate is the IQM of all ten normalised runs, the failed one at 0 among them.
+    expected = scores.stats.iqm(
+        [
+            [row["final_normalised"] for row in strong_runs(built, game)]
+            for game in ("corridor", "pong")
+        ]
+    )
+    assert strong["aggregate"]["final"]["value"] == pytest.approx(expected)
+    readme = (built[1] / README_FILE).read_text()
+    assert "* strong_test, pong seed 4: failed, RuntimeError: boom" in readme
+
+
+def strong_runs(built: tuple[Path, Path], game: str) -> list[dict]:
+    """strong_test's per-run scores, recomputed from its entry's files."""
+    from practice_bench.leaderboard.entry import read_entry
+    from practice_bench.suites import get_suite
+
+    suite, board = built
+    record, metrics = read_entry(board / "entries" / "strong_test")
+    table = scores.run_table(record["runs"], metrics, get_suite(str(suite)))
+    return table[table["game"] == game].to_dict("records")
+
+
+def test_the_csv_and_the_markdown_hold_every_entry(built: tuple[Path, Path]) -> None:
+    board = built[1]
+    data = data_of(board)
+    rows = list(csv.DictReader(io.StringIO((board / CSV_FILE).read_text())))
+    assert [row["entry"] for row in rows] == [row["entry"] for row in data["entries"]]
+    for row, entry in zip(rows, data["entries"], strict=True):
+        final = entry["aggregate"]["final"]
+        assert float(row["normalised_iqm"]) == final["value"]
+        assert float(row["normalised_iqm_low"]) == final["low"]
+        assert float(row["normalised_iqm_high"]) == final["high"]
+        assert int(row["failed_runs"]) == entry["runs"]["failed"]
+        assert row["entry_sha256"] == entry["provenance"]["entry_sha256"]
+    assert {"pong_final", "corridor_final", "env_steps", "time_per_env_step"} <= set(rows[0])
+    readme = (board / README_FILE).read_text()
+    assert "## General division" in readme and "## Open division" in readme
+    for entry in data["entries"]:
+        assert f"| {entry['entry']} | {entry['division']} |" in readme
+        assert scores.format_estimate(entry["aggregate"]["final"]) in readme
+    assert "![interval plots" in readme and "(figures/curves-pong.svg)" in readme
+
+
+def test_time_per_env_step_is_relative_to_match_only(built: tuple[Path, Path]) -> None:
+    rows = {row["entry"]: row for row in data_of(built[1])["entries"]}
+    assert rows["match_only"]["time_per_env_step_vs_match_only"] == pytest.approx(1.0)
+    # The boards' runs take 0.001 x (1 + level) s per env step.
+    assert rows["strong_test"]["time_per_env_step_vs_match_only"] == pytest.approx(1.9 / 1.3)
+
+
+def test_a_write_up_cannot_script_or_fetch(built: tuple[Path, Path]) -> None:
+    page = (built[1] / PAGE_FILE).read_text()
+    assert "<script>document.title" not in page
+    assert "&lt;script&gt;document.title" in page  # shown as text
+    # An image becomes a link: nothing is fetched unless a reader follows it.
+    assert '<img src="https://example.org/tracker.png"' not in page
+    assert '<a href="https://example.org/tracker.png">a remote image</a>' in page
+    assert all(src.startswith("figures/") for src in page.split('<img src="')[1:])
+    assert page.count("<script>") == 1  # the page's own sorting script
+
+
+@pytest.mark.parametrize(
+    ("file", "edit", "message"),
+    [
+        (METRICS_FILE, "append", "metrics.parquet differs from its manifest"),
+        (ENTRY_FILE, "rewrite", "entry.json differs from its manifest"),
+    ],
+)
+def test_build_refuses_an_entry_that_fails_verify(
+    tmp_path: Path, file: str, edit: str, message: str
+) -> None:
+    suite = suite_file(tmp_path)
+    board = make_board(tmp_path / "leaderboards", suite, {"match_only": MADE["match_only"]})
+    path = board / "entries" / "match_only" / file
+    if edit == "append":
+        path.write_bytes(path.read_bytes() + b"\0")
+    else:
+        path.write_text(path.read_text().replace('"a tester"', '"another tester"'))
+    with pytest.raises(BuildError, match=f"build refused.*entry match_only: {message}"):
+        build(str(suite), tmp_path / "leaderboards", screenshot=False, say=quiet)
+    assert not (board / JSON_FILE).exists() and not (board / PAGE_FILE).exists()
+
+
+def test_build_refuses_an_entry_of_another_suite_and_an_empty_board(tmp_path: Path) -> None:
+    suite = suite_file(tmp_path)
+    root = tmp_path / "leaderboards"
+    with pytest.raises(BuildError, match="has no entries: score submissions into it first"):
+        build(str(suite), root, screenshot=False, say=quiet)
+    board = make_board(root, suite, {"match_only": MADE["match_only"]})
+    (tmp_path / "other").mkdir()
+    other = suite_file(tmp_path / "other")
+    data = json.loads(other.read_text())
+    data["seeds"] = [0, 1, 2, 3, 4]
+    data["games"]["pong"]["schedule"]["matches"] = 9  # another digest, the same name and version
+    other.write_text(json.dumps(data))
+    with pytest.raises(
+        BuildError,
+        match=r"entry match_only was scored on suite made v1 \(digest \w+\), not on this",
+    ):
+        build(str(other), root, screenshot=False, say=quiet)
+    assert not (board / JSON_FILE).exists()
+
+
+def test_an_older_version_is_read_only(tmp_path: Path) -> None:
+    root = tmp_path / "leaderboards"
+    old = suite_file(tmp_path, version=1)
+    make_board(root, old, {"match_only": MADE["match_only"]})
+    (root / "made-v2").mkdir()
+    with pytest.raises(ClosedLeaderboard, match="made-v1 is read-only: made-v2 is the current"):
+        build(str(old), root, screenshot=False, say=quiet)
+
+
+def test_the_held_out_column_appears_with_a_commitment(tmp_path: Path) -> None:
+    suite = suite_file(tmp_path)
+    entries = {"match_only": MADE["match_only"], "strong_test": MADE["strong_test"]}
+    board = make_board(tmp_path / "leaderboards", suite, entries, held_out=HELD_OUT)
+    build(str(suite), tmp_path / "leaderboards", screenshot=False, say=quiet)
+    data = data_of(board)
+    assert data["held_out"] == {
+        "sha256": HELD_OUT.commitment(),
+        "seeds": 3,
+        "published": False,
+    }
+    strong = next(row for row in data["entries"] if row["entry"] == "strong_test")
+    assert 0.5 < strong["held_out"]["final"]["value"] < 1.0
+    assert strong["runs"]["held_out_failed"] == 0
+    header = (board / CSV_FILE).read_text().splitlines()[0]
+    assert "held_out_iqm" in header
+    assert "held-out IQM" in (board / README_FILE).read_text()
+    # The held-out rows stay out of the scoring seeds' scores: five runs per game, not eight.
+    assert strong["games"]["pong"]["runs"] == 5
+
+
+def test_an_entry_with_held_out_runs_needs_the_committed_list(tmp_path: Path) -> None:
+    suite = suite_file(tmp_path)
+    board = make_board(tmp_path / "leaderboards", suite, {"match_only": MADE["match_only"]})
+    make_entry(tmp_path / "leaderboards", suite, "late_test", Made(), held_out=HELD_OUT)
+    with pytest.raises(BuildError, match="entry late_test: its held-out runs were scored on"):
+        build(str(suite), tmp_path / "leaderboards", screenshot=False, say=quiet)
+    assert not (board / JSON_FILE).exists()
+
+
+def test_the_pairwise_matrix_is_every_entry_against_every_other(built: tuple[Path, Path]) -> None:
+    data = data_of(built[1])
+    pairwise = data["pairwise"]
+    names = pairwise["entries"]
+    assert names == [row["entry"] for row in data["entries"]]
+    matrix = pd.DataFrame(
+        [[None if c is None else c["value"] for c in row] for row in pairwise["probability"]]
+    )
+    for i in range(len(names)):
+        assert matrix.iloc[i, i] is None or pd.isna(matrix.iloc[i, i])
+        for j in range(len(names)):
+            if i != j:  # P(X > Y) + P(Y > X) = 1, ties counting half
+                assert matrix.iloc[i, j] + matrix.iloc[j, i] == pytest.approx(1.0)
