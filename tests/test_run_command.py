@@ -115,7 +115,10 @@ def test_rerunning_skips_complete_runs_and_refuses_overrides(results_dir: Path) 
         "--out",
         str(results_dir),
     )
-    assert quick.exit_code == 2 and f"this sweep is suite 'quick' v{get_suite('quick').version}" in said(quick)
+    assert (
+        quick.exit_code == 2
+        and f"this sweep is suite 'quick' v{get_suite('quick').version}" in said(quick)
+    )
     assert (results_dir / "corridor/match_only/seed_0/metrics.parquet").read_bytes() == before
 
 
