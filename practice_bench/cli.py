@@ -31,7 +31,8 @@ MAX_SEEDS = 10_000  # per sweep: no study runs more; a typo like 0-1000000 is ca
 
 def fail(message: str) -> typer.Exit:
     """Print a clear error (no traceback) and return the exit to raise."""
-    console.print(f"[bold red]error:[/] {message}", highlight=False)
+    # soft_wrap: one line however long its paths, as the error contract promises.
+    console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
     return typer.Exit(code=2)
 
 
@@ -758,6 +759,14 @@ def leaderboard_score(
         Path | None, typer.Option(help="The leaderboards folder (default: the repository's).")
     ] = None,
     replace: Annotated[bool, typer.Option(help="Score again an entry that exists.")] = False,
+    held_out: Annotated[
+        Path | None,
+        typer.Option(
+            "--held-out",
+            help="A held-out seed list (kept outside the repository) whose salted SHA-256 the "
+            "leaderboard commits to: its seeds are scored too, in a column of their own.",
+        ),
+    ] = None,
 ) -> None:
     """Re-run a submission on every game x scoring seed of the suite, contained, and store its
     entry under <root>/<suite>-v<version>/entries/<name>/."""
@@ -775,9 +784,141 @@ def leaderboard_score(
             _leaderboards_root(root),
             replace,
             say=lambda line: console.print(line, highlight=False),
+            held_out=held_out,
         )
     except ValueError as error:
         raise fail(str(error)) from None
+
+
+@leaderboard.command("rescore")
+def leaderboard_rescore(
+    names: Annotated[
+        list[str] | None, typer.Argument(help="Submissions to re-score (or --all).")
+    ] = None,
+    all_: Annotated[
+        bool, typer.Option("--all", help="Every submission under <root>/submissions.")
+    ] = False,
+    suite: Annotated[str, typer.Option(help="The suite whose current version scores.")] = "quick",
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Runs at once (default: one per core).")
+    ] = None,
+    root: Annotated[
+        Path | None, typer.Option(help="The leaderboards folder (default: the repository's).")
+    ] = None,
+    held_out: Annotated[
+        Path | None,
+        typer.Option("--held-out", help="Score the committed held-out seeds too (see score)."),
+    ] = None,
+) -> None:
+    """Re-score submissions on the suite's current version (a version bump starts a new
+    leaderboard; the older one stays read-only), replacing their entries there."""
+    import os
+
+    from practice_bench.leaderboard.scoring import rescore
+
+    if all_ == bool(names):
+        raise fail("name the submissions to re-score, or pass --all for every one (not both)")
+    try:
+        written = rescore(
+            None if all_ else list(names or []),
+            suite,
+            workers if workers is not None else (os.cpu_count() or 1),
+            _leaderboards_root(root),
+            held_out,
+            say=lambda line: console.print(line, highlight=False),
+        )
+    except ValueError as error:
+        raise fail(str(error)) from None
+    console.print(f"{len(written)} submissions re-scored", highlight=False)
+
+
+@leaderboard.command("build")
+def leaderboard_build(
+    suite: Annotated[str, typer.Option(help="The leaderboard's suite.")] = "quick",
+    root: Annotated[
+        Path | None, typer.Option(help="The leaderboards folder (default: the repository's).")
+    ] = None,
+    screenshot: Annotated[
+        bool | None,
+        typer.Option(
+            "--screenshot/--no-screenshot",
+            help="Save the page as headless Chromium shows it (default: where Chromium is).",
+        ),
+    ] = None,
+) -> None:
+    """Write leaderboard.json, leaderboard.csv, README.md and index.html (with its figures)
+    into the suite's current leaderboard, from its entries once every one passes verify's file
+    checks."""
+    from practice_bench.leaderboard.build import build
+
+    try:
+        build(
+            suite,
+            _leaderboards_root(root),
+            screenshot,
+            say=lambda line: console.print(line, highlight=False),
+        )
+    except ValueError as error:
+        raise fail(str(error)) from None
+
+
+held_out_app = typer.Typer(
+    help="Held-out seeds: a secret list committed by its salted SHA-256, published at the end.",
+    no_args_is_help=True,
+)
+leaderboard.add_typer(held_out_app, name="held-out")
+
+
+@held_out_app.command("new")
+def held_out_new(
+    file: Annotated[Path, typer.Argument(help="Where to write the list (outside the repository).")],
+    seeds: Annotated[int, typer.Option(help="How many held-out seeds.")] = 5,
+    suite: Annotated[str, typer.Option(help="The leaderboard's suite.")] = "quick",
+    root: Annotated[
+        Path | None, typer.Option(help="The leaderboards folder (default: the repository's).")
+    ] = None,
+) -> None:
+    """Draw a held-out seed list with a secret salt into FILE and commit its salted SHA-256 to
+    the leaderboard (<root>/<suite>-v<N>/held-out.json)."""
+    from practice_bench.leaderboard.heldout import new_held_out
+    from practice_bench.leaderboard.submission import REPOSITORY
+    from practice_bench.leaderboard.versions import check_writable
+    from practice_bench.suites import get_suite
+
+    try:
+        found = get_suite(suite)
+        board = check_writable(_leaderboards_root(root), found)
+        commitment = new_held_out(
+            file, board, seeds, found.seeds, (REPOSITORY, _leaderboards_root(root))
+        )
+    except ValueError as error:
+        raise fail(str(error)) from None
+    console.print(
+        f"wrote {seeds} held-out seeds to {file} (keep it secret, outside the repository) and "
+        f"committed SHA-256 {commitment} to {board / 'held-out.json'}",
+        highlight=False,
+    )
+
+
+@held_out_app.command("publish")
+def held_out_publish(
+    file: Annotated[Path, typer.Argument(help="The held-out list the leaderboard commits to.")],
+    suite: Annotated[str, typer.Option(help="The leaderboard's suite.")] = "quick",
+    root: Annotated[
+        Path | None, typer.Option(help="The leaderboards folder (default: the repository's).")
+    ] = None,
+) -> None:
+    """When the leaderboard's version closes: check FILE against the committed hash and publish
+    it into the leaderboard (held-out-seeds.json), where verify checks it."""
+    from practice_bench.leaderboard.entry import board_folder
+    from practice_bench.leaderboard.heldout import publish
+    from practice_bench.suites import get_suite
+
+    try:
+        target = publish(file, board_folder(_leaderboards_root(root), get_suite(suite)))
+    except ValueError as error:
+        raise fail(str(error)) from None
+    console.print(f"published the held-out list as {target}", highlight=False)
 
 
 @leaderboard.command("verify")

@@ -39,6 +39,9 @@ table.board th[aria-sort="ascending"]::after { content: " \\25B2"; }
 table.board th[aria-sort="descending"]::after { content: " \\25BC"; }
 table.board td.text, table.board th.text { text-align: left; }
 table.board tbody tr:hover { background: #f7f7ff; }
+table.board tbody tr:nth-child(even) { background: #fbfbfb; }
+table.board .ci { color: #777; font-size: 0.92em; }
+table.board td[data-key="entry"] { font-weight: 600; }
 figure { margin: 1rem 0 2rem; }
 figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { color: #444; font-size: 0.9rem; }
@@ -133,6 +136,10 @@ def _table(data: Mapping[str, Any], division: str) -> list[str]:
         cells = []
         for column in table_columns:
             text = _e(cell_text(column, row))
+            if column.kind == "estimate" and " [" in text:
+                # The interval in a lighter grey, so the column reads by its point estimates.
+                point, interval = text.split(" [", 1)
+                text = f'{point} <span class="ci">[{interval}</span>'
             if column.key == "entry":
                 text = f'<a href="#entry-{_e(row["entry"])}">{text}</a>'
             klass = ' class="text"' if column.kind == "text" else ""
