@@ -21,12 +21,23 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from practice_bench.plots import default_window, learning_curves, method_colours
+from practice_bench.plots import METHOD_COLOURS, OTHER_COLOURS, default_window, learning_curves
 from practice_bench.results import atomic_write
 
 from .scores import SCORE_NAMES, SCORES
 
 X_LABELS = {"match": "matches", "env_steps": "env steps (practice + match)"}
+
+
+def entry_colours(order: Sequence[str]) -> dict[str, str]:
+    """The built-ins' own colours (as in the reports); other entries the free ones in rank
+    order, so that the few entries of a board never draw two similar shades by chance."""
+    colours = {name: METHOD_COLOURS[name] for name in order if name in METHOD_COLOURS}
+    free = iter(colour for colour in OTHER_COLOURS if colour not in colours.values())
+    for name in order:
+        if name not in colours:
+            colours[name] = next(free, "tab:gray")
+    return colours
 
 
 def _save(figure: Any, path: Path) -> None:
@@ -165,7 +176,7 @@ def draw_figures(
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     order = [row["entry"] for row in data["entries"]]
-    colours = method_colours(order)
+    colours = entry_colours(order)
     figures = [
         {
             "file": f"{folder.name}/aggregate.svg",
