@@ -129,3 +129,8 @@ def settings_from_mapping(cls: type, values: Mapping[str, Any], label: str, owne
         raise ValueError(f"{label} for {owner}: {error}") from None
     except TypeError as error:
         raise ValueError(f"{label} {dict(values)} for {owner}: {error}") from None
+    except Exception as error:  # a failed assert (or any other check) in its __post_init__
+        reason = f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
+        raise ValueError(
+            f"{label} {dict(values)} for {owner}: {cls.__qualname__} refused them ({reason})"
+        ) from None

@@ -196,11 +196,14 @@ def make_options(
 ) -> Any:
     """``method.Options`` from a mapping, with clear errors for unknown names and bad values;
     resolved for ``learner`` and ``game`` (an env id) when both are given."""
-    options = settings_from_mapping(method.Options, values, "options", f"method {method.name!r}")
+    from .loading import origin_note
+
+    owner = f"method {method.name!r}{origin_note(method.name)}"
+    options = settings_from_mapping(method.Options, values, "options", owner)
     try:  # a method's own Options may check less than their annotations say
         check_fields(options)
     except ValueError as error:
-        raise ValueError(f"options for method {method.name!r}: {error}") from None
+        raise ValueError(f"options for {owner}: {error}") from None
     if learner is not None and game is not None:
         options = method.resolve_options(options, learner, game)
     return options

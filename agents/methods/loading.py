@@ -9,10 +9,11 @@ this package; others come from
   "package.module:ClassName"`` in its metadata), imported the first time the name is needed.
 
 Every method has a :class:`MethodSource`: where it comes from and the SHA-256 of its code (for a
-file, the file; for a package folder, every ``.py`` file in it; for a built-in or installed
-method, its module's file). Results record it, so that results of changed code are never served
-as those of the code run now; a worker process imports the same code (a file's text travels with
-the run: :func:`source_code` and :func:`import_shipped`) and checks the hash.
+file, the file; for a package folder, every ``.py`` file in it; for an installed method, every
+``.py`` file of its top-level package; for a built-in, its module's file). Results record it, so
+that results of changed code are never served as those of the code run now; a worker process
+imports the same code (a file's text travels with the run: :func:`source_code` and
+:func:`import_shipped`) and checks the hash.
 """
 
 from __future__ import annotations
@@ -101,6 +102,24 @@ def _defined_methods(module: ModuleType, package: str) -> list[type[PracticeMeth
     return found
 
 
+def _described(error: BaseException) -> str:
+    """An exception as "Type: message" (only the type when it has no message, as SystemExit())."""
+    return f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
+
+
+def _module_files(module_name: str) -> tuple[Path, dict[str, str]]:
+    """The code a module's method depends on: every .py file of its top-level package (a helper
+    module beside it changes the method too), or the module's own file when it is no package."""
+    top = sys.modules[module_name.partition(".")[0]]
+    init = getattr(top, "__file__", None)
+    if getattr(top, "__path__", None) is not None and init is not None:
+        root = Path(init).resolve().parent
+        files = {name: _sha256(file.read_bytes()) for name, file in _python_files(root).items()}
+        return root, files
+    file = Path(inspect.getfile(sys.modules[module_name])).resolve()
+    return file, {file.name: _sha256(file.read_bytes())}
+
+
 def _import(name: str, init: Path, search: list[str] | None) -> ModuleType:
     spec = importlib.util.spec_from_file_location(name, init, submodule_search_locations=search)
     assert spec is not None and spec.loader is not None
@@ -164,10 +183,8 @@ def load_methods_from(path: str | Path) -> list[type[PracticeMethod]]:
         ) from None
     except (ValueError, TypeError) as error:  # register_method refused one of its methods
         raise MethodLoadError(f"{shown}: {error}") from None
-    except Exception as error:
-        raise MethodLoadError(
-            f"{shown}: importing it raised {type(error).__name__}: {error}"
-        ) from None
+    except BaseException as error:  # SystemExit or KeyboardInterrupt at import too: one line
+        raise MethodLoadError(f"{shown}: importing it raised {_described(error)}") from None
     methods = _defined_methods(module, name)
     if not methods:
         raise MethodLoadError(
@@ -209,24 +226,17 @@ def load_entry_point(name: str) -> type[PracticeMethod]:
     shown = f"entry point {found.name} = {found.value!r}"
     try:
         method = found.load()
-    except Exception as error:
-        raise MethodLoadError(
-            f"{shown}: importing it raised {type(error).__name__}: {error}"
-        ) from None
+    except BaseException as error:  # SystemExit or KeyboardInterrupt at import too: one line
+        raise MethodLoadError(f"{shown}: importing it raised {_described(error)}") from None
     if not (isinstance(method, type) and issubclass(method, PracticeMethod)):
         raise MethodLoadError(f"{shown} is not a PracticeMethod subclass")
     if method.name != name:
         raise MethodLoadError(
             f"{shown}: the entry point's name must be the method's name ({method.name!r})"
         )
-    module = sys.modules[method.__module__]
-    file = Path(inspect.getfile(module)).resolve()
+    path, files = _module_files(method.__module__)
     source = MethodSource(
-        "entry_point",
-        method.__module__,
-        str(file),
-        {file.name: _sha256(file.read_bytes())},
-        f"{found.name} = {found.value}",
+        "entry_point", method.__module__, str(path), files, f"{found.name} = {found.value}"
     )
     _register(method, source, shown)
     return method
@@ -251,6 +261,17 @@ def method_source(name: str) -> MethodSource:
     return MethodSource(
         origin, method.__module__, str(path), {path.name: _sha256(path.read_bytes())}
     )
+
+
+def origin_note(name: str) -> str:
+    """ " (from --methods-from PATH)" or " (from entry point ...)" for a method loaded from outside
+    the package, so that an error about it says where to look; "" for a built-in."""
+    source = _LOADED.get(name)
+    if source is None:
+        return ""
+    if source.entry_point is not None:
+        return f" (from entry point {source.entry_point})"
+    return f" (from --methods-from {source.path!r})"
 
 
 def source_code(source: MethodSource) -> dict[str, str]:
@@ -293,8 +314,11 @@ def import_shipped(source: Mapping[str, Any], code: Mapping[str, str]) -> None:
             _LOADED[method.name] = MethodSource(origin, module, source["path"], files)
         return
     imported = importlib.import_module(module)
-    path = Path(inspect.getfile(imported)).resolve()
-    here = {path.name: _sha256(path.read_bytes())}
+    if origin == "entry_point":
+        path, here = _module_files(module)
+    else:
+        path = Path(inspect.getfile(imported)).resolve()
+        here = {path.name: _sha256(path.read_bytes())}
     if MethodSource(origin, module, str(path), here).sha256 != source["sha256"]:
         raise MethodLoadError(
             f"the code of {module!r} on this worker ({path}) differs from the driver's: "

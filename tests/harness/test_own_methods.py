@@ -145,6 +145,8 @@ def test_an_installed_entry_point_is_known_everywhere(tmp_path: Path) -> None:
             "method name 'meta_gradient' is a built-in method's",
         ),
         ("raise RuntimeError('oops')\n", "importing it raised RuntimeError: oops"),
+        ("raise SystemExit(0)\n", "importing it raised SystemExit: 0"),
+        ("raise KeyboardInterrupt\n", "importing it raised KeyboardInterrupt"),
     ],
 )
 def test_bad_method_files_are_one_line_errors(tmp_path: Path, text: str | None, message: str):
@@ -156,6 +158,53 @@ def test_bad_method_files_are_one_line_errors(tmp_path: Path, text: str | None, 
     assert done.returncode == 2
     assert "Traceback" not in done.stdout + done.stderr
     assert f"--methods-from '{path}'" in said(done) and message in said(done)
+    assert not out.exists(), "nothing is written"
+
+
+def test_an_entry_point_that_exits_at_import_is_one_line(tmp_path: Path) -> None:
+    site = tmp_path / "site"
+    (site / "exiting_methods").mkdir(parents=True)
+    (site / "exiting_methods" / "__init__.py").write_text("raise SystemExit(3)\n")
+    info = site / "exiting_methods-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: exiting-methods\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(
+        "[practice_bench.methods]\nexiting = exiting_methods:Exiting\n"
+    )
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    done = practice_bench(*corridor(out, "--methods", "exiting"), env=env)
+    assert done.returncode == 2, said(done)
+    assert "Traceback" not in done.stdout + done.stderr
+    assert "entry point exiting = 'exiting_methods:Exiting': importing it raised SystemExit: 3" in (
+        said(done)
+    )
+    assert not out.exists(), "nothing is written"
+
+
+def test_an_assert_in_a_methods_options_is_one_line_naming_its_file(tmp_path: Path) -> None:
+    path = tmp_path / "asserting.py"
+    path.write_text(
+        "from dataclasses import dataclass\n"
+        "from practice_bench.agents.methods import PracticeMethod\n"
+        "class Asserting(PracticeMethod):\n"
+        "    name = 'asserting'\n"
+        "    @dataclass(frozen=True)\n"
+        "    class Options:\n"
+        "        size: int = 1\n"
+        "        def __post_init__(self):\n"
+        "            assert self.size < 3, 'size must be below 3'\n"
+    )
+    out = tmp_path / "out"
+    done = practice_bench(
+        *corridor(out, "--methods-from", str(path), "--methods", "asserting"),
+        "--method-option",
+        "asserting.size=5",
+    )
+    assert done.returncode == 2, said(done)
+    assert "Traceback" not in done.stdout + done.stderr
+    assert f"method 'asserting' (from --methods-from '{path}')" in said(done)
+    assert "Options refused them (AssertionError: size must be below 3)" in said(done)
     assert not out.exists(), "nothing is written"
 
 
