@@ -217,6 +217,9 @@ class Plan:
         return len(self.jobs) + len(self.complete)
 
 
+SHOWN_RUNS = 10  # runs an error or note names one by one before it gives only a count
+
+
 def check_results_directory(out: Path, suite: Suite) -> None:
     """Refuse a results directory that holds another suite's results (or is not a directory)."""
     out = Path(out)
@@ -323,11 +326,13 @@ def plan_sweep(
                 matches = config.schedule.matches
                 jobs.append(Job(run_id, config.to_dict(), recorded, matches, code[variant.method]))
     if changed and not rerun_changed:
-        run_id, what = changed[0]
+        # Every changed run is named, so that a user sees which ones would run again; a
+        # bounded number of them, so that the message stays a line.
+        named = "; ".join(f"{run_id} ({what[:200]})" for run_id, what in changed[:SHOWN_RUNS])
+        more = f"; and {len(changed) - SHOWN_RUNS} more" if len(changed) > SHOWN_RUNS else ""
         raise ResultsError(
             f"{len(changed)} complete runs under {out} were made with other code or data than "
-            f"this sweep's (e.g. {run_id}: {what[:300]}); rerun them with --rerun-changed, or "
-            "use another --out"
+            f"this sweep's: {named}{more}; rerun them with --rerun-changed, or use another --out"
         )
     # Longest first, so that no worker is left with a long run while the others sit idle.
     jobs.sort(key=lambda job: -expected_steps(job.config))

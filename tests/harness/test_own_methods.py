@@ -78,6 +78,8 @@ def test_changed_method_code_is_refused_or_run_again(tmp_path: Path) -> None:
     assert again.returncode == 2
     assert "2 complete runs under" in said(again)
     assert "were made with other code or data than this sweep's" in said(again)
+    assert "corridor/count_novelty/seed_0 (" in said(again)  # every changed run is named
+    assert "corridor/count_novelty/seed_1 (" in said(again)
     assert "--rerun-changed" in said(again)
     pd.testing.assert_frame_equal(metrics(out), before)  # refused: nothing was run over
     rerun = practice_bench(*run, "--rerun-changed")
@@ -86,6 +88,34 @@ def test_changed_method_code_is_refused_or_run_again(tmp_path: Path) -> None:
     after = metrics(out)
     assert not after["practice_reward_mean"].equals(before["practice_reward_mean"])
     assert (after["practice_reward_mean"] == 2.0).all()
+
+
+def test_an_entry_points_digest_covers_its_whole_package(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from practice_bench.agents.methods.loading import load_entry_point
+
+    site = tmp_path / "site"
+    package = site / "digest_methods"
+    package.mkdir(parents=True)
+    (package / "__init__.py").write_text("")
+    (package / "helpers.py").write_text("BONUS = 1.0\n")
+    text = NOVELTY.read_text().replace('"count_novelty"', '"digest_novelty"')
+    (package / "method.py").write_text("from . import helpers\n" + text)
+    info = site / "digest_methods-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: digest-methods\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(
+        "[practice_bench.methods]\ndigest_novelty = digest_methods.method:CountNovelty\n"
+    )
+    monkeypatch.syspath_prepend(str(site))
+    load_entry_point("digest_novelty")
+    from practice_bench.agents.methods import method_source
+
+    source = method_source("digest_novelty")
+    # A helper module the method imports changes the method: it is part of its digest.
+    assert set(source.files) == {"__init__.py", "helpers.py", "method.py"}
+    assert source.path == str(package.resolve())
 
 
 def test_a_package_folder_of_methods(tmp_path: Path) -> None:
