@@ -262,10 +262,20 @@ def load_results(directory: str | os.PathLike[str]) -> pd.DataFrame:
         raise ResultsError(f"results directory {str(root)!r} does not exist")
     record = read_suite_record(root)
     identity = None if record is None else record.get("identity")
+    complete = [run for run in run_folders(root) if is_complete(run)]
+    if record is None and complete:
+        # Without suite.json (a directory put together by hand) the runs are still of one suite.
+        identity = read_config(complete[0]).get("suite")
+        for run in complete[1:]:
+            theirs = read_config(run).get("suite")
+            if theirs != identity:
+                raise ResultsError(
+                    f"{root} has no {SUITE_FILE} and its runs are of different suites: "
+                    f"{complete[0]} of {identity}, {run} of {theirs}; runs of other suites are "
+                    "never mixed in"
+                )
     frames = []
-    for run in run_folders(root):
-        if not is_complete(run):
-            continue
+    for run in complete:
         config, frame = check_run(run, identity)
         env_id = config["schedule"]["match_env"]["game"]
         frame.insert(0, "seed", int(config["seed"]))

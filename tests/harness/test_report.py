@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import shutil
@@ -17,7 +18,7 @@ from practice_bench import stats
 from practice_bench.cli import app
 from practice_bench.plots import default_window, method_order, plot_game
 from practice_bench.report import final_window, format_report, report_table, run_scores
-from practice_bench.results import load_results
+from practice_bench.results import ResultsError, load_results
 
 runner = CliRunner()
 
@@ -198,3 +199,73 @@ def test_bad_input_is_a_clear_error(smoke_results: Path, tmp_path: Path, damage:
     assert message in " ".join(result.output.split())
     assert "Traceback" not in result.output
     assert not (tmp_path / "plots").exists() and path.read_bytes() == before
+
+
+def _rewrite_config(run: Path, change) -> None:  # type: ignore[no-untyped-def]
+    """Edit a run's config and record its new SHA-256 in complete.json: a run whose own files
+    agree, as a run of another suite or schedule copied in would."""
+    config = json.loads((run / "config.json").read_text())
+    change(config)
+    (run / "config.json").write_text(json.dumps(config, indent=2, sort_keys=True) + "\n")
+    marker = json.loads((run / "complete.json").read_text())
+    marker["config_sha256"] = hashlib.sha256((run / "config.json").read_bytes()).hexdigest()
+    (run / "complete.json").write_text(json.dumps(marker))
+
+
+def _another_suites_run(copy: Path) -> Path:
+    """A run of another suite copied in beside the others, as seed 7."""
+    run = copy / "corridor/match_only/seed_7"
+    shutil.copytree(copy / "corridor/match_only/seed_0", run)
+
+    def other_suite(config: dict) -> None:  # type: ignore[type-arg]
+        config["seed"] = 7
+        config["suite"] = {**config["suite"], "name": "other", "digest": "0" * 12}
+
+    _rewrite_config(run, other_suite)
+    return run
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        ("edited_config", "config.json is damaged or was changed after the run completed"),
+        ("symlinked_metrics", "metrics.parquet is a symbolic link"),
+        ("other_suite", "seed_7 is a run of suite"),
+        ("other_suite_no_suite_json", "has no suite.json and its runs are of different suites"),
+        ("rows", "has 20 matches; its schedule has 19"),
+    ],
+)
+def test_load_results_refuses_runs_that_do_not_belong(
+    smoke_results: Path, tmp_path: Path, damage: str, message: str
+) -> None:
+    copy = tmp_path / "copy"
+    shutil.copytree(smoke_results, copy)
+    run = copy / "corridor/random_reward/seed_1"
+    if damage == "edited_config":  # the seed edited: it would merge two runs into one
+        config = json.loads((run / "config.json").read_text())
+        config["seed"] = 0
+        (run / "config.json").write_text(json.dumps(config))
+    elif damage == "symlinked_metrics":
+        (run / "metrics.parquet").rename(tmp_path / "elsewhere.parquet")
+        (run / "metrics.parquet").symlink_to(tmp_path / "elsewhere.parquet")
+    elif damage.startswith("other_suite"):
+        _another_suites_run(copy)
+        if damage.endswith("no_suite_json"):
+            (copy / "suite.json").unlink()
+    else:
+        _rewrite_config(run, lambda config: config["schedule"].update(matches=19))
+    with pytest.raises(ResultsError) as refused:
+        load_results(copy)
+    assert message in str(refused.value) and "\n" not in str(refused.value)
+    result = runner.invoke(app, ["report", str(copy)])
+    assert result.exit_code == 2 and message in " ".join(result.output.split())
+    assert "|" not in result.output, "no table is printed"
+
+
+def test_load_results_without_suite_json_takes_runs_of_one_suite(
+    smoke_results: Path, tmp_path: Path
+) -> None:
+    copy = tmp_path / "copy"
+    shutil.copytree(smoke_results, copy)
+    (copy / "suite.json").unlink()
+    pd.testing.assert_frame_equal(load_results(copy), load_results(smoke_results))
