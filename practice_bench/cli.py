@@ -490,7 +490,7 @@ def report(
     """Scores per game x method with 95 % bootstrap CIs, and the paper's learning-curve figures."""
     from practice_bench.plots import default_window, plot_game
     from practice_bench.report import FORMATS, format_report, report_table
-    from practice_bench.results import load_results, load_status
+    from practice_bench.results import check_writable, load_results, load_status
 
     if form not in FORMATS:
         raise fail(f"--format {form!r} is not allowed; choose one of {', '.join(FORMATS)}")
@@ -501,6 +501,8 @@ def report(
         if baseline not in known:
             raise ValueError(f"--baseline {baseline!r} is not in the results; they hold {known}")
         table = report_table(results, baseline=baseline, replicates=replicates)
+        if plots is not None:  # an unwritable --plots is said before the table, not after it
+            check_writable(plots, "--plots")
     except ValueError as error:
         raise fail(str(error)) from None
     typer.echo(format_report(table, form, baseline), nl=False)

@@ -94,6 +94,27 @@ def atomic_write(path: Path, write: Any) -> None:
         raise
 
 
+def check_writable(folder: Path, option: str) -> None:
+    """Refuse a folder that cannot be written (under a file, in /proc, read-only, full) before
+    anything is written: a probe file is written in it, or in the nearest folder above it that
+    exists, flushed to disk and removed. ResultsError names ``option`` and why."""
+    existing = Path(folder)
+    while not existing.exists() and existing.parent != existing:
+        existing = existing.parent
+    try:
+        if not existing.is_dir():  # what the folder would be made under is a file
+            raise NotADirectoryError(20, os.strerror(20), str(existing))
+        # Some bytes, not an empty file: a full disk still has room for an empty one.
+        with tempfile.TemporaryFile(dir=existing, prefix=".practice_bench_probe") as probe:
+            probe.write(b"\0" * 4096)
+            probe.flush()
+            os.fsync(probe.fileno())
+    except OSError as error:
+        raise ResultsError(
+            f"{option} {str(folder)!r}: cannot write {existing} ({error.strerror})"
+        ) from None
+
+
 def _write_json(path: Path, data: Mapping[str, Any]) -> None:
     text = json.dumps(data, indent=2, sort_keys=True)
     atomic_write(path, lambda temporary: temporary.write_text(text + "\n"))

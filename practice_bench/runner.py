@@ -31,6 +31,7 @@ from practice_bench.provenance import library_versions
 from practice_bench.results import (
     SUITE_FILE,
     ResultsError,
+    check_writable,
     clear_run,
     mark_complete,
     mark_failed,
@@ -221,10 +222,12 @@ SHOWN_RUNS = 10  # runs an error or note names one by one before it gives only a
 
 
 def check_results_directory(out: Path, suite: Suite) -> None:
-    """Refuse a results directory that holds another suite's results (or is not a directory)."""
+    """Refuse a results directory that holds another suite's results, is not a directory or
+    cannot be written."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ResultsError(f"--out {str(out)!r} is a file, not a results directory")
+    check_writable(out, "--out")
     if not out.exists():
         return
     record = read_suite_record(out)

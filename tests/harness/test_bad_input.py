@@ -92,6 +92,55 @@ def test_an_empty_or_unwritable_out_is_refused(tmp_path: Path) -> None:
     assert under.returncode == 2 and "(Not a directory)" in " ".join(under.stdout.split())
 
 
+@pytest.mark.parametrize("where", ["under_a_file", "proc"])
+def test_an_unwritable_out_is_refused_before_anything_is_printed(tmp_path: Path, where: str):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    out = blocker / "out" if where == "under_a_file" else Path("/proc/practice_bench_out")
+    done = practice_bench(*corridor(out))
+    said = " ".join((done.stdout + done.stderr).split())
+    assert done.returncode == 2, said
+    assert f"--out '{out}': cannot write" in said
+    assert len(done.stdout.strip().splitlines()) <= 2, "only the error: no sweep header"
+    assert "runs" not in said and "Traceback" not in said
+
+
+def _in_a_mount_namespace(options: str, folder: Path, *command: str) -> subprocess.CompletedProcess:
+    """``command`` with a tmpfs mounted (``options``) on ``folder``, in a user and mount namespace
+    of its own, so that nothing stays mounted and root's write permission is no way round it."""
+    script = f'mount -t tmpfs -o {options} none "$0" && exec "$@"'
+    return subprocess.run(
+        ["unshare", "-rm", "sh", "-c", script, str(folder), *command],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [("ro", "(Read-only file system)"), ("size=8k", "(No space left on device)")],
+)
+def test_a_read_only_or_full_out_is_refused_before_anything_is_printed(
+    tmp_path: Path, options: str, message: str
+) -> None:
+    mount = tmp_path / "mount"
+    mount.mkdir()
+    probe = _in_a_mount_namespace(options, mount, "true")
+    if probe.returncode != 0:
+        pytest.skip(f"no user and mount namespaces here for a tmpfs: {probe.stderr.strip()}")
+    fill = (
+        []
+        if options == "ro"
+        else ["sh", "-c", 'cat /dev/zero > "$0"/fill 2>/dev/null; exec "$@"', str(mount)]
+    )
+    done = _in_a_mount_namespace(options, mount, *fill, *CLI, *corridor(mount / "out"))
+    said = " ".join((done.stdout + done.stderr).split())
+    assert done.returncode == 2, said
+    assert f"--out '{mount / 'out'}': cannot write {mount} {message}" in said
+    assert len(done.stdout.strip().splitlines()) <= 2, "only the error: no sweep header"
+
+
 def test_report_bounds_and_plots_under_a_file(tmp_path: Path) -> None:
     assert practice_bench(*corridor(tmp_path / "r")).returncode == 0
     many = practice_bench("report", str(tmp_path / "r"), "--replicates", "1000000000")
@@ -99,7 +148,12 @@ def test_report_bounds_and_plots_under_a_file(tmp_path: Path) -> None:
     blocker = tmp_path / "a_file"
     blocker.write_text("")
     plots = practice_bench("report", str(tmp_path / "r"), "--plots", str(blocker / "figures"))
-    assert plots.returncode == 2 and "cannot write there (Not a directory)" in plots.stdout
+    assert plots.returncode == 2 and "(Not a directory)" in plots.stdout
+    assert f"--plots '{blocker / 'figures'}': cannot write {blocker}" in plots.stdout
+    assert "|" not in plots.stdout, "refused before the table is printed"
+    proc = practice_bench("report", str(tmp_path / "r"), "--plots", "/proc/practice_bench_plots")
+    assert proc.returncode == 2 and "--plots '/proc/practice_bench_plots'" in proc.stdout
+    assert "|" not in proc.stdout
 
 
 def test_a_huge_layout_is_refused_at_once_and_a_large_one_loads_fast(tmp_path: Path) -> None:
