@@ -9,6 +9,8 @@ from annotated_types import Ge, Le
 from practice_bench.agents.settings import check_value
 from practice_bench.threads import torch_threads
 
+# Runs at once on one machine: past this, runs only wait on each other and memory runs out.
+WORKERS_PER_CORE = 4
 POLL_S = 0.1  # how long the driver waits for an outcome before it looks at progress again
 
 

@@ -26,13 +26,12 @@ from dataclasses import dataclass
 from practice_bench.threads import worker_environment
 
 from . import protocol
-from .errors import check_workers, threads_or_error
+from .errors import WORKERS_PER_CORE, check_workers, threads_or_error
 from .jobs import PROGRESS_INTERVAL_S, Job, Outcome, ProgressFn, execute_job
 from .limits import RunLimits
 from .sandbox import Sandbox
 
 TaskFn = Callable[[Job, ProgressFn, float], Outcome]  # execute_job, or a stand-in in tests
-WORKERS_PER_CORE = 4
 GRACE_S = 60.0  # past a run's time limit, a slot that says nothing is presumed stuck
 MAX_FAILED_STARTS = 3  # slots dying before any run ends before the sweep gives up on them
 

@@ -13,7 +13,7 @@ from typing import Any
 
 from practice_bench.threads import worker_environment
 
-from .errors import POLL_S, BackendError, check_workers, threads_or_error
+from .errors import POLL_S, WORKERS_PER_CORE, BackendError, check_workers, threads_or_error
 from .jobs import PROGRESS_INTERVAL_S, Job, Outcome, ProgressFn, execute_job
 from .limits import RunLimits, enter_run_process
 
@@ -102,7 +102,10 @@ class RayBackend:
         self.address = address
         self.limits = limits or RunLimits()
         self.progress_interval = progress_interval
-        self.workers = None if workers is None else check_workers(workers)
+        # A local instance runs on this machine's cores, bounded as the local backend is; a
+        # cluster's size is its own.
+        most = WORKERS_PER_CORE * (os.cpu_count() or 1) if address is None else None
+        self.workers = None if workers is None else check_workers(workers, most)
         self.threads = threads_or_error()
         try:
             import ray  # noqa: F401

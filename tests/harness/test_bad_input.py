@@ -43,6 +43,11 @@ def smoke_file(tmp_path: Path, change) -> Path:  # type: ignore[no-untyped-def]
     [
         (["--workers", "abc"], "Invalid value for '--workers'"),
         (["--workers", "100000"], "--workers=100000 is not allowed: input should be less than"),
+        (
+            ["--backend", "ray", "--workers", "100000"],
+            f"--workers=100000 is not allowed: input should be less than or equal to "
+            f"{4 * (os.cpu_count() or 1)}",
+        ),
         (["--seeds", "0-1000000"], "at most 10,000 seeds in one sweep"),
         (["--matches", "1000000000000"], "matches=1000000000000 is not allowed"),
         (["--learner-option", "learning_rate=NaN"], "learning_rate=nan is not allowed"),
