@@ -63,13 +63,30 @@ def _reason(error: ValidationError) -> str:
     return f"{message} (at {where})" if where else message
 
 
+SHOWN_ITEMS = 5  # items of a long list an error echoes before it gives their count
+SHOWN_CHARACTERS = 80  # characters of a long text (a repr too) an error echoes
+
+
+def shown(value: Any) -> str:
+    """``repr(value)`` short enough for a one-line error: a long list or tuple as its first
+    items and its length, a long text as its start and its length."""
+    if isinstance(value, list | tuple) and len(value) > SHOWN_ITEMS:
+        first = ", ".join(shown(item) for item in value[:SHOWN_ITEMS])
+        opening, closing = "[]" if isinstance(value, list) else "()"
+        return f"{opening}{first}, ... ({len(value):,} items){closing}"
+    text = repr(value)
+    if len(text) > SHOWN_CHARACTERS:
+        return f"{text[:SHOWN_CHARACTERS]}... ({len(text):,} characters)"
+    return text
+
+
 def check_value(name: str, value: Any, annotation: Any) -> Any:
     """``value`` validated against ``annotation`` (converted as above); a ValueError naming
     ``name`` otherwise."""
     if isinstance(annotation, type) and dataclasses.is_dataclass(annotation):
         if not isinstance(value, annotation):  # a nested settings object validates itself
             raise ValueError(
-                f"{name}={value!r} is not allowed: it must be of type {annotation.__name__}"
+                f"{name}={shown(value)} is not allowed: it must be of type {annotation.__name__}"
             )
         return value
     adapter = _adapter(annotation)
@@ -78,7 +95,7 @@ def check_value(name: str, value: Any, annotation: Any) -> Any:
     try:
         return adapter.validate_python(_tuples(value))
     except ValidationError as error:
-        raise ValueError(f"{name}={value!r} is not allowed: {_reason(error)}") from None
+        raise ValueError(f"{name}={shown(value)} is not allowed: {_reason(error)}") from None
 
 
 def check_fields(instance: Any) -> None:

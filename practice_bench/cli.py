@@ -42,6 +42,8 @@ def fail(message: str) -> typer.Exit:
 def parse_seeds(text: str) -> list[int]:
     """Seeds from "0-4" (inclusive range), "0,3,5", or a mix ("0-2,7"); at most MAX_SEEDS; clear
     errors otherwise."""
+    from practice_bench.agents.settings import shown
+
     seeds: list[int] = []
     for part in text.split(","):
         part = part.strip()
@@ -52,18 +54,19 @@ def parse_seeds(text: str) -> list[int]:
             if low > high:
                 raise ValueError(f"seed range {part!r} is empty: write it low-high, e.g. 0-4")
             if high - low + 1 + len(seeds) > MAX_SEEDS:  # checked before the range is made
-                raise ValueError(f"seeds {text!r}: at most {MAX_SEEDS:,} seeds in one sweep")
+                raise ValueError(f"seeds {shown(text)}: at most {MAX_SEEDS:,} seeds in one sweep")
             seeds.extend(range(low, high + 1))
         else:
             raise ValueError(
-                f"seeds {text!r}: {part!r} is not a seed (an integer >= 0) or a range like 0-4"
+                f"seeds {shown(text)}: {shown(part)} is not a seed (an integer >= 0) or a range "
+                "like 0-4"
             )
     if len(seeds) > MAX_SEEDS:
-        raise ValueError(f"seeds {text!r}: at most {MAX_SEEDS:,} seeds in one sweep")
+        raise ValueError(f"seeds {shown(text)}: at most {MAX_SEEDS:,} seeds in one sweep")
     if len(set(seeds)) != len(seeds):
         seen: set[int] = set()
         repeated = sorted({seed for seed in seeds if seed in seen or seen.add(seed)})
-        raise ValueError(f"seeds {text!r} repeat {repeated}")
+        raise ValueError(f"seeds {shown(text)} repeat {shown(repeated)}")
     return seeds
 
 

@@ -43,7 +43,7 @@ from typing import Annotated, Any
 
 from annotated_types import Ge, MaxLen
 
-from practice_bench.agents.settings import check_value
+from practice_bench.agents.settings import check_value, shown
 from practice_bench.games.registry import get_game
 from practice_bench.schedule import Budget, EnvConfig, Schedule
 
@@ -186,7 +186,9 @@ class Suite:
                 )
         methods = tuple(self.methods)
         if not methods or len(set(methods)) != len(methods):
-            raise SuiteError(f"suite {self.name!r}: methods {methods} must be distinct, >= 1")
+            raise SuiteError(
+                f"suite {self.name!r}: methods {shown(methods)} must be distinct, >= 1"
+            )
         seeds = tuple(self.seeds)
         try:
             check_value(
@@ -197,7 +199,7 @@ class Suite:
         if not seeds:
             raise SuiteError(f"suite {self.name!r} has no seeds")
         if len(set(seeds)) != len(seeds):
-            raise SuiteError(f"suite {self.name!r}: seeds {seeds} repeat")
+            raise SuiteError(f"suite {self.name!r}: seeds {shown(seeds)} repeat")
         object.__setattr__(self, "games", MappingProxyType(games))
         object.__setattr__(self, "methods", methods)
         object.__setattr__(self, "seeds", seeds)

@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 import practice_bench
 from practice_bench.cli import app, parse_method_options, parse_seeds
 from practice_bench.results import ResultsError, load_results
-from practice_bench.suites import get_suite
+from practice_bench.suites import Suite, get_suite
 
 runner = CliRunner()
 METHODS = "meta_gradient,match_only,random_reward"
@@ -264,6 +264,20 @@ def test_seed_parsing() -> None:
     for bad in ("", "a", "1-", "2.5", "3-1"):
         with pytest.raises(ValueError, match="seed"):
             parse_seeds(bad)
+
+
+def test_errors_echo_long_values_shortened() -> None:
+    with pytest.raises(ValueError, match="at most 10,000 seeds") as many:
+        parse_seeds(",".join(str(seed) for seed in range(2_000_000)))
+    assert len(str(many.value)) < 300
+    with pytest.raises(ValueError, match="repeat") as repeated:
+        parse_seeds(",".join(["1", "2"] * 4000))
+    assert len(str(repeated.value)) < 300
+    data = json.loads(get_suite("smoke").to_json())
+    data["seeds"] = list(range(20_000))
+    with pytest.raises(ValueError, match="seeds") as suite_seeds:
+        Suite.from_dict(data)
+    assert "(20,000 items)" in str(suite_seeds.value) and len(str(suite_seeds.value)) < 400
 
 
 def test_method_option_values_are_json_or_strings() -> None:
