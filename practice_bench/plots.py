@@ -37,8 +37,7 @@ METHOD_COLOURS = {
     "extra_matches": "tab:purple",
 }
 # Colours for every other method or variant: none of the built-ins', each picked by a digest of
-# the label, so that a method keeps its colour from one figure (and one run of the report) to
-# the next.
+# the label alone, so that a label keeps its colour in every figure whatever else is drawn.
 OTHER_COLOURS = (
     "tab:orange",
     "tab:brown",
@@ -57,22 +56,24 @@ OTHER_COLOURS = (
     "orchid",
     "sienna",
 )
+# Line styles for other methods, by another part of the digest: two labels that draw the same
+# colour (1 in 16) still differ in 3 of 4 cases, without depending on each other.
+OTHER_LINESTYLES = ("solid", "dashed", "dashdot", "dotted")
+
+
+def method_look(method: str) -> tuple[str, str]:
+    """A method's colour and line style: the built-ins' own (solid), others by their label's
+    digest, a function of the label alone."""
+    if method in METHOD_COLOURS:
+        return METHOD_COLOURS[method], "solid"
+    digest = int(hashlib.sha256(method.encode()).hexdigest(), 16)
+    colour = OTHER_COLOURS[digest % len(OTHER_COLOURS)]
+    return colour, OTHER_LINESTYLES[(digest // len(OTHER_COLOURS)) % len(OTHER_LINESTYLES)]
 
 
 def method_colours(methods: Sequence[str]) -> dict[str, str]:
-    """A colour for each method: the built-ins' own, others by their label's digest (the next
-    free colour where two labels of one figure would share one)."""
-    colours = {m: METHOD_COLOURS[m] for m in methods if m in METHOD_COLOURS}
-    taken = set(colours.values())
-    for method in sorted(set(methods) - set(colours)):
-        start = int(hashlib.sha256(method.encode()).hexdigest(), 16) % len(OTHER_COLOURS)
-        for step in range(len(OTHER_COLOURS)):
-            colour = OTHER_COLOURS[(start + step) % len(OTHER_COLOURS)]
-            if colour not in taken:
-                break
-        colours[method] = colour
-        taken.add(colour)
-    return colours
+    """A colour for each method (:func:`method_look`), the same in every figure."""
+    return {method: method_look(method)[0] for method in methods}
 
 
 def save_figure(figure: Any, path: Path) -> Path:
@@ -144,14 +145,14 @@ def _draw_curves(
     axis: Any, curves: pd.DataFrame, x: str, methods: Sequence[str], window: int
 ) -> None:
     """One panel: each method's mean curve over seeds, shaded ± one standard error."""
-    colours = method_colours(list(methods))
     for method in methods:
         curve = curves[curves["method"] == method]
         if curve.empty:
             continue
-        colour = colours[method]
+        colour, style = method_look(method)
         seeds = int(curve["seeds"].iloc[0])
-        axis.plot(curve[x], curve["mean"], color=colour, label=f"{method} ({seeds} seeds)")
+        label = f"{method} ({seeds} seeds)"
+        axis.plot(curve[x], curve["mean"], color=colour, linestyle=style, label=label)
         low, high = curve["mean"] - curve["sem"], curve["mean"] + curve["sem"]
         axis.fill_between(curve[x], low, high, color=colour, alpha=0.2, linewidth=0)
     axis.set_xlabel({"match": "matches", "env_steps": "time steps (practice + match)"}[x])

@@ -16,7 +16,14 @@ from typer.testing import CliRunner
 
 from practice_bench import stats
 from practice_bench.cli import app
-from practice_bench.plots import default_window, method_order, plot_game
+from practice_bench.plots import (
+    METHOD_ORDER,
+    default_window,
+    method_colours,
+    method_look,
+    method_order,
+    plot_game,
+)
 from practice_bench.report import final_window, format_report, report_table, run_scores
 from practice_bench.results import ResultsError, load_results
 
@@ -127,6 +134,20 @@ def test_methods_are_drawn_in_the_papers_order() -> None:
         "meta_gradient",
         "mine",
     ]
+
+
+def test_a_methods_colour_is_the_same_in_every_figure() -> None:
+    labels = [f"variant_{index}" for index in range(40)]
+    alone = {label: method_colours([label])[label] for label in labels}
+    for others in (labels, labels[::-1], labels[:3], ["match_only", "meta_gradient", *labels]):
+        together = method_colours(others)
+        assert {label: together[label] for label in others if label in alone} == {
+            label: alone[label] for label in others if label in alone
+        }
+    assert method_colours(["meta_gradient", *labels])["meta_gradient"] == "tab:red"
+    assert not set(alone.values()) & set(method_colours(METHOD_ORDER).values())
+    looks = {method_look(label) for label in labels}
+    assert len(looks) > len(set(alone.values())), "line styles set apart labels of one colour"
 
 
 def test_the_report_command(smoke_results: Path, tmp_path: Path) -> None:
