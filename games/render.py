@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -74,10 +77,26 @@ class HumanWindow:
 
 
 def save_png(frame: np.ndarray, path: Any) -> None:
-    """Write an H x W x 3 (or H x W grayscale) uint8 frame to a PNG file."""
+    """Write an H x W x 3 (or H x W grayscale) uint8 frame to a PNG file, atomically: a
+    temporary file beside it, renamed over it (the harness's atomic_write is not importable
+    from the games, which depend on nothing of the harness)."""
     from matplotlib import image
 
-    if frame.ndim == 2:
-        image.imsave(path, frame, cmap="gray", vmin=0, vmax=255)
-    else:
-        image.imsave(path, frame)
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(handle)
+    try:
+        if frame.ndim == 2:
+            image.imsave(temporary, frame, cmap="gray", vmin=0, vmax=255, format="png")
+        else:
+            image.imsave(temporary, frame, format="png")
+        os.chmod(temporary, 0o644)  # as an ordinary file, not mkstemp's owner-only 0600
+        descriptor = os.open(temporary, os.O_RDONLY)
+        try:  # on disk before the rename, so that a crash leaves the old file or the new one
+            os.fsync(descriptor)
+        finally:
+            os.close(descriptor)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise

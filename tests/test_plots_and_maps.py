@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +12,7 @@ import torch
 
 from practice_bench.experiments.corridor_reward_maps import (
     converged_reward_map,
+    map_rewards,
     plot_reward_maps,
     reward_map,
 )
@@ -104,6 +106,24 @@ def test_paused_policy_stays_and_the_reward_keeps_learning(tmp_path: Path) -> No
     assert strict.blocks == 4 and not strict.did_converge
     png = plot_reward_maps([entry, strict], tmp_path / "maps.png")
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_maps_table_is_written_atomically(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    table = tmp_path / "corridor_reward_maps.json"
+    table.write_text("the previous table")
+    real_replace = os.replace
+
+    def crash_on_the_table(source: str, target: str) -> None:
+        if str(target).endswith(".json"):  # the figure before it is written as it is
+            raise OSError(28, "No space left on device")
+        real_replace(source, target)
+
+    monkeypatch.setattr(os, "replace", crash_on_the_table)
+    with pytest.raises(OSError, match="No space left"):
+        map_rewards(tmp_path, [0], [1], check_every=2, tolerance=10.0, max_blocks=2, say=len)
+    assert table.read_text() == "the previous table", "never half a table"
 
 
 def test_maps_need_a_reward_network() -> None:

@@ -29,6 +29,7 @@ import torch
 
 from practice_bench.games.corridor import LENGTH
 from practice_bench.plots import save_figure
+from practice_bench.results import atomic_write
 from practice_bench.suites import paper_schedule
 from practice_bench.training import RunConfig, Session
 
@@ -216,5 +217,6 @@ def map_rewards(
         "config": config(0).to_dict(),
     }
     table = out / "corridor_reward_maps.json"
-    table.write_text(json.dumps(_to_json(maps, settings), indent=2))
+    text = json.dumps(_to_json(maps, settings), indent=2)
+    atomic_write(table, lambda temporary: temporary.write_text(text))
     return [png, table]
