@@ -60,3 +60,29 @@ def test_a_stopped_sweep_stops_its_workers_and_resumes(tmp_path: Path) -> None:
     assert again.returncode == 0, again.stdout + again.stderr
     assert "2 runs written" in again.stdout
     assert load_results(out).groupby("seed").size().to_dict() == {0: 100, 1: 100}
+
+
+def test_ctrl_c_to_the_process_group_stops_the_sweep(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    command = [sys.executable, "-c", "from practice_bench.cli import app; app()", "run"]
+    command += ["--suite", "smoke", "--games", "corridor", "--methods", "meta_gradient"]
+    command += ["--seeds", "0-1", "--matches", "100", "--workers", "2", "--out", str(out)]
+    # A group of its own, as a terminal's foreground job: Ctrl-C signals every process in it.
+    sweep = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True
+    )
+    deadline = time.monotonic() + 60
+    while len(descendants(sweep.pid)) < 3 and time.monotonic() < deadline:
+        time.sleep(0.1)  # until both worker slots and a run are up
+    time.sleep(0.5)
+    workers = descendants(sweep.pid)
+    assert len(workers) >= 3, "the sweep runs in worker processes"
+    os.killpg(sweep.pid, signal.SIGINT)
+    output, _ = sweep.communicate(timeout=60)
+    assert sweep.returncode == 130, output
+    assert "interrupted: 0 of 2 runs finished" in " ".join(output.split())
+    assert "Traceback" not in output
+    time.sleep(0.5)
+    assert not [pid for pid in workers if alive(pid)], "no worker outlives the sweep"
+    # The runs were stopped, not failed by their methods: the same command runs them again.
+    assert set(load_status(out)["status"]) == {"unfinished"}

@@ -81,7 +81,9 @@ def test_a_second_sweep_into_a_directory_in_use_is_refused(tmp_path: Path) -> No
         said = " ".join(second.stdout.split())
         assert second.returncode == 2, said
         assert f"is in use by another sweep (pid {first.pid}:" in said
-        assert refused_after < 10  # the interpreter's start included; the lock is not waited for
+        # The lock is not waited for; the bound is the interpreter's start and imports on a
+        # busy machine (1.0-1.6 s measured with the first sweep running on 2 loaded cores).
+        assert refused_after < 5, refused_after
         assert not (tmp_path / "corridor/match_only").exists(), "the refused sweep wrote nothing"
     finally:
         first.send_signal(signal.SIGTERM)
