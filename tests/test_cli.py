@@ -115,3 +115,35 @@ def test_the_harness_figures_are_ratios_of_the_sweeps() -> None:
     assert found["harness_sweep_ray_2_s"].value == 5.61
     slow = figures({**seconds, "speedup": 1.5, "ray_ratio": 1.2}, "note")
     assert [f.met for f in slow[:2]] == [False, False]
+
+
+def test_the_fresh_process_benchmark_on_a_tiny_plan(tmp_path: Path) -> None:
+    from practice_bench.backends import LocalBackend
+    from practice_bench.perf.harness import fresh_process_figures, measure_fresh_process
+    from practice_bench.runner import plan_sweep, run_sweep
+    from practice_bench.suites import get_suite
+
+    # The way compared with: one slot runs both runs in one process; by default, one each.
+    suite = get_suite("smoke").with_overrides(matches=2)
+    pids = {}
+    for reuse in (False, True):
+        plan = plan_sweep(suite, tmp_path / str(reuse), ["corridor"], ["match_only"], [0, 1])
+        run_sweep(plan, LocalBackend(1, reuse_process=reuse))
+        pids[reuse] = {
+            json.loads((tmp_path / str(reuse) / run_id / "complete.json").read_text())["worker"][
+                "pid"
+            ]
+            for run_id in plan.complete + tuple(job.run_id for job in plan.jobs)
+        }
+    assert len(pids[False]) == 2 and len(pids[True]) == 1
+    tiny = {"corridor": {"suite": "smoke", "games": ["corridor"], "methods": ["match_only"]}}
+    tiny["corridor"] |= {"seeds": [0], "matches": 2}
+    measured = measure_fresh_process(tiny, rounds=2, workers=1)
+    values = measured["corridor"]
+    assert values["fresh"] > 0 and values["reused"] > 0 and values["runs"] == 1
+    assert values["overhead_percent"] == pytest.approx(
+        100 * (values["fresh"] / values["reused"] - 1), abs=50
+    )  # the median of the rounds' overheads, near the medians' ratio
+    found = {figure.key: figure for figure in fresh_process_figures(measured, 2)}
+    assert found["harness_fresh_process_overhead_corridor"].unit == "%"
+    assert "fresh_process" in perf.available() and "harness_sweep_reused_corridor_s" in found

@@ -55,6 +55,9 @@ class LocalBackend:
         progress_interval: seconds between a run's progress reports.
         limits: each run's time and memory limits.
         sandbox: where each slot runs (backends/sandbox.find_sandbox()), or None: unsandboxed.
+        reuse_process: perf only: each slot runs its runs in its own process, one after another,
+            without limits or isolation (backends/zygote.py), to measure what a fresh process
+            per run costs.
     """
 
     name = "local"
@@ -66,6 +69,7 @@ class LocalBackend:
         progress_interval: float = PROGRESS_INTERVAL_S,
         limits: RunLimits | None = None,
         sandbox: Sandbox | None = None,
+        reuse_process: bool = False,
     ) -> None:
         # More runs at once than a few per core only make each slower (and cost memory).
         self.workers = check_workers(workers, WORKERS_PER_CORE * (os.cpu_count() or 1))
@@ -74,10 +78,13 @@ class LocalBackend:
         self.progress_interval = progress_interval
         self.limits = limits or RunLimits()
         self.sandbox = sandbox
+        self.reuse_process = reuse_process
         self.starts_failed = 0  # slots that died before a run ended in them, in a row
 
     def describe(self) -> str:
         where = "sandboxed" if self.sandbox is not None else "a process per run"
+        if self.reuse_process:
+            where = "runs reusing their slot's process (perf only)"
         return (
             f"local, {self.workers} workers x {self.threads} torch threads, {where} "
             f"(limits {self.limits.timeout_s:g} s, {self.limits.memory_gib:g} GiB)"
@@ -93,6 +100,7 @@ class LocalBackend:
             **worker_environment(self.threads),
             protocol.SCRATCH_VARIABLE: scratch,
             "TMPDIR": scratch,
+            protocol.REUSE_VARIABLE: "1" if self.reuse_process else "0",
         }
         command = [sys.executable, "-m", "practice_bench.backends.zygote"]
         if self.sandbox is not None:

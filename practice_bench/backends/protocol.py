@@ -10,6 +10,8 @@ from typing import Any, BinaryIO
 
 HEADER = struct.Struct("!Q")  # a message's length
 SCRATCH_VARIABLE = "PRACTICE_BENCH_SCRATCH"
+# "1": the slot runs every run in its own process, one after another (perf only, see zygote.py).
+REUSE_VARIABLE = "PRACTICE_BENCH_REUSE_PROCESS"
 
 
 def send(stream: BinaryIO, message: Any) -> None:

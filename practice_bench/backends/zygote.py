@@ -14,6 +14,11 @@ Messages are length-prefixed pickles (backends/protocol.py):
 * zygote -> driver: ``("ready",)``, ``("progress", run_id, done, matches)``, ``("outcome",
   outcome, peak_rss_mb)``.
 
+For the perf benchmark only (practice_bench/perf/harness.py, ``fresh_process``), a slot started
+with ``PRACTICE_BENCH_REUSE_PROCESS=1`` runs each job in its own process instead, one after
+another, as workers did before a process per run: no fork, no limits, state carried from run to
+run; what a fresh process per run costs is the difference.
+
 Linux sends the zygote SIGTERM when the driver dies; it then kills the running child's group and
 exits, so a driver killed with SIGKILL leaves nothing running.
 """
@@ -29,7 +34,13 @@ import time
 from pathlib import Path
 from typing import Any, BinaryIO
 
-from practice_bench.backends.protocol import SCRATCH_VARIABLE, Relay, receive, send
+from practice_bench.backends.protocol import (
+    REUSE_VARIABLE,
+    SCRATCH_VARIABLE,
+    Relay,
+    receive,
+    send,
+)
 
 POLL_S = 0.05  # how often the zygote looks at a running child
 
@@ -113,6 +124,23 @@ def _run(
     send(out, ("outcome", outcome, round(usage.ru_maxrss / 1024, 1)))
 
 
+def _run_in_place(job: Any, task: str, interval: float, out: BinaryIO) -> None:
+    """Perf only: the run in this process, as a reused worker ran it (module docstring)."""
+    import resource
+
+    from practice_bench.backends.jobs import Outcome
+
+    def report(run_id: str, done: int, matches: int) -> None:
+        send(out, ("progress", run_id, done, matches))
+
+    try:
+        outcome = _load_task(task)(job, report, interval)
+    except Exception as error:  # a stand-in task that raises (execute_job never does)
+        outcome = Outcome.failure(job, f"{type(error).__name__}: {error}")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    send(out, ("outcome", outcome, round(peak / 1024, 1)))
+
+
 def _wipe_scratch() -> None:
     """Empty the slot's own scratch folder (PRACTICE_BENCH_SCRATCH, where TMPDIR points), so
     that the next run starts from nothing a run left there."""
@@ -153,6 +181,7 @@ def main() -> None:
     except Exception:  # pragma: no cover - reported by the runs themselves
         pass
     send(out, ("ready",))
+    reuse = os.environ.get(REUSE_VARIABLE) == "1"
     while True:
         try:
             message = receive(source)
@@ -161,7 +190,10 @@ def main() -> None:
         if message[0] == "stop":
             return
         _, job, task, interval, limits = message
-        _run(job, task, interval, limits, (source, out))
+        if reuse:
+            _run_in_place(job, task, interval, out)
+        else:
+            _run(job, task, interval, limits, (source, out))
 
 
 if __name__ == "__main__":

@@ -35,13 +35,18 @@ class Figure:
 
 BenchmarkFn = Callable[[float], list[Figure]]
 _BENCHMARKS: dict[str, BenchmarkFn] = {}
+# Benchmarks run only when named (--only): whole suites' sweeps, minutes rather than seconds.
+_BY_NAME_ONLY: set[str] = set()
 
 
-def benchmark(name: str) -> Callable[[BenchmarkFn], BenchmarkFn]:
-    """Register ``fn(seconds) -> list[Figure]`` under ``name`` (used by --only)."""
+def benchmark(name: str, by_name_only: bool = False) -> Callable[[BenchmarkFn], BenchmarkFn]:
+    """Register ``fn(seconds) -> list[Figure]`` under ``name`` (used by --only); one
+    ``by_name_only`` is left out of a run of all of them."""
 
     def register(fn: BenchmarkFn) -> BenchmarkFn:
         _BENCHMARKS[name] = fn
+        if by_name_only:
+            _BY_NAME_ONLY.add(name)
         return fn
 
     return register
@@ -54,9 +59,10 @@ def available() -> dict[str, BenchmarkFn]:
 
 
 def run_benchmarks(names: Iterable[str] | None, seconds: float) -> list[Figure]:
-    """Run the named benchmarks (all when ``names`` is None), in registration order."""
+    """Run the named benchmarks (when ``names`` is None, all but those run by name only), in
+    registration order."""
     benchmarks = available()
-    chosen = list(benchmarks) if names is None else list(names)
+    chosen = [b for b in benchmarks if b not in _BY_NAME_ONLY] if names is None else list(names)
     unknown = [name for name in chosen if name not in benchmarks]
     if unknown:
         raise ValueError(f"unknown benchmarks {unknown}; known: {', '.join(benchmarks) or 'none'}")

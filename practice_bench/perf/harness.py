@@ -8,6 +8,14 @@
   bubblewrap sandbox the leaderboard scores in, over the plain local backend's, minus 1
   (target <= 5 %); not measured where bubblewrap is absent.
 
+* harness_fresh_process_overhead_* (benchmark "fresh_process", run only when named: ``practice-bench
+  perf --only fresh_process``): what one fresh process per run costs, as issue 14 asks, on the
+  quick suite's corridor (5 seeds x its methods, at the suite's own matches) and on the whole
+  smoke suite: each sweep's wall time with a process per run over its wall time with each worker
+  slot running its runs in its own process one after another (as before; LocalBackend's
+  reuse_process), minus 1, in % (target <= 5 % on the quick suite). The two ways alternate
+  which goes first, round by round, after a warm-up of each.
+
 One-off start-up costs are measured apart, before the sweeps compared: the local Ray instance's
 start (harness_ray_start_s; a cluster starts once, not per sweep), and a first tiny sweep on each
 backend, which starts the local worker slots or Ray's worker processes (harness_*_warm_up_s).
@@ -27,6 +35,7 @@ import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from . import Figure, at_least, at_most, benchmark
 
@@ -193,6 +202,78 @@ def sandbox(seconds: float) -> list[Figure]:
         Figure("harness_sweep_plain_s", measured["plain"], "s", note=note),
         Figure("harness_sweep_sandboxed_s", measured["sandboxed"], "s", note=note),
     ]
+
+
+FRESH_PROCESS_TARGET = 5.0  # % of the quick suite's corridor sweep (issue 14)
+FRESH_PROCESS_ROUNDS = 3
+# The sweeps the fresh-process cost is measured on (plan_sweep's arguments but the suite's name).
+FRESH_PROCESS_PLANS: dict[str, dict[str, Any]] = {
+    "quick_corridor": {"suite": "quick", "games": ["corridor"], "seeds": [0, 1, 2, 3, 4]},
+    "smoke": {"suite": "smoke"},
+}
+
+
+def measure_fresh_process(
+    plans: dict[str, dict[str, Any]] | None = None,
+    rounds: int = FRESH_PROCESS_ROUNDS,
+    workers: int = 2,
+) -> dict[str, dict[str, float]]:
+    """For each plan: the median wall times (s) of its sweep with a fresh process per run and
+    with runs reusing their slot's process, and the median of the rounds' overheads in %
+    (fresh / reused - 1); ``plans`` default to FRESH_PROCESS_PLANS. Each plan entry gives a
+    suite's name and optionally games, methods (default: the suite's registered ones), seeds and
+    matches (an override)."""
+    from practice_bench.agents.methods import METHODS
+    from practice_bench.backends import LocalBackend
+    from practice_bench.suites import get_suite
+
+    measured = {}
+    for name, given in (plans or FRESH_PROCESS_PLANS).items():
+        arguments = dict(given)
+        suite = get_suite(str(arguments.pop("suite")))
+        suite = suite.with_overrides(matches=arguments.pop("matches", None))
+        arguments.setdefault("methods", [m for m in suite.methods if m in METHODS])
+        plan_args = {"suite": suite, **arguments}
+        # A first sweep of each way: the files and libraries read, each way's slots started once.
+        warm_up = {**plan_args, "suite": suite.with_overrides(matches=1), "seeds": [suite.seeds[0]]}
+        for reuse in (False, True):
+            _sweep_seconds(warm_up, LocalBackend(workers, reuse_process=reuse))
+        times: dict[bool, list[float]] = {False: [], True: []}
+        for turn in range(rounds):  # alternating which goes first, so that neither is warmer
+            for reuse in (False, True) if turn % 2 == 0 else (True, False):
+                backend = LocalBackend(workers, reuse_process=reuse)
+                times[reuse].append(_sweep_seconds(plan_args, backend))
+        overheads = [100 * (f / r - 1) for f, r in zip(times[False], times[True], strict=True)]
+        runs = len(arguments.get("games", suite.games)) * len(arguments["methods"])
+        measured[name] = {
+            "fresh": statistics.median(times[False]),
+            "reused": statistics.median(times[True]),
+            "overhead_percent": statistics.median(overheads),
+            "runs": runs * len(arguments.get("seeds", suite.seeds)),
+        }
+    return measured
+
+
+def fresh_process_figures(measured: dict[str, dict[str, float]], rounds: int) -> list[Figure]:
+    """The figures of a ``measure_fresh_process`` result."""
+    found = []
+    for name, values in measured.items():
+        note = f"{name}: {int(values['runs'])} runs, median of {rounds} rounds"
+        what = "% fresh process per run / reused process - 1"
+        key = f"harness_fresh_process_overhead_{name}"
+        if name == "quick_corridor":
+            found.append(at_most(key, values["overhead_percent"], FRESH_PROCESS_TARGET, "%", what))
+        else:
+            found.append(Figure(key, values["overhead_percent"], "%", note=what))
+        found.append(Figure(f"harness_sweep_fresh_{name}_s", values["fresh"], "s", note=note))
+        found.append(Figure(f"harness_sweep_reused_{name}_s", values["reused"], "s", note=note))
+    return found
+
+
+@benchmark("fresh_process", by_name_only=True)
+def fresh_process(seconds: float) -> list[Figure]:
+    """Whole sweeps at the suites' own sizes (minutes); ``seconds`` does not shorten them."""
+    return fresh_process_figures(measure_fresh_process(), FRESH_PROCESS_ROUNDS)
 
 
 @benchmark("harness")
