@@ -40,6 +40,7 @@ from practice_bench.provenance import library_versions
 from practice_bench.results import load_status, read_metrics
 from practice_bench.runner import Plan, record, run_sweep
 from practice_bench.suites import Suite, get_suite
+from practice_bench.threads import THREADS_VARIABLE, torch_threads
 
 from .entry import read_entry, write_entry
 from .heldout import HELD_OUT_COLUMN, HeldOut, check_against_commitment, read_held_out
@@ -151,6 +152,12 @@ def score(
     """Score a submission (module docstring); the entry's folder. ``time_floor_s`` and
     ``memory_gib`` are the floor of every run's time limit and its address space; ``held_out``
     a held-out list file whose seeds are scored too."""
+    threads = torch_threads()
+    if threads != 1:
+        # Entries compare across submissions and re-run bit for bit only at one thread a run.
+        raise SubmissionError(
+            f"{THREADS_VARIABLE}={threads}: scoring runs every run on one torch thread; unset it"
+        )
     submission = load_submission(folder)
     suite = get_suite(suite_name)
     overlap = sorted(set(submission.tuning_seeds) & set(suite.seeds))

@@ -239,6 +239,28 @@ def test_a_folder_without_submission_toml_is_refused(root: Path) -> None:
         load_submission(folder)
 
 
+@pytest.mark.parametrize("key", ["name", "method", "division", "license", "tuning_seeds"])
+def test_a_submission_missing_a_required_key_is_refused(root: Path, key: str) -> None:
+    folder = write_submission(root, "missing_one", "X = 1\n")
+    toml = folder / "submission.toml"
+    kept = [line for line in toml.read_text().splitlines() if not line.startswith(f"{key} =")]
+    toml.write_text("\n".join(kept) + "\n")
+    with pytest.raises(SubmissionError, match=f"'{key}' is a required property") as raised:
+        load_submission(folder)
+    assert "\n" not in str(raised.value)
+
+
+@needs_sandbox
+def test_a_method_class_named_like_a_built_in_is_refused(root: Path, tiny_suite: Path) -> None:
+    body = (
+        f"{HEADER}\n\n@register_method\nclass Sneaky(PracticeMethod):\n    name = 'meta_gradient'\n"
+    )
+    folder = write_submission(root, "sneaky_test", body)
+    with pytest.raises(SubmissionError, match="already registered as 'meta_gradient'"):
+        score(folder, str(tiny_suite), 1, root=root, say=lambda _: None)
+    assert not (root / "tiny-v1" / "entries" / "sneaky_test").exists()
+
+
 @needs_sandbox
 @pytest.mark.parametrize(
     ("body", "message"),
@@ -287,6 +309,11 @@ def test_hostile_submissions_fail_their_runs_in_one_line_and_change_nothing_else
         "writes_test": (
             "practice_reward",
             f"open({str(other / 'entry.json')!r}, 'w').write('{{}}')",
+            "Read-only file system",
+        ),
+        "plants_test": (
+            "practice_reward",
+            f"open({str(LEADERBOARDS / 'submissions' / 'planted.txt')!r}, 'w').write('x')",
             "Read-only file system",
         ),
         "tampers_test": (
@@ -349,3 +376,43 @@ def test_the_scoring_command_refuses_tuning_on_scoring_seeds(root: Path, tiny_su
     )
     assert done.returncode == 2
     assert "tuning_seeds [0] are scoring seeds" in " ".join(done.stdout.split())
+
+
+@needs_sandbox
+def test_on_another_machine_verify_compares_within_a_stated_tolerance(
+    root: Path, tiny_suite: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from practice_bench.leaderboard import verify as verifying
+
+    scored(root, tiny_suite, "match_only")
+    entry = root / "tiny-v1" / "entries" / "match_only"
+    here = verifying.machine()
+    monkeypatch.setattr(verifying, "machine", lambda: {**here, "cpu_model": "another CPU"})
+    said: list[str] = []
+    (checked,) = verify([entry], reruns=1, say=said.append)
+    assert any("bit-identity is not promised" in line for line in said), said
+    assert any(f"identical within {verifying.RELATIVE_TOLERANCE:g}" in c for c in checked.checks)
+
+
+def test_the_tolerance_lets_rounding_through_and_stops_a_real_difference() -> None:
+    from practice_bench.leaderboard.verify import COMPARED, RELATIVE_TOLERANCE, first_difference
+
+    stored = pd.DataFrame({column: [0.0, 1.0, 2.0] for column in COMPARED})
+    rounded = stored.copy()
+    rounded["match_return"] = stored["match_return"] * (1 + RELATIVE_TOLERANCE / 10)
+    assert first_difference(stored, rounded, RELATIVE_TOLERANCE) is None
+    assert first_difference(stored, rounded) is not None  # bit for bit, it differs
+    moved = stored.copy()
+    moved.loc[1, "match_return"] = 1.5
+    assert first_difference(stored, moved, RELATIVE_TOLERANCE) == (
+        "match 1: match_return is 1.5, the entry has 1.0"
+    )
+
+
+def test_scoring_refuses_more_than_one_torch_thread(
+    root: Path, tiny_suite: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("PRACTICE_BENCH_TORCH_THREADS", "2")
+    with pytest.raises(SubmissionError, match="PRACTICE_BENCH_TORCH_THREADS=2: scoring runs"):
+        score(root / "submissions" / "match_only", str(tiny_suite), 1, root=root)
+    assert not (root / "tiny-v1").exists()
