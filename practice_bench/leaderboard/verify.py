@@ -195,8 +195,8 @@ def first_difference(
         if not same.all():
             row = int(np.flatnonzero(~same)[0])
             return (
-                f"match {int(mine['match'].iloc[row])}: {column} is {right[row]!r}, the entry "
-                f"has {left[row]!r}"
+                f"match {int(mine['match'].iloc[row])}: {column} is {float(right[row])!r}, the "
+                f"entry has {float(left[row])!r}"
             )
     return None
 

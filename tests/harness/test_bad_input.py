@@ -162,24 +162,25 @@ def test_report_bounds_and_plots_under_a_file(tmp_path: Path) -> None:
 
 
 def test_a_huge_layout_is_refused_at_once_and_a_large_one_loads_fast(tmp_path: Path) -> None:
+    # CPU time, not wall time: the bound is the loader's work, whatever else the machine runs.
     huge = tmp_path / "huge.txt"
     huge.write_text(("%" * 5000 + "\n") * 5000)
-    start = time.perf_counter()
+    start = time.process_time()
     with pytest.raises(LayoutError, match="bytes; a layout of at most 100 x 100 cells"):
         load_layout(huge)
     wide = tmp_path / "wide.txt"
     wide.write_text("%" * 101 + "\n")
     with pytest.raises(LayoutError, match="101 wide and 1 high; at most 100 x 100"):
         load_layout(wide)
-    assert time.perf_counter() - start < 1.0
+    assert time.process_time() - start < 1.0
     rows = ["%" * 100] + ["%" + "." * 98 + "%"] * 98 + ["%" * 100]
     rows[1] = "%P" + "." * 97 + "%"
     largest = tmp_path / "largest.txt"
     largest.write_text("\n".join(rows) + "\n")
-    start = time.perf_counter()
+    start = time.process_time()
     layout = load_layout(largest)
     far = layout.distance[layout.pacman_start][98 * 100 + 98]
-    assert time.perf_counter() - start < 1.0
+    assert time.process_time() - start < 1.0
     assert far == 97 + 97 - 0  # corner to corner of the open 98 x 98 room, less the start's offset
 
 
