@@ -10,10 +10,11 @@ an MLP trunk for features, the practice/match flag embedded and added to the tru
 updated every ``n_steps`` steps of all copies, on the A2C loss of those samples (maths/losses.py)
 with n-step returns bootstrapped where a piece was cut, by TensorFlow's RMSProp after clipping the
 gradient's global norm, as baselines does (maths/optimizers.py). In a match the reward is the
-env's clipped to [-1, 1] (the paper's Appendix); in practice it is the method's practice reward,
-and the same loss with the practice flag trains the same network (the flag's embedding lets its
-policy and value differ between the two). An episode cut by truncation, by a budget or by the
-window bootstraps from V of the observation that followed; only termination does not.
+env's clipped to [-1, 1] (the paper's Appendix; ``reward_scale`` multiplies it first); in practice
+it is the method's practice reward, and the same loss with the practice flag trains the same
+network (the flag's embedding lets its policy and value differ between the two). An episode cut
+by truncation, by a budget or by the window bootstraps from V of the observation that followed;
+only termination does not.
 
 The schedule's budgets are per copy: in a block every copy plays the practice before, one match
 and the practice after; a copy whose budget is spent sits out until the others finish theirs.
@@ -66,8 +67,18 @@ class A2CConfig:
     value_coefficient: Annotated[float, Ge(0)] = 0.5  # c_v
     max_grad_norm: Annotated[float, Gt(0)] = 0.5  # the gradient's global norm is clipped to this
     discount: Annotated[float, Interval(ge=0, le=1)] = 0.99  # γ
-    # The MLP trunk of feature observations.
+    # The hidden layers of the trunk of feature observations (after its convs, if any).
     hidden_sizes: Annotated[tuple[Annotated[int, Ge(1)], ...], MinLen(1)] = (64, 64)
+    # Channels of 3x3 same-size convs over a feature grid [C, H, W] (networks.GridTrunk)
+    # before the hidden layers; () flattens the observation into an MLP (baselines' mlp).
+    grid_conv: tuple[Annotated[int, Ge(1)], ...] = ()
+    # A channel of a feature grid to centre the grid on (networks.centre_grid: PacMan's pacman,
+    # 3), so that the trunk sees the maze from that cell; None leaves the grid as it is.
+    grid_centre: Annotated[int, Ge(0)] | None = None
+    # Match rewards are multiplied by this before they are clipped: 1 is the paper's Appendix;
+    # below 1 it keeps large rewards apart once clipped (PacMan's caught -500 against a pellet's
+    # +10 - 1 at 1/100).
+    reward_scale: Annotated[float, Gt(0)] = 1.0
     clip_rewards: bool = True  # match rewards clipped to [-1, 1] (the paper's Appendix)
     frame_stack: Annotated[int, Ge(1)] = 4  # frames per pixel observation (Mnih et al.)
 
@@ -99,7 +110,9 @@ class A2C(LearnerBase):
         self.observation_space = observation_space
         self.n_actions = n_actions
         self.copies = config.num_envs
-        self.network = ActorCritic(observation_space, n_actions, config.hidden_sizes)
+        self.network = ActorCritic(
+            observation_space, n_actions, config.hidden_sizes, config.grid_conv, config.grid_centre
+        )
         self.params = dict(self.network.named_parameters())
         self.rmsprop = optimizers.RMSPropState.initial(self.params)
         self.rmsprop_settings = config.rmsprop_settings
@@ -118,7 +131,15 @@ class A2C(LearnerBase):
 
     def new_network(self, out_size: int, squash: str | None = None) -> FlaggedNetwork:
         """A network of this learner's trunk and flag handling (for methods' rewards too)."""
-        return FlaggedNetwork(self.observation_space, out_size, self.config.hidden_sizes, squash)
+        config = self.config
+        return FlaggedNetwork(
+            self.observation_space,
+            out_size,
+            config.hidden_sizes,
+            squash,
+            config.grid_conv,
+            config.grid_centre,
+        )
 
     @property
     def learning_rate(self) -> float:
@@ -246,12 +267,24 @@ class A2C(LearnerBase):
         returns = discounted_returns(rewards, discount_t, continues_t, bootstrap_t)
         return returns, discount_t, continues_t, bootstrap_t
 
+    def match_rewards(self, rewards: torch.Tensor) -> torch.Tensor:
+        """The rewards a match update learns from: the env's, scaled by ``reward_scale``, then
+        clipped to [-1, 1] (unless ``clip_rewards`` is False)."""
+        if self.config.reward_scale != 1.0:
+            rewards = rewards * self.config.reward_scale
+        return rewards.clamp(-1, 1) if self.config.clip_rewards else rewards
+
     def match_update(self, rollout: Rollout, method: PracticeMethod) -> None:
-        """One A2C step on a match window; the method sees the window (with returns) first."""
+        """One A2C step on a match window; the method sees the window first, with the rewards
+        learned from (scaled and clipped) and their returns."""
         self.updates["match"] += 1
-        rewards = rollout.rewards.clamp(-1, 1) if self.config.clip_rewards else rollout.rewards
+        rewards = self.match_rewards(rollout.rewards)
         returns, *_ = self._returns(rollout, rewards)
-        self.call_hook(method, "learn_from_match", dataclasses.replace(rollout, returns=returns))
+        self.call_hook(
+            method,
+            "learn_from_match",
+            dataclasses.replace(rollout, rewards=rewards, returns=returns),
+        )
         self._step(rollout, returns)
 
     def _loss_gradient(

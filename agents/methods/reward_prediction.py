@@ -20,8 +20,9 @@ class RewardPrediction(PracticeMethod):
 
     The paper's baseline for Question 3. The network (the learner's architecture, one tanh output
     per action) is trained on every match rollout, by Adam on the squared error of r̂(s_t, a_t)
-    against the extrinsic reward r_t clipped to [-1, 1] (what A2C learns from; the corridor's
-    rewards are 0 or 1 already). In practice it rewards each step with its prediction for the step
+    against the extrinsic reward r_t the learner learns from, clipped to [-1, 1] (A2C's rollouts
+    carry their rewards scaled by its ``reward_scale`` and clipped already; the corridor's
+    rewards are 0 or 1). In practice it rewards each step with its prediction for the step
     taken. It reads the state and the action because a reward is earned by a move (PacMan's
     pellet, Pong's point) and is not always visible in the state it leads to. The network is
     evaluated with the *match* flag in practice too: it only ever learned what a step would earn

@@ -9,7 +9,15 @@ ActorCritic and the one-head FlaggedNetwork on such a trunk).
 from .actor_critic import ActorCritic, FlaggedNetwork, NumpyActorCritic, SavedPass
 from .layers import MATCH_FLAG, PRACTICE_FLAG, Params, observation_scaling
 from .mlp import FlaggedMLP, NumpyMLP
-from .trunks import ConvTrunk, FlaggedTrunk, MLPTrunk, Trunk, is_pixels, make_trunk
+from .trunks import (
+    ConvTrunk,
+    FlaggedTrunk,
+    GridTrunk,
+    MLPTrunk,
+    Trunk,
+    is_pixels,
+    make_trunk,
+)
 
 __all__ = [
     "MATCH_FLAG",
@@ -19,6 +27,7 @@ __all__ = [
     "FlaggedMLP",
     "FlaggedNetwork",
     "FlaggedTrunk",
+    "GridTrunk",
     "MLPTrunk",
     "NumpyActorCritic",
     "NumpyMLP",

@@ -70,9 +70,16 @@ class _Functional(nn.Module):
 class ActorCritic(_Functional):
     """Policy logits and value from one flagged trunk (A2C's shared torso), two linear heads."""
 
-    def __init__(self, space: gymnasium.spaces.Box, n_actions: int, hidden_sizes: Sequence[int]):
+    def __init__(
+        self,
+        space: gymnasium.spaces.Box,
+        n_actions: int,
+        hidden_sizes: Sequence[int],
+        grid_conv: Sequence[int] = (),
+        grid_centre: int | None = None,
+    ):
         super().__init__()
-        self.body = FlaggedTrunk(make_trunk(space, hidden_sizes))
+        self.body = FlaggedTrunk(make_trunk(space, hidden_sizes, grid_conv, grid_centre))
         self.policy_head = orthogonal(nn.Linear(self.body.width, n_actions), 0.01)
         self.value_head = orthogonal(nn.Linear(self.body.width, 1), 1.0)
 
@@ -133,11 +140,13 @@ class FlaggedNetwork(_Functional):
         out_size: int,
         hidden_sizes: Sequence[int],
         squash: str | None = None,
+        grid_conv: Sequence[int] = (),
+        grid_centre: int | None = None,
     ) -> None:
         super().__init__()
         if squash not in (None, "tanh"):
             raise ValueError(f"squash={squash!r} is not allowed; choose None or 'tanh'")
-        self.body = FlaggedTrunk(make_trunk(space, hidden_sizes))
+        self.body = FlaggedTrunk(make_trunk(space, hidden_sizes, grid_conv, grid_centre))
         self.head = orthogonal(nn.Linear(self.body.width, out_size), 1.0)
         self.squash = squash
 

@@ -80,6 +80,43 @@ def linear_vjp(
     return dy @ params[name + ".weight"]
 
 
+def conv_tangent(
+    params: Params,
+    tangents: Params,
+    name: str,
+    x: torch.Tensor,
+    dx: torch.Tensor | None,
+    stride: int,
+    padding: int = 0,
+) -> torch.Tensor:
+    """ẏ of ``y = conv2d(x, W, b)``: the conv of x with the tangents of W and b, plus the conv of
+    ẋ with W (ẋ None for the observation)."""
+    dy = F.conv2d(x, tangents[name + ".weight"], tangents[name + ".bias"], stride, padding)
+    if dx is not None:
+        dy = dy + F.conv2d(dx, params[name + ".weight"], None, stride, padding)
+    return dy
+
+
+def conv_vjp(
+    params: Params,
+    name: str,
+    x: torch.Tensor,
+    dy: torch.Tensor,
+    grads: dict[str, torch.Tensor],
+    stride: int,
+    padding: int = 0,
+    input_gradient: bool = True,
+) -> torch.Tensor | None:
+    """Adds ∂L/∂W and ∂L/∂b of ``y = conv2d(x, W, b)`` to ``grads``; returns ∂L/∂x (None when
+    ``input_gradient`` is False: the observation needs none)."""
+    weight = params[name + ".weight"]
+    grads[name + ".weight"] = torch.nn.grad.conv2d_weight(x, weight.shape, dy, stride, padding)
+    grads[name + ".bias"] = dy.sum((0, 2, 3))
+    if not input_gradient:
+        return None
+    return torch.nn.grad.conv2d_input(x.shape, weight, dy, stride, padding)
+
+
 def linear_parameter_vjp(
     name: str, x: torch.Tensor, dy: torch.Tensor, grads: dict[str, torch.Tensor]
 ) -> None:

@@ -24,6 +24,8 @@ from torch import nn
 
 from .layers import (
     Params,
+    conv_tangent,
+    conv_vjp,
     linear,
     linear_parameter_vjp,
     linear_tangent,
@@ -34,6 +36,7 @@ from .layers import (
 )
 
 CONV_STRIDES = (("conv1", 4), ("conv2", 2), ("conv3", 1))
+GRID_PADDING = 1  # a 3x3 filter with padding 1 keeps a grid's rows and columns
 
 
 class Trunk(Protocol):
@@ -116,12 +119,7 @@ class ConvTrunk(nn.Module):
         """The features' derivative along the parameters' ``tangents``."""
         dx: torch.Tensor | None = None
         for (name, stride), x, y in zip(CONV_STRIDES, saved[:-2], saved[1:-1], strict=True):
-            dy = F.conv2d(
-                x, tangents[f"{prefix}{name}.weight"], tangents[f"{prefix}{name}.bias"], stride
-            )
-            if dx is not None:
-                dy = dy + F.conv2d(dx, params[f"{prefix}{name}.weight"], None, stride)
-            dx = relu_backward(dy, y)
+            dx = relu_backward(conv_tangent(params, tangents, prefix + name, x, dx, stride), y)
         assert dx is not None
         flat, flat_dx = saved[-2].flatten(1), dx.flatten(1)
         return relu_backward(
@@ -143,14 +141,12 @@ class ConvTrunk(nn.Module):
         layers = list(zip(CONV_STRIDES, saved[:-2], saved[1:-1], strict=True))
         for i in reversed(range(len(layers))):
             (name, stride), x, y = layers[i]
-            weight = params[f"{prefix}{name}.weight"]
-            dy = relu_backward(dx, y)
-            grads[f"{prefix}{name}.weight"] = torch.nn.grad.conv2d_weight(
-                x, weight.shape, dy, stride
+            # The frames need no gradient.
+            d_input = conv_vjp(
+                params, prefix + name, x, relu_backward(dx, y), grads, stride, input_gradient=i > 0
             )
-            grads[f"{prefix}{name}.bias"] = dy.sum((0, 2, 3))
-            if i:  # the frames need no gradient
-                dx = torch.nn.grad.conv2d_input(x.shape, weight, dy, stride)
+            if d_input is not None:
+                dx = d_input
 
 
 class MLPTrunk(nn.Module):
@@ -219,6 +215,143 @@ class MLPTrunk(nn.Module):
         linear_parameter_vjp(f"{prefix}layers.0", saved[0], relu_backward(dx, saved[1]), grads)
 
 
+def centre_grid(obs: torch.Tensor, channel: int) -> torch.Tensor:
+    """``obs`` [B, C, H, W] shifted so that the hottest cell of ``channel`` (the first, on ties)
+    is the centre of a [B, C, 2H - 1, 2W - 1] grid, zeros where the shifted grid is not: every
+    cell of the observation is on it wherever the centred cell is (an egocentric view)."""
+    batch, channels, height, width = obs.shape
+    where = obs[:, channel].reshape(batch, -1).argmax(1)
+    padded = F.pad(obs, (width - 1, width - 1, height - 1, height - 1))
+    # Cell (r, c) of the observation is cell (r + H - 1, c + W - 1) of the padded grid, so the
+    # window of the centred grid starts at the padded grid's (r, c): one gather of flat indices
+    # (several times faster than indexing by rows and columns).
+    padded_width = 3 * width - 2
+    window = torch.arange(2 * height - 1)[:, None] * padded_width + torch.arange(2 * width - 1)
+    start = (where // width) * padded_width + where % width
+    index = (start[:, None] + window.reshape(1, -1))[:, None, :].expand(batch, channels, -1)
+    centred = padded.reshape(batch, channels, -1).gather(2, index)
+    return centred.view(batch, channels, 2 * height - 1, 2 * width - 1)
+
+
+class GridTrunk(nn.Module):
+    """Hidden ReLU layers over a grid of feature maps, after same-size 3x3 convolutions if any,
+    on the grid as it is or centred on one channel's cell.
+
+    For observations [C, H, W] whose channels are maps of the same grid (PacMan's walls, pellets,
+    pacman, ghosts). ``centre`` (a channel, e.g. PacMan's pacman) shifts the grid so that
+    channel's cell is always at the centre (:func:`centre_grid`): what lies next to pacman is
+    then always at the same inputs, where on the flat grid the network must learn it once for
+    every cell. Every conv has 3x3 filters, stride 1 and padding 1: it keeps the grid's size and
+    reads a cell's neighbourhood the same way anywhere. The values are used as they are ([0, 1]
+    for PacMan), so zeros (the padding, the centred grid's margins) read as empty cells. The
+    centring has no parameters: the derivatives see the centred grid as the observation.
+    """
+
+    def __init__(
+        self,
+        space: gymnasium.spaces.Box,
+        channels: Sequence[int],
+        hidden_sizes: Sequence[int],
+        centre: int | None = None,
+    ) -> None:
+        super().__init__()
+        if len(space.shape) != 3:
+            raise ValueError(
+                f"a grid trunk needs observations [channels, rows, columns], got shape "
+                f"{tuple(space.shape)}"
+            )
+        if not hidden_sizes:
+            raise ValueError("a grid trunk needs at least one hidden layer")
+        self.obs_shape = tuple(int(n) for n in space.shape)
+        depth, height, width = self.obs_shape
+        if centre is not None and not 0 <= centre < depth:
+            raise ValueError(f"centre={centre!r}: the observation's channels are 0..{depth - 1}")
+        self.centre = centre
+        if centre is not None:
+            height, width = 2 * height - 1, 2 * width - 1
+        self.convs = nn.ModuleList()
+        for out in channels:
+            self.convs.append(
+                orthogonal(nn.Conv2d(depth, int(out), 3, padding=GRID_PADDING), math.sqrt(2))
+            )
+            depth = int(out)
+        self.layers = nn.ModuleList()
+        size = depth * height * width
+        for hidden in hidden_sizes:
+            self.layers.append(orthogonal(nn.Linear(size, int(hidden)), math.sqrt(2)))
+            size = int(hidden)
+        self.width = size
+
+    def functional_saving(
+        self, params: Params, prefix: str, obs: torch.Tensor
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
+        """The features and what :meth:`tangent` and :meth:`vjp` need: the (centred)
+        observation and each layer's output (after its ReLU), convs first."""
+        if obs.shape[1:] != self.obs_shape:
+            raise ValueError(
+                f"obs must be [B, {', '.join(map(str, self.obs_shape))}], got {list(obs.shape)}"
+            )
+        x = obs.to(params[prefix + "layers.0.weight"].dtype)
+        if self.centre is not None:
+            x = centre_grid(x, self.centre)
+        saved = [x]
+        for i in range(len(self.convs)):
+            weight, bias = params[f"{prefix}convs.{i}.weight"], params[f"{prefix}convs.{i}.bias"]
+            x = torch.relu(F.conv2d(x, weight, bias, padding=GRID_PADDING))
+            saved.append(x)
+        x = x.flatten(1)
+        for i in range(len(self.layers)):
+            x = torch.relu(linear(params, f"{prefix}layers.{i}", x))
+            saved.append(x)
+        return x, tuple(saved)
+
+    def tangent(
+        self, params: Params, tangents: Params, prefix: str, saved: tuple[torch.Tensor, ...]
+    ) -> torch.Tensor:
+        """The features' derivative along the parameters' ``tangents``."""
+        convs = len(self.convs)
+        dx: torch.Tensor | None = None
+        for i in range(convs):
+            dy = conv_tangent(params, tangents, f"{prefix}convs.{i}", saved[i], dx, 1, GRID_PADDING)
+            dx = relu_backward(dy, saved[i + 1])
+        if dx is not None:
+            dx = dx.flatten(1)
+        inputs = (saved[convs].flatten(1), *saved[convs + 1 : -1])
+        for i, (x, y) in enumerate(zip(inputs, saved[convs + 1 :], strict=True)):
+            dx = relu_backward(linear_tangent(params, tangents, f"{prefix}layers.{i}", x, dx), y)
+        assert dx is not None
+        return dx
+
+    def vjp(
+        self,
+        params: Params,
+        prefix: str,
+        saved: tuple[torch.Tensor, ...],
+        d_features: torch.Tensor,
+        grads: dict[str, torch.Tensor],
+    ) -> None:
+        """Adds ∂L/∂θ of every trunk parameter to ``grads``, from ∂L/∂features."""
+        convs = len(self.convs)
+        last_conv = saved[convs]
+        inputs = (last_conv.flatten(1), *saved[convs + 1 : -1])
+        dx = d_features
+        for i in reversed(range(1, len(self.layers))):
+            dy = relu_backward(dx, saved[convs + 1 + i])
+            dx = linear_vjp(params, f"{prefix}layers.{i}", inputs[i], dy, grads)
+        dy = relu_backward(dx, saved[convs + 1])
+        if not convs:  # the observation needs no gradient
+            linear_parameter_vjp(f"{prefix}layers.0", inputs[0], dy, grads)
+            return
+        dx = linear_vjp(params, f"{prefix}layers.0", inputs[0], dy, grads).view_as(last_conv)
+        for i in reversed(range(convs)):
+            dy = relu_backward(dx, saved[i + 1])
+            d_input = conv_vjp(
+                params, f"{prefix}convs.{i}", saved[i], dy, grads, 1, GRID_PADDING, i > 0
+            )
+            if d_input is not None:
+                dx = d_input
+
+
 def is_pixels(space: gymnasium.spaces.Space) -> bool:
     """Whether observations are stacked uint8 frames [C, H, W] (the conv trunk's input)."""
     return (
@@ -228,10 +361,24 @@ def is_pixels(space: gymnasium.spaces.Space) -> bool:
     )
 
 
-def make_trunk(space: gymnasium.spaces.Box, hidden_sizes: Sequence[int]) -> Trunk:
-    """The paper's conv trunk for frames (:func:`is_pixels`), an MLP trunk otherwise."""
+def make_trunk(
+    space: gymnasium.spaces.Box,
+    hidden_sizes: Sequence[int],
+    grid_conv: Sequence[int] = (),
+    grid_centre: int | None = None,
+) -> Trunk:
+    """The paper's conv trunk for frames (:func:`is_pixels`); for features, a :class:`GridTrunk`
+    when ``grid_conv`` channels or a ``grid_centre`` channel are given, an MLP trunk otherwise."""
+    grid = bool(grid_conv) or grid_centre is not None
     if is_pixels(space):
+        if grid:
+            raise ValueError(
+                f"grid_conv={tuple(grid_conv)!r}, grid_centre={grid_centre!r} are for feature "
+                "grids; pixel observations get the paper's conv trunk (leave both unset)"
+            )
         return ConvTrunk(space.shape)
+    if grid:
+        return GridTrunk(space, grid_conv, hidden_sizes, grid_centre)
     return MLPTrunk(space, hidden_sizes)
 
 

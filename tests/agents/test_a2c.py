@@ -13,7 +13,8 @@ from practice_bench.agents.a2c import A2C, A2CConfig, a2c_from_env
 from practice_bench.agents.env_copies import EnvCopies
 from practice_bench.agents.maths import optimizers
 from practice_bench.agents.methods import PracticeMethod, get_method, make_options
-from practice_bench.agents.networks import ActorCritic, NumpyActorCritic
+from practice_bench.agents.networks import ActorCritic, GridTrunk, NumpyActorCritic
+from practice_bench.agents.networks.trunks import centre_grid
 from practice_bench.agents.rollout import Rollout
 from practice_bench.schedule import Budget
 
@@ -168,6 +169,59 @@ def test_reward_clipping_and_frame_stacking_change_what_the_learner_learns() -> 
     assert four.shape != two.shape  # the first conv layer sees 4 frames, or 2
 
 
+def test_reward_scale_scales_what_a_match_update_learns_from() -> None:
+    """PacMan's rewards (a step -1, a pellet +10 - 1, caught -500) as the learner learns from
+    them, and as methods see them: clipped to [-1, 1]; scaled by 1/100 first, they stay apart."""
+    pacman = {"variant": "match", "obs_type": "features"}
+    seen = {}
+    for scale in (1.0, 0.01):
+        learner, env = learner_and_env("pacman", pacman, reward_scale=scale)
+        method = Recorder(learner)
+        learner.play(env, Budget(1, "episodes"), False, method, np.random.default_rng(0), seed=0)
+        seen[scale] = sorted(set(torch.cat([w.rewards for w, _ in method.matches]).tolist()))
+    assert seen[1.0] == [-1.0, 1.0]
+    assert seen[0.01] == pytest.approx([-1.0, -0.01, 0.09])
+    base = parameters_after("pacman", pacman)
+    assert not torch.allclose(base, parameters_after("pacman", pacman, reward_scale=0.01))
+
+
+@pytest.mark.parametrize(
+    "trunk",
+    [{"grid_conv": (4,)}, {"grid_centre": 3}, {"grid_conv": (4, 2), "grid_centre": 3}],
+    ids=lambda trunk: "-".join(f"{k}={v}" for k, v in trunk.items()),
+)
+def test_grid_trunks_change_the_network_and_what_it_learns(trunk: dict) -> None:
+    """A grid trunk over PacMan's feature grid, in the learner's network and in the networks it
+    makes for methods; each option changes the network's shape."""
+    pacman = {"variant": "match", "obs_type": "features"}
+    learner, _ = learner_and_env("pacman", pacman, **trunk)
+    assert isinstance(learner.network.body.trunk, GridTrunk)
+    assert learner._numpy is None  # a grid trunk acts through torch
+    reward = learner.new_network(1, squash="tanh")
+    assert isinstance(reward.body.trunk, GridTrunk)
+    assert len(reward.body.trunk.convs) == len(trunk.get("grid_conv", ()))
+    assert reward.body.trunk.centre == trunk.get("grid_centre")
+    flat = parameters_after("pacman", pacman)
+    changed = parameters_after("pacman", pacman, **trunk)
+    assert flat.shape != changed.shape
+    if "grid_conv" in trunk and "grid_centre" in trunk:  # the centre alone changes the shape too
+        uncentred = parameters_after("pacman", pacman, grid_conv=trunk["grid_conv"])
+        assert uncentred.shape != changed.shape
+
+
+def test_centring_shifts_the_grid_onto_the_channels_cell() -> None:
+    obs = torch.zeros(2, 2, 3, 4)
+    obs[:, 1] = torch.arange(12.0).view(3, 4)  # a map of cell numbers
+    obs[0, 0, 1, 2] = obs[1, 0, 0, 0] = 1.0  # the cell to centre on
+    centred = centre_grid(obs, 0)
+    assert centred.shape == (2, 2, 5, 7)
+    assert (centred[:, 0, 2, 3] == 1).all()  # the channel's cell is the centre
+    assert centred[0, 1, 2, 3] == 6 and centred[1, 1, 2, 3] == 0  # cell (1, 2), cell (0, 0)
+    assert centred[0, 1, 1:4, 1:5].tolist() == obs[0, 1].tolist()
+    assert centred[1, 1, 2:5, 3:7].tolist() == obs[1, 1].tolist()
+    assert centred[1, 1, :2].abs().sum() == 0 and centred[1, 1, :, :3].abs().sum() == 0
+
+
 def test_bad_settings_are_named() -> None:
     for change, message in [
         ({"num_envs": 0}, "num_envs=0 is not allowed"),
@@ -188,9 +242,20 @@ def test_bad_settings_are_named() -> None:
             {"learning_rate": float("nan")},
             "learning_rate=nan is not allowed: input should be a finite",
         ),
+        ({"reward_scale": 0.0}, "reward_scale=0.0 is not allowed: input should be greater"),
+        ({"grid_conv": (8, 0)}, r"grid_conv=\(8, 0\) is not allowed: input should be greater"),
+        ({"grid_centre": -1}, "grid_centre=-1 is not allowed"),
     ]:
         with pytest.raises(ValueError, match=message):
             A2CConfig(**change)
+    pixels = {"variant": "match", "obs_type": "pixels"}
+    with pytest.raises(ValueError, match=r"grid_conv=\(4,\), grid_centre=None are for feature"):
+        learner_and_env("pacman", pixels, grid_conv=(4,))
+    with pytest.raises(ValueError, match="a grid trunk needs observations"):
+        learner_and_env("pong", grid_centre=0)  # Pong's features are a vector
+    features = {"variant": "match", "obs_type": "features"}
+    with pytest.raises(ValueError, match=r"centre=7: the observation's channels are 0\.\.6"):
+        learner_and_env("pacman", features, grid_centre=7)
 
 
 def test_the_numpy_view_computes_the_network_and_follows_in_place_updates() -> None:

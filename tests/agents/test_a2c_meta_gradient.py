@@ -77,15 +77,31 @@ def test_rmsprop_is_tensorflows_and_the_clip_is_tf_clip_by_global_norm() -> None
     assert torch.allclose(derivative, jacobian["w"]) and (jacobian["w"] < 0).all()
 
 
+GRID = gymnasium.spaces.Box(0.0, 1.0, (3, 5, 6), np.float32)
 SPACES = {
     "features": gymnasium.spaces.Box(-1.0, 1.0, (5,), np.float32),
     "pixels": gymnasium.spaces.Box(0, 255, (2, 36, 36), np.uint8),
+    "grid conv": GRID,
+    "centred grid": GRID,
+    "centred grid conv": GRID,
 }
+# Each kind's trunk options (grid_conv, grid_centre): the MLP, the paper's conv trunk (pixels),
+# and the three shapes of the grid trunk.
+TRUNKS = {
+    "features": ((), None),
+    "pixels": ((), None),
+    "grid conv": ((4, 3), None),
+    "centred grid": ((), 1),
+    "centred grid conv": ((4,), 1),
+}
+KINDS = list(SPACES)
 
 
 def _observations(kind: str, count: int, generator: torch.Generator) -> torch.Tensor:
     if kind == "pixels":
         return torch.randint(0, 256, (count, 2, 36, 36), generator=generator, dtype=torch.uint8)
+    if SPACES[kind] is GRID:  # random values, so the centred channel's hottest cell is unique
+        return torch.rand(count, *GRID.shape, generator=generator, dtype=torch.float64)
     return torch.rand(count, 5, generator=generator, dtype=torch.float64) * 2 - 1
 
 
@@ -94,8 +110,9 @@ def _problem(kind: str, seed: int, max_grad_norm: float):  # type: ignore[no-unt
     practice step from an RMSProp state of earlier updates, and replayed match samples."""
     torch.manual_seed(seed)
     space = SPACES[kind]
-    network = ActorCritic(space, 4, (16, 16)).double()
-    reward = FlaggedNetwork(space, 1, (8,), squash="tanh").double()
+    grid_conv, grid_centre = TRUNKS[kind]
+    network = ActorCritic(space, 4, (16, 16), grid_conv, grid_centre).double()
+    reward = FlaggedNetwork(space, 1, (8,), "tanh", grid_conv, grid_centre).double()
 
     def forward(params, obs, practice):  # type: ignore[no-untyped-def]
         """The reference's forward: the module itself, its parameters swapped by functional_call."""
@@ -151,7 +168,7 @@ def relative_error(fast, reference) -> float:  # type: ignore[no-untyped-def]
     return max((f - r).abs().max().item() for f, r in zip(fast, reference, strict=True)) / scale
 
 
-@pytest.mark.parametrize("kind", ["features", "pixels"])
+@pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("clipped", [True, False], ids=["clipped", "unclipped"])
 @pytest.mark.parametrize("seed", [0, 1])
 def test_fast_meta_gradient_agrees_with_double_backward(
@@ -174,7 +191,7 @@ def test_fast_meta_gradient_agrees_with_double_backward(
         assert torch.isfinite(loss.total)
 
 
-@pytest.mark.parametrize("kind", ["features", "pixels"])
+@pytest.mark.parametrize("kind", KINDS)
 def test_the_networks_jvp_is_forward_mode_ad(kind: str) -> None:
     _, fast, params, _, _, practice, _, _ = _problem(kind, 3, 1.0)
     generator = torch.Generator().manual_seed(3)
@@ -215,6 +232,10 @@ HAND_DIFFERENTIATED = [  # (kind, hidden sizes, dtype): the shapes the hand-writ
     ("features", (5, 6, 7), torch.float64),
     ("features", (16, 8), torch.float32),
     ("pixels", (16, 8), torch.float64),
+    ("grid conv", (16, 8), torch.float64),
+    ("centred grid", (8,), torch.float64),
+    ("centred grid conv", (5, 6), torch.float64),
+    ("centred grid conv", (16,), torch.float32),
 ]
 
 
@@ -226,10 +247,10 @@ def test_the_reward_networks_vjp_is_autograds(
 ) -> None:
     """FlaggedNetwork.vjp (reverse mode by hand, from a saved pass) against torch.autograd."""
     torch.manual_seed(5)
-    network = FlaggedNetwork(SPACES[kind], 3, hidden, squash=squash).to(dtype)
+    network = FlaggedNetwork(SPACES[kind], 3, hidden, squash, *TRUNKS[kind]).to(dtype)
     generator = torch.Generator().manual_seed(5)
     obs = _observations(kind, 11, generator)
-    if kind == "features":
+    if kind != "pixels":
         obs = obs.to(dtype)
     d_out = torch.randn(11, 3, generator=generator, dtype=torch.float64).to(dtype)
     params = dict(network.named_parameters())
@@ -259,10 +280,10 @@ def test_the_actor_critics_tangent_is_torch_func_jvp(
 ) -> None:
     """ActorCritic.tangent (forward mode by hand, from a saved pass) against torch.func.jvp."""
     torch.manual_seed(6)
-    network = ActorCritic(SPACES[kind], 4, hidden).to(dtype)
+    network = ActorCritic(SPACES[kind], 4, hidden, *TRUNKS[kind]).to(dtype)
     generator = torch.Generator().manual_seed(6)
     obs = _observations(kind, 9, generator)
-    if kind == "features":
+    if kind != "pixels":
         obs = obs.to(dtype)
     params = {name: p.detach() for name, p in network.named_parameters()}
     tangents = {
@@ -284,7 +305,7 @@ def test_the_actor_critics_tangent_is_torch_func_jvp(
     assert torch.allclose(mine[1], d_values, rtol=rtol, atol=atol)
 
 
-@pytest.mark.parametrize("kind", ["features", "pixels"])
+@pytest.mark.parametrize("kind", KINDS)
 def test_the_jvp_reuses_the_practice_updates_forward_pass(kind: str) -> None:
     """A JVP from a saved pass (what A2C's practice update keeps) equals one that makes its own,
     and a pass of other observations or the other flag is refused."""
@@ -321,7 +342,7 @@ def test_the_flat_buffer_fills_views_shaped_like_the_parameters() -> None:
     assert not buffer.fits({"b": torch.zeros(3), "w": torch.zeros(2, 3)})  # another order
 
 
-@pytest.mark.parametrize("kind", ["features", "pixels"])
+@pytest.mark.parametrize("kind", KINDS)
 def test_reward_gradient_carried_through_the_rewards_is_the_meta_gradient(kind: str) -> None:
     """∂L^ex/∂r_t (what a method that differentiates its own rewards gets) times ∇_η r_t is the
     double-backward reference; so is the meta-gradient method's own path (vjp by hand)."""
