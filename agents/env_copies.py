@@ -63,6 +63,9 @@ class EnvCopies:
             self.observation_space = space
         self.action_space = self.envs[0].action_space
         self._obs = np.zeros((copies, *self.observation_space.shape), self.observation_space.dtype)
+        # Each copy's info at the end of its last finished episode (the game's counters: pellets
+        # eaten, outcome, ...); None before one has finished. Analysis reads it, learners do not.
+        self.final_infos: list[dict[str, Any] | None] = [None] * copies
 
     def start(self, copies: int, seed: int | None = None) -> np.ndarray:
         """Fresh episodes in copies 0 .. copies-1 (copy i seeded ``seed + i`` when given)."""
@@ -86,10 +89,11 @@ class EnvCopies:
         truncated = np.zeros(count, dtype=np.bool_)
         final = np.zeros((count, *self._obs.shape[1:]), self._obs.dtype)
         for row, (i, action) in enumerate(zip(which.tolist(), actions.tolist(), strict=True)):
-            obs, reward, term, trunc, _ = self.envs[i].step(action)
+            obs, reward, term, trunc, info = self.envs[i].step(action)
             rewards[row] = reward
             self._push(i, obs)
             if term or trunc:
+                self.final_infos[i] = info
                 terminated[row], truncated[row] = term, trunc
                 final[row] = self._obs[i]
                 first, _ = self.envs[i].reset()
