@@ -727,6 +727,31 @@ def corridor_finals(
         typer.echo(line)
 
 
+@experiment.command("pacman-matches")
+def pacman_matches_command(
+    out: Annotated[Path, typer.Option(help="Folder for each run's matches (resumed if there).")],
+    suite: Annotated[
+        str, typer.Option(help="smoke, quick, paper, or a suite .json file.")
+    ] = "quick",
+    seeds: Annotated[str, typer.Option(help='Seeds: "0-4", "100,101".')] = "0-4",
+    method: Annotated[str, typer.Option(help="The practice method.")] = "match_only",
+    matches: Annotated[int | None, typer.Option(min=1, help="Override: matches per run.")] = None,
+    learner_option: Annotated[
+        list[str] | None, typer.Option(help="Override: NAME=VALUE of the learner.")
+    ] = None,
+) -> None:
+    """A suite's PacMan runs with each match's pellets eaten and outcome; the final-window means
+    (score, match length, pellets) per seed and over the seeds."""
+    from practice_bench.experiments.pacman_matches import pacman_matches
+    from practice_bench.suites import get_suite
+
+    try:
+        spec = get_suite(suite).with_overrides(matches, parse_learner_options(learner_option or []))
+        pacman_matches(spec, parse_seeds(seeds), out, method, say=typer.echo)
+    except ValueError as error:
+        raise fail(str(error)) from None
+
+
 leaderboard = typer.Typer(
     help="Score submissions by re-running them, verify entries, build the published tables.",
     no_args_is_help=True,
