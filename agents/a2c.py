@@ -75,6 +75,9 @@ class A2CConfig:
     # A channel of a feature grid to centre the grid on (networks.centre_grid: PacMan's pacman,
     # 3), so that the trunk sees the maze from that cell; None leaves the grid as it is.
     grid_centre: Annotated[int, Ge(0)] | None = None
+    # (rows, columns) either side of the centre that the centred grid keeps (a crop: fewer
+    # inputs); None keeps all of it (2H - 1 x 2W - 1).
+    grid_window: tuple[Annotated[int, Ge(0)], Annotated[int, Ge(0)]] | None = None
     # Match rewards are multiplied by this before they are clipped: 1 is the paper's Appendix;
     # below 1 it keeps large rewards apart once clipped (PacMan's caught -500 against a pellet's
     # +10 - 1 at 1/100).
@@ -111,7 +114,12 @@ class A2C(LearnerBase):
         self.n_actions = n_actions
         self.copies = config.num_envs
         self.network = ActorCritic(
-            observation_space, n_actions, config.hidden_sizes, config.grid_conv, config.grid_centre
+            observation_space,
+            n_actions,
+            config.hidden_sizes,
+            config.grid_conv,
+            config.grid_centre,
+            config.grid_window,
         )
         self.params = dict(self.network.named_parameters())
         self.rmsprop = optimizers.RMSPropState.initial(self.params)
@@ -139,6 +147,7 @@ class A2C(LearnerBase):
             squash,
             config.grid_conv,
             config.grid_centre,
+            config.grid_window,
         )
 
     @property

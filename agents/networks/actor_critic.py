@@ -77,9 +77,12 @@ class ActorCritic(_Functional):
         hidden_sizes: Sequence[int],
         grid_conv: Sequence[int] = (),
         grid_centre: int | None = None,
+        grid_window: tuple[int, int] | None = None,
     ):
         super().__init__()
-        self.body = FlaggedTrunk(make_trunk(space, hidden_sizes, grid_conv, grid_centre))
+        self.body = FlaggedTrunk(
+            make_trunk(space, hidden_sizes, grid_conv, grid_centre, grid_window)
+        )
         self.policy_head = orthogonal(nn.Linear(self.body.width, n_actions), 0.01)
         self.value_head = orthogonal(nn.Linear(self.body.width, 1), 1.0)
 
@@ -142,11 +145,14 @@ class FlaggedNetwork(_Functional):
         squash: str | None = None,
         grid_conv: Sequence[int] = (),
         grid_centre: int | None = None,
+        grid_window: tuple[int, int] | None = None,
     ) -> None:
         super().__init__()
         if squash not in (None, "tanh"):
             raise ValueError(f"squash={squash!r} is not allowed; choose None or 'tanh'")
-        self.body = FlaggedTrunk(make_trunk(space, hidden_sizes, grid_conv, grid_centre))
+        self.body = FlaggedTrunk(
+            make_trunk(space, hidden_sizes, grid_conv, grid_centre, grid_window)
+        )
         self.head = orthogonal(nn.Linear(self.body.width, out_size), 1.0)
         self.squash = squash
 

@@ -215,22 +215,28 @@ class MLPTrunk(nn.Module):
         linear_parameter_vjp(f"{prefix}layers.0", saved[0], relu_backward(dx, saved[1]), grads)
 
 
-def centre_grid(obs: torch.Tensor, channel: int) -> torch.Tensor:
+def centre_grid(
+    obs: torch.Tensor, channel: int, window: tuple[int, int] | None = None
+) -> torch.Tensor:
     """``obs`` [B, C, H, W] shifted so that the hottest cell of ``channel`` (the first, on ties)
     is the centre of a [B, C, 2H - 1, 2W - 1] grid, zeros where the shifted grid is not: every
-    cell of the observation is on it wherever the centred cell is (an egocentric view)."""
+    cell of the observation is on it wherever the centred cell is (an egocentric view).
+    ``window`` (rows, columns) keeps only the cells that many rows and columns either side of the
+    centre: [B, C, 2 rows + 1, 2 columns + 1]."""
     batch, channels, height, width = obs.shape
+    rows, columns = (height - 1, width - 1) if window is None else window
     where = obs[:, channel].reshape(batch, -1).argmax(1)
     padded = F.pad(obs, (width - 1, width - 1, height - 1, height - 1))
     # Cell (r, c) of the observation is cell (r + H - 1, c + W - 1) of the padded grid, so the
-    # window of the centred grid starts at the padded grid's (r, c): one gather of flat indices
-    # (several times faster than indexing by rows and columns).
+    # window centred on it starts at the padded grid's (r + H - 1 - rows, c + W - 1 - columns):
+    # one gather of flat indices (several times faster than indexing by rows and columns).
     padded_width = 3 * width - 2
-    window = torch.arange(2 * height - 1)[:, None] * padded_width + torch.arange(2 * width - 1)
-    start = (where // width) * padded_width + where % width
-    index = (start[:, None] + window.reshape(1, -1))[:, None, :].expand(batch, channels, -1)
+    cells = torch.arange(2 * rows + 1)[:, None] * padded_width + torch.arange(2 * columns + 1)
+    start = (where // width + height - 1 - rows) * padded_width + where % width + width - 1
+    start = start - columns
+    index = (start[:, None] + cells.reshape(1, -1))[:, None, :].expand(batch, channels, -1)
     centred = padded.reshape(batch, channels, -1).gather(2, index)
-    return centred.view(batch, channels, 2 * height - 1, 2 * width - 1)
+    return centred.view(batch, channels, 2 * rows + 1, 2 * columns + 1)
 
 
 class GridTrunk(nn.Module):
@@ -241,10 +247,12 @@ class GridTrunk(nn.Module):
     pacman, ghosts). ``centre`` (a channel, e.g. PacMan's pacman) shifts the grid so that
     channel's cell is always at the centre (:func:`centre_grid`): what lies next to pacman is
     then always at the same inputs, where on the flat grid the network must learn it once for
-    every cell. Every conv has 3x3 filters, stride 1 and padding 1: it keeps the grid's size and
-    reads a cell's neighbourhood the same way anywhere. The values are used as they are ([0, 1]
-    for PacMan), so zeros (the padding, the centred grid's margins) read as empty cells. The
-    centring has no parameters: the derivatives see the centred grid as the observation.
+    every cell; ``window`` (rows, columns) keeps only that many either side of the centre,
+    fewer inputs to learn from. Every conv has 3x3 filters, stride 1 and padding 1: it keeps the
+    grid's size and reads a cell's neighbourhood the same way anywhere. The values are used as
+    they are ([0, 1] for PacMan), so zeros (the padding, the centred grid's margins) read as
+    empty cells. The centring has no parameters: the derivatives see the centred grid as the
+    observation.
     """
 
     def __init__(
@@ -253,6 +261,7 @@ class GridTrunk(nn.Module):
         channels: Sequence[int],
         hidden_sizes: Sequence[int],
         centre: int | None = None,
+        window: tuple[int, int] | None = None,
     ) -> None:
         super().__init__()
         if len(space.shape) != 3:
@@ -267,8 +276,19 @@ class GridTrunk(nn.Module):
         if centre is not None and not 0 <= centre < depth:
             raise ValueError(f"centre={centre!r}: the observation's channels are 0..{depth - 1}")
         self.centre = centre
+        if window is not None:
+            if centre is None:
+                raise ValueError(f"window={window!r} crops a centred grid: give a centre too")
+            rows, columns = window
+            if not (0 <= rows < height and 0 <= columns < width):
+                raise ValueError(
+                    f"window={window!r}: at most ({height - 1}, {width - 1}) rows and columns "
+                    "either side of the centre fit on a grid of this size"
+                )
+        self.window = window
         if centre is not None:
-            height, width = 2 * height - 1, 2 * width - 1
+            rows, columns = (height - 1, width - 1) if window is None else window
+            height, width = 2 * rows + 1, 2 * columns + 1
         self.convs = nn.ModuleList()
         for out in channels:
             self.convs.append(
@@ -293,7 +313,7 @@ class GridTrunk(nn.Module):
             )
         x = obs.to(params[prefix + "layers.0.weight"].dtype)
         if self.centre is not None:
-            x = centre_grid(x, self.centre)
+            x = centre_grid(x, self.centre, self.window)
         saved = [x]
         for i in range(len(self.convs)):
             weight, bias = params[f"{prefix}convs.{i}.weight"], params[f"{prefix}convs.{i}.bias"]
@@ -366,19 +386,22 @@ def make_trunk(
     hidden_sizes: Sequence[int],
     grid_conv: Sequence[int] = (),
     grid_centre: int | None = None,
+    grid_window: tuple[int, int] | None = None,
 ) -> Trunk:
     """The paper's conv trunk for frames (:func:`is_pixels`); for features, a :class:`GridTrunk`
-    when ``grid_conv`` channels or a ``grid_centre`` channel are given, an MLP trunk otherwise."""
-    grid = bool(grid_conv) or grid_centre is not None
+    when ``grid_conv`` channels or a ``grid_centre`` channel are given (``grid_window`` crops the
+    centred grid), an MLP trunk otherwise."""
+    grid = bool(grid_conv) or grid_centre is not None or grid_window is not None
     if is_pixels(space):
         if grid:
             raise ValueError(
-                f"grid_conv={tuple(grid_conv)!r}, grid_centre={grid_centre!r} are for feature "
-                "grids; pixel observations get the paper's conv trunk (leave both unset)"
+                f"grid_conv={tuple(grid_conv)!r}, grid_centre={grid_centre!r}, grid_window="
+                f"{grid_window!r} are for feature grids; pixel observations get the paper's conv "
+                "trunk (leave them unset)"
             )
         return ConvTrunk(space.shape)
     if grid:
-        return GridTrunk(space, grid_conv, hidden_sizes, grid_centre)
+        return GridTrunk(space, grid_conv, hidden_sizes, grid_centre, grid_window)
     return MLPTrunk(space, hidden_sizes)
 
 

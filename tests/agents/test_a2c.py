@@ -187,7 +187,12 @@ def test_reward_scale_scales_what_a_match_update_learns_from() -> None:
 
 @pytest.mark.parametrize(
     "trunk",
-    [{"grid_conv": (4,)}, {"grid_centre": 3}, {"grid_conv": (4, 2), "grid_centre": 3}],
+    [
+        {"grid_conv": (4,)},
+        {"grid_centre": 3},
+        {"grid_conv": (4, 2), "grid_centre": 3},
+        {"grid_centre": 3, "grid_window": (4, 6)},
+    ],
     ids=lambda trunk: "-".join(f"{k}={v}" for k, v in trunk.items()),
 )
 def test_grid_trunks_change_the_network_and_what_it_learns(trunk: dict) -> None:
@@ -207,6 +212,9 @@ def test_grid_trunks_change_the_network_and_what_it_learns(trunk: dict) -> None:
     if "grid_conv" in trunk and "grid_centre" in trunk:  # the centre alone changes the shape too
         uncentred = parameters_after("pacman", pacman, grid_conv=trunk["grid_conv"])
         assert uncentred.shape != changed.shape
+    if "grid_window" in trunk:  # the crop alone changes the shape too
+        assert reward.body.trunk.window == trunk["grid_window"]
+        assert parameters_after("pacman", pacman, grid_centre=3).shape != changed.shape
 
 
 def test_centring_shifts_the_grid_onto_the_channels_cell() -> None:
@@ -220,6 +228,9 @@ def test_centring_shifts_the_grid_onto_the_channels_cell() -> None:
     assert centred[0, 1, 1:4, 1:5].tolist() == obs[0, 1].tolist()
     assert centred[1, 1, 2:5, 3:7].tolist() == obs[1, 1].tolist()
     assert centred[1, 1, :2].abs().sum() == 0 and centred[1, 1, :, :3].abs().sum() == 0
+    cropped = centre_grid(obs, 0, (1, 2))  # one row and two columns either side of the centre
+    assert cropped.shape == (2, 2, 3, 5)
+    assert torch.equal(cropped, centred[:, :, 1:4, 1:6])
 
 
 def test_bad_settings_are_named() -> None:
@@ -249,13 +260,17 @@ def test_bad_settings_are_named() -> None:
         with pytest.raises(ValueError, match=message):
             A2CConfig(**change)
     pixels = {"variant": "match", "obs_type": "pixels"}
-    with pytest.raises(ValueError, match=r"grid_conv=\(4,\), grid_centre=None are for feature"):
+    with pytest.raises(ValueError, match=r"grid_conv=\(4,\), grid_centre=None, grid_window=None"):
         learner_and_env("pacman", pixels, grid_conv=(4,))
     with pytest.raises(ValueError, match="a grid trunk needs observations"):
         learner_and_env("pong", grid_centre=0)  # Pong's features are a vector
     features = {"variant": "match", "obs_type": "features"}
     with pytest.raises(ValueError, match=r"centre=7: the observation's channels are 0\.\.6"):
         learner_and_env("pacman", features, grid_centre=7)
+    with pytest.raises(ValueError, match=r"window=\(2, 2\) crops a centred grid: give a centre"):
+        learner_and_env("pacman", features, grid_window=(2, 2))
+    with pytest.raises(ValueError, match=r"window=\(11, 2\): at most \(10, 19\) rows"):
+        learner_and_env("pacman", features, grid_centre=3, grid_window=(11, 2))
 
 
 def test_the_numpy_view_computes_the_network_and_follows_in_place_updates() -> None:

@@ -84,15 +84,17 @@ SPACES = {
     "grid conv": GRID,
     "centred grid": GRID,
     "centred grid conv": GRID,
+    "windowed grid": GRID,
 }
-# Each kind's trunk options (grid_conv, grid_centre): the MLP, the paper's conv trunk (pixels),
-# and the three shapes of the grid trunk.
+# Each kind's trunk options (grid_conv, grid_centre, grid_window): the MLP, the paper's conv trunk
+# (pixels), and the shapes of the grid trunk.
 TRUNKS = {
-    "features": ((), None),
-    "pixels": ((), None),
-    "grid conv": ((4, 3), None),
-    "centred grid": ((), 1),
-    "centred grid conv": ((4,), 1),
+    "features": ((), None, None),
+    "pixels": ((), None, None),
+    "grid conv": ((4, 3), None, None),
+    "centred grid": ((), 1, None),
+    "centred grid conv": ((4,), 1, None),
+    "windowed grid": ((3,), 1, (2, 3)),
 }
 KINDS = list(SPACES)
 
@@ -110,9 +112,8 @@ def _problem(kind: str, seed: int, max_grad_norm: float):  # type: ignore[no-unt
     practice step from an RMSProp state of earlier updates, and replayed match samples."""
     torch.manual_seed(seed)
     space = SPACES[kind]
-    grid_conv, grid_centre = TRUNKS[kind]
-    network = ActorCritic(space, 4, (16, 16), grid_conv, grid_centre).double()
-    reward = FlaggedNetwork(space, 1, (8,), "tanh", grid_conv, grid_centre).double()
+    network = ActorCritic(space, 4, (16, 16), *TRUNKS[kind]).double()
+    reward = FlaggedNetwork(space, 1, (8,), "tanh", *TRUNKS[kind]).double()
 
     def forward(params, obs, practice):  # type: ignore[no-untyped-def]
         """The reference's forward: the module itself, its parameters swapped by functional_call."""
@@ -236,6 +237,7 @@ HAND_DIFFERENTIATED = [  # (kind, hidden sizes, dtype): the shapes the hand-writ
     ("centred grid", (8,), torch.float64),
     ("centred grid conv", (5, 6), torch.float64),
     ("centred grid conv", (16,), torch.float32),
+    ("windowed grid", (6, 5), torch.float64),
 ]
 
 
