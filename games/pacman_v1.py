@@ -137,7 +137,8 @@ moves (maze distance) away from: a ghost threatens unless it stays scared for mo
 a scared ghost within ``chase`` moves (to eat it, +200), else the nearest pellet or power
 pellet; ties go to up, right, down, left in that order. When no move is safe it takes the one
 farthest from the nearest threat. It is deterministic; against two DirectionalGhosts on "medium"
-it eats about 80 pellets a match and clears the maze in roughly half of its matches.
+it eats 79 of the 99 pellets a match on average and clears the maze in 38 % of its matches
+(the quick suite's anchor matches: seeds 0-4, 200 each).
 
 Every suite stores two anchors for PacMan (``random_score``, ``reference_score``;
 ``practice-bench anchors --suite NAME`` re-measures them): the mean match return of

@@ -38,6 +38,7 @@ from .rules import SCARED_MOVES
 from .state import PacmanState
 
 PIXEL_SHAPE = (42, 75, 1)  # (height, width, channels)
+PACMAN_CHANNEL = 3  # the feature channel with pacman's cell (A2C's grid_centre may centre on it)
 FLOOR_GRAY, WALL_GRAY, PELLET_GRAY, POWER_GRAY, PACMAN_GRAY = 0, 60, 200, 230, 255
 
 
@@ -185,7 +186,7 @@ class FeatureDrawer(_EatenLayer):
         """A new float32 array of ``self.shape``."""
         channels = self._channels
         frame = self._current_layer(state)
-        frame[state.pacman * channels + 3] = 1.0
+        frame[state.pacman * channels + PACMAN_CHANNEL] = 1.0
         scared_channel = self._scared_channel
         for index, cell in enumerate(state.ghosts):
             frame[cell * channels + 4 + index] = 1.0

@@ -16,6 +16,7 @@ from gymnasium.wrappers.vector import RecordEpisodeStatistics
 
 import practice_bench.games  # noqa: F401  (registers the Gymnasium ids)
 from practice_bench.games import GAMES, learner_vector_env
+from practice_bench.games.pacman.observation import PACMAN_CHANNEL
 
 CASES = [
     pytest.param(spec, dict(config), id=f"{spec.env_id}-" + "-".join(map(str, config.values())))
@@ -48,6 +49,8 @@ def test_pacmans_feature_grid_has_its_channels_last() -> None:
     assert grid.shape == (env.layout.height, env.layout.width, 7)
     np.testing.assert_array_equal(grid[..., 0], env.layout.walls)  # channel 0: the walls
     assert grid[..., 3].sum() == 1.0  # channel 3: pacman, at one cell
+    row, column = divmod(env.game_state.pacman, env.layout.width)
+    assert PACMAN_CHANNEL == 3 and grid[row, column, PACMAN_CHANNEL] == 1.0
 
 
 def test_gymnasiums_frame_stack_adds_a_leading_axis_to_the_image() -> None:
