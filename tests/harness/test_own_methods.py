@@ -151,6 +151,11 @@ def test_an_installed_entry_point_is_known_everywhere(tmp_path: Path) -> None:
     out = tmp_path / "out"
     done = practice_bench(*corridor(out, "--methods", "tiny_novelty", "--workers", "2"), env=env)
     assert done.returncode == 0, said(done)
+    on_ray = practice_bench(
+        *corridor(tmp_path / "ray", "--methods", "tiny_novelty", "--backend", "ray"), env=env
+    )
+    assert on_ray.returncode == 0, said(on_ray)
+    pd.testing.assert_frame_equal(metrics(out), metrics(tmp_path / "ray"))
     config = json.loads((out / "corridor/tiny_novelty/seed_1/config.json").read_text())
     assert config["method_source"]["origin"] == "entry_point"
     assert config["method_source"]["entry_point"] == "tiny_novelty = tiny_methods:CountNovelty"
