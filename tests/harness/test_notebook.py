@@ -1,4 +1,4 @@
-"""The analysis notebook runs, through nbmake, on a results directory named by an env var."""
+"""The notebooks run, through nbmake, on a results directory named by an env var."""
 
 from __future__ import annotations
 
@@ -7,36 +7,35 @@ import subprocess
 import sys
 from pathlib import Path
 
-NOTEBOOK = Path(__file__).resolve().parents[2] / "notebooks" / "analysis.ipynb"
+NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
+
+
+def run_notebook(name: str, **environment: str) -> subprocess.CompletedProcess[str]:
+    """notebooks/NAME executed by nbmake in a process of its own, with ``environment`` set."""
+    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
+    return subprocess.run(
+        [*command, str(NOTEBOOKS / name)],
+        env={**os.environ, **environment},
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def test_the_analysis_notebook_runs_on_a_results_directory(smoke_results: Path) -> None:
-    environment = {**os.environ, "PRACTICE_BENCH_RESULTS": str(smoke_results)}
-    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
-    result = subprocess.run(
-        [*command, str(NOTEBOOK)], env=environment, capture_output=True, text=True, timeout=300
-    )
+    result = run_notebook("analysis.ipynb", PRACTICE_BENCH_RESULTS=str(smoke_results))
     assert result.returncode == 0, result.stdout + result.stderr
     assert "1 passed" in result.stdout
 
 
 def test_the_notebook_fails_without_results(tmp_path: Path) -> None:
-    environment = {**os.environ, "PRACTICE_BENCH_RESULTS": str(tmp_path / "none")}
-    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
-    result = subprocess.run(
-        [*command, str(NOTEBOOK)], env=environment, capture_output=True, text=True, timeout=300
-    )
+    result = run_notebook("analysis.ipynb", PRACTICE_BENCH_RESULTS=str(tmp_path / "none"))
     assert result.returncode != 0
     assert "does not exist" in result.stdout
 
 
 def test_the_own_method_notebook_runs_its_method_beside_the_baselines(tmp_path: Path) -> None:
-    notebook = NOTEBOOK.parent / "own_method.ipynb"
-    environment = {**os.environ, "PRACTICE_BENCH_OWN_OUT": str(tmp_path / "own")}
-    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
-    result = subprocess.run(
-        [*command, str(notebook)], env=environment, capture_output=True, text=True, timeout=300
-    )
+    result = run_notebook("own_method.ipynb", PRACTICE_BENCH_OWN_OUT=str(tmp_path / "own"))
     assert result.returncode == 0, result.stdout + result.stderr
     from practice_bench import load_results
 
@@ -48,12 +47,7 @@ def test_the_own_method_notebook_runs_its_method_beside_the_baselines(tmp_path: 
 def test_the_reproduction_notebook_plots_diagnostics_beside_the_curves(
     smoke_results: Path,
 ) -> None:
-    notebook = NOTEBOOK.parent / "reproduction.ipynb"
-    environment = {**os.environ, "PRACTICE_BENCH_RESULTS": str(smoke_results)}
-    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
-    result = subprocess.run(
-        [*command, str(notebook)], env=environment, capture_output=True, text=True, timeout=300
-    )
+    result = run_notebook("reproduction.ipynb", PRACTICE_BENCH_RESULTS=str(smoke_results))
     assert result.returncode == 0, result.stdout + result.stderr
     assert "1 passed" in result.stdout
 
@@ -66,11 +60,6 @@ def test_the_reproduction_notebook_refuses_results_without_diagnostics(tmp_path:
     out = tmp_path / "plain"
     suite = get_suite("smoke").with_overrides(matches=4)
     run_sweep(plan_sweep(suite, out, ["corridor"], ["match_only"], [0]), LocalBackend(1))
-    notebook = NOTEBOOK.parent / "reproduction.ipynb"
-    environment = {**os.environ, "PRACTICE_BENCH_RESULTS": str(out)}
-    command = [sys.executable, "-m", "pytest", "--nbmake", "-q", "-p", "no:cacheprovider"]
-    result = subprocess.run(
-        [*command, str(notebook)], env=environment, capture_output=True, text=True, timeout=300
-    )
+    result = run_notebook("reproduction.ipynb", PRACTICE_BENCH_RESULTS=str(out))
     assert result.returncode != 0
     assert "no method of these results logged diagnostics" in result.stdout
