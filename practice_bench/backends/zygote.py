@@ -25,6 +25,7 @@ exits, so a driver killed with SIGKILL leaves nothing running.
 
 from __future__ import annotations
 
+import gc
 import importlib
 import os
 import select
@@ -141,6 +142,22 @@ def _run_in_place(job: Any, task: str, interval: float, out: BinaryIO) -> None:
     send(out, ("outcome", outcome, round(peak / 1024, 1)))
 
 
+def _warm_up() -> None:
+    """Do once here what every run's process would otherwise do first: import the games, the
+    learners and the built-in methods, and take torch's first forward and backward steps (its
+    lazy set-up), so that the forked runs start from it."""
+    import torch
+
+    import practice_bench.agents.methods
+    import practice_bench.agents.registry  # noqa: F401  (the learners)
+    from practice_bench.games.registry import GAMES
+
+    for spec in GAMES.values():
+        spec.load()
+    layer = torch.nn.Linear(4, 2)
+    layer(torch.zeros(3, 4)).sum().backward()
+
+
 def _wipe_scratch() -> None:
     """Empty the slot's own scratch folder (PRACTICE_BENCH_SCRATCH, where TMPDIR points), so
     that the next run starts from nothing a run left there."""
@@ -178,8 +195,13 @@ def main() -> None:
     try:  # an error in the project's code fails each run with its message, not the slot
         import practice_bench.backends.jobs
         import practice_bench.training  # noqa: F401
+
+        _warm_up()
     except Exception:  # pragma: no cover - reported by the runs themselves
         pass
+    # Objects alive now are never collected, so a child's garbage collector does not write to
+    # (and so copy) the pages it shares with this process.
+    gc.freeze()
     send(out, ("ready",))
     reuse = os.environ.get(REUSE_VARIABLE) == "1"
     while True:
