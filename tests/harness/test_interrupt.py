@@ -36,48 +36,30 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
-def test_a_stopped_sweep_stops_its_workers_and_resumes(tmp_path: Path) -> None:
-    out = tmp_path / "out"
+def started_sweep(out: Path, own_group: bool = False) -> tuple[list[str], subprocess.Popen, set]:
+    """A 2-worker smoke sweep into ``out`` (with ``own_group``, in a process group of its own, as
+    a terminal's foreground job), once its worker slots run: its command, process and workers."""
     command = [sys.executable, "-c", "from practice_bench.cli import app; app()", "run"]
     command += ["--suite", "smoke", "--games", "corridor", "--methods", "meta_gradient"]
     command += ["--seeds", "0-1", "--matches", "100", "--workers", "2", "--out", str(out)]
-    sweep = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    sweep = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=own_group,
+    )
     deadline = time.monotonic() + 60
     while len(descendants(sweep.pid)) < 3 and time.monotonic() < deadline:
         time.sleep(0.1)  # until both worker slots and a run are up
     time.sleep(0.5)  # the workers have started their runs
     workers = descendants(sweep.pid)
     assert len(workers) >= 3, "the sweep runs in worker processes"
-    sweep.send_signal(signal.SIGTERM)
-    output, _ = sweep.communicate(timeout=60)
-    assert sweep.returncode == 130, output
-    assert "interrupted: 0 of 2 runs finished" in " ".join(output.split())
-    assert "Traceback" not in output
-    time.sleep(0.5)
-    assert not [pid for pid in workers if alive(pid)], "no worker outlives the sweep"
-    assert set(load_status(out)["status"]) == {"unfinished"}
-    again = subprocess.run(command, capture_output=True, text=True, timeout=300, env=os.environ)
-    assert again.returncode == 0, again.stdout + again.stderr
-    assert "2 runs written" in again.stdout
-    assert load_results(out).groupby("seed").size().to_dict() == {0: 100, 1: 100}
+    return command, sweep, workers
 
 
-def test_ctrl_c_to_the_process_group_stops_the_sweep(tmp_path: Path) -> None:
-    out = tmp_path / "out"
-    command = [sys.executable, "-c", "from practice_bench.cli import app; app()", "run"]
-    command += ["--suite", "smoke", "--games", "corridor", "--methods", "meta_gradient"]
-    command += ["--seeds", "0-1", "--matches", "100", "--workers", "2", "--out", str(out)]
-    # A group of its own, as a terminal's foreground job: Ctrl-C signals every process in it.
-    sweep = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True
-    )
-    deadline = time.monotonic() + 60
-    while len(descendants(sweep.pid)) < 3 and time.monotonic() < deadline:
-        time.sleep(0.1)  # until both worker slots and a run are up
-    time.sleep(0.5)
-    workers = descendants(sweep.pid)
-    assert len(workers) >= 3, "the sweep runs in worker processes"
-    os.killpg(sweep.pid, signal.SIGINT)
+def assert_stopped(out: Path, sweep: subprocess.Popen, workers: set) -> None:
+    """The sweep ended as interrupted, no worker outlives it, its runs are left unfinished."""
     output, _ = sweep.communicate(timeout=60)
     assert sweep.returncode == 130, output
     assert "interrupted: 0 of 2 runs finished" in " ".join(output.split())
@@ -86,3 +68,21 @@ def test_ctrl_c_to_the_process_group_stops_the_sweep(tmp_path: Path) -> None:
     assert not [pid for pid in workers if alive(pid)], "no worker outlives the sweep"
     # The runs were stopped, not failed by their methods: the same command runs them again.
     assert set(load_status(out)["status"]) == {"unfinished"}
+
+
+def test_a_stopped_sweep_stops_its_workers_and_resumes(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    command, sweep, workers = started_sweep(out)
+    sweep.send_signal(signal.SIGTERM)
+    assert_stopped(out, sweep, workers)
+    again = subprocess.run(command, capture_output=True, text=True, timeout=300, env=os.environ)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert "2 runs written" in again.stdout
+    assert load_results(out).groupby("seed").size().to_dict() == {0: 100, 1: 100}
+
+
+def test_ctrl_c_to_the_process_group_stops_the_sweep(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    _, sweep, workers = started_sweep(out, own_group=True)
+    os.killpg(sweep.pid, signal.SIGINT)
+    assert_stopped(out, sweep, workers)
