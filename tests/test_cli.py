@@ -147,3 +147,12 @@ def test_the_fresh_process_benchmark_on_a_tiny_plan(tmp_path: Path) -> None:
     found = {figure.key: figure for figure in fresh_process_figures(measured, 2)}
     assert found["harness_fresh_process_overhead_corridor"].unit == "%"
     assert "fresh_process" in perf.available() and "harness_sweep_reused_corridor_s" in found
+
+
+def test_the_lock_benchmark_times_a_refused_second_sweep() -> None:
+    from practice_bench.perf.harness import measure_lock_refusal
+
+    measured = measure_lock_refusal(rounds=2)
+    assert measured["refused"] is True
+    assert 0 < measured["median"] <= measured["slowest"] < 60
+    assert "lock" in perf.available()

@@ -144,8 +144,10 @@ def _run_in_place(job: Any, task: str, interval: float, out: BinaryIO) -> None:
 
 def _warm_up() -> None:
     """Do once here what every run's process would otherwise do first: import the games, the
-    learners and the built-in methods, and take torch's first forward and backward steps (its
-    lazy set-up), so that the forked runs start from it."""
+    learners and the built-in methods, and take torch's first forward, backward, optimiser and
+    forward-mode steps (its lazy set-up), so that the forked runs start from it. The first
+    torch.optim optimiser a process makes imports torch._dynamo (some 800 modules, about a
+    second): without it here, every run of a method with an optimiser of its own paid that."""
     import torch
 
     import practice_bench.agents.methods
@@ -155,7 +157,14 @@ def _warm_up() -> None:
     for spec in GAMES.values():
         spec.load()
     layer = torch.nn.Linear(4, 2)
-    layer(torch.zeros(3, 4)).sum().backward()
+    for optimiser in (torch.optim.Adam, torch.optim.RMSprop, torch.optim.SGD):
+        step = optimiser(layer.parameters(), lr=1e-3)
+        layer(torch.zeros(3, 4)).sum().backward()
+        step.step()
+        step.zero_grad()
+    with torch.autograd.forward_ad.dual_level():  # the meta-gradients' forward mode
+        dual = torch.autograd.forward_ad.make_dual(torch.zeros(3, 4), torch.ones(3, 4))
+        torch.autograd.forward_ad.unpack_dual(torch.tanh(layer(dual)))
 
 
 def _wipe_scratch() -> None:

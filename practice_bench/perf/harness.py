@@ -9,12 +9,15 @@
   (target <= 5 %); not measured where bubblewrap is absent.
 
 * harness_fresh_process_overhead_* (benchmark "fresh_process", run only when named: ``practice-bench
-  perf --only fresh_process``): what one fresh process per run costs, as issue 14 asks, on the
+  perf --only fresh_process``): what one fresh process per run costs, on the
   quick suite's corridor (5 seeds x its methods, at the suite's own matches) and on the whole
   smoke suite: each sweep's wall time with a process per run over its wall time with each worker
   slot running its runs in its own process one after another (as before; LocalBackend's
   reuse_process), minus 1, in % (target <= 5 % on the quick suite). The two ways alternate
   which goes first, round by round, after a warm-up of each.
+* harness_lock_refusal_s (benchmark "lock"): the wall time from starting ``practice-bench run
+  --out DIR`` to its exit while DIR's lock is held, as a second sweep meets a first (the median
+  of 5; target <= 1 s).
 
 One-off start-up costs are measured apart, before the sweeps compared: the local Ray instance's
 start (harness_ray_start_s; a cluster starts once, not per sweep), and a first tiny sweep on each
@@ -31,6 +34,8 @@ shell, the same measurement on any suite::
 from __future__ import annotations
 
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from collections.abc import Sequence
@@ -274,6 +279,56 @@ def fresh_process_figures(measured: dict[str, dict[str, float]], rounds: int) ->
 def fresh_process(seconds: float) -> list[Figure]:
     """Whole sweeps at the suites' own sizes (minutes); ``seconds`` does not shorten them."""
     return fresh_process_figures(measure_fresh_process(), FRESH_PROCESS_ROUNDS)
+
+
+LOCK_REFUSAL_TARGET_S = 1.0  # a second sweep into a directory in use is refused within it
+LOCK_REFUSAL_ROUNDS = 5
+
+
+def _command_line() -> list[str]:
+    """How a user starts the command line: the installed script beside this Python, or the
+    same entry point through ``-c`` where it is not installed."""
+    script = Path(sys.executable).with_name("practice-bench")
+    if script.is_file():
+        return [str(script)]
+    return [sys.executable, "-c", "from practice_bench.cli import main; main()"]
+
+
+def measure_lock_refusal(rounds: int = LOCK_REFUSAL_ROUNDS) -> dict[str, float]:
+    """Wall seconds from starting ``practice-bench run --out DIR`` to its exit while this
+    process holds DIR's lock, as a second sweep meets a first one: the median and the slowest
+    of ``rounds``, and whether every one was refused (exit code 2, naming the holder)."""
+    from practice_bench.results_lock import results_lock
+
+    seconds, refused = [], True
+    with tempfile.TemporaryDirectory(prefix="practice-bench-perf-") as out:
+        command = [*_command_line(), "run", "--suite", "smoke", "--out", out]
+        with results_lock(Path(out)):
+            for _ in range(rounds):
+                start = time.perf_counter()
+                second = subprocess.run(command, capture_output=True, text=True)
+                seconds.append(time.perf_counter() - start)
+                refused &= second.returncode == 2 and "is in use by another sweep" in second.stdout
+    return {"median": statistics.median(seconds), "slowest": max(seconds), "refused": refused}
+
+
+@benchmark("lock")
+def lock(seconds: float) -> list[Figure]:
+    """The refusal of a second sweep is a process start and the command line's imports."""
+    measured = measure_lock_refusal()
+    if not measured["refused"]:
+        raise RuntimeError("a sweep into a locked results directory was not refused")
+    note = f"median of {LOCK_REFUSAL_ROUNDS}; slowest {measured['slowest']:.2f} s"
+    return [
+        at_most(
+            "harness_lock_refusal_s",
+            measured["median"],
+            LOCK_REFUSAL_TARGET_S,
+            "s",
+            "from the second sweep's start to its refusal",
+        ),
+        Figure("harness_lock_refusal_slowest_s", measured["slowest"], "s", note=note),
+    ]
 
 
 @benchmark("harness")

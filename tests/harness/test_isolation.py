@@ -111,3 +111,32 @@ def test_killing_the_driver_leaves_no_process_of_the_sweep(tmp_path: Path) -> No
     driver.wait()
     time.sleep(5)
     assert not [pid for pid in processes if alive(pid)], "every process died with the driver"
+
+
+def test_a_run_forked_from_a_warm_slot_imports_nothing_more(tmp_path: Path) -> None:
+    # What a run's process imports or sets up first it pays in every run; the slot's warm-up
+    # does it once. Every built-in method on every game, in the order a sweep runs them.
+    script = """
+import sys
+from pathlib import Path
+from practice_bench.backends import zygote
+from practice_bench.backends.jobs import execute_job
+from practice_bench.runner import plan_sweep
+from practice_bench.suites import get_suite
+import practice_bench.training
+zygote._warm_up()
+suite = get_suite("smoke").with_overrides(matches=2)
+for game in suite.games:
+    plan = plan_sweep(suite=suite, out=Path(sys.argv[1]) / game, games=[game], seeds=[0])
+    for job in plan.jobs:
+        before = set(sys.modules)
+        assert not execute_job(job).failed, job.run_id
+        print(job.run_id, sorted(set(sys.modules) - before))
+"""
+    found = subprocess.run(
+        [sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True, timeout=300
+    )
+    assert found.returncode == 0, found.stderr
+    lines = found.stdout.splitlines()
+    assert len(lines) >= 15, found.stdout  # 3 games x 5 methods
+    assert all(line.endswith(" []") for line in lines), found.stdout
