@@ -38,7 +38,7 @@ from .env_copies import EnvCopies
 from .errors import check_finite
 from .maths import a2c_meta_gradient as amg
 from .maths import optimizers
-from .maths.autodiff import FlatBuffer, Params, through_rewards
+from .maths.autodiff import FlatBuffer, Params, grad_or_zeros, through_rewards
 from .maths.losses import LossCoefficients, a2c_loss
 from .maths.returns import discounted_returns
 from .maths.samples import MatchSamples, PracticeSamples
@@ -84,6 +84,9 @@ class A2CConfig:
     reward_scale: Annotated[float, Gt(0)] = 1.0
     clip_rewards: bool = True  # match rewards clipped to [-1, 1] (the paper's Appendix)
     frame_stack: Annotated[int, Ge(1)] = 4  # frames per pixel observation (Mnih et al.)
+    # A value head of its own for practice (on the shared trunk): practice updates fit it, not
+    # the head match values come from. False: one value head for both, the paper's network.
+    practice_value_head: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -120,6 +123,7 @@ class A2C(LearnerBase):
             config.grid_conv,
             config.grid_centre,
             config.grid_window,
+            config.practice_value_head,
         )
         self.params = dict(self.network.named_parameters())
         self.rmsprop = optimizers.RMSPropState.initial(self.params)
@@ -309,7 +313,8 @@ class A2C(LearnerBase):
             where = f"{kind} update {self.updates[kind]} of the a2c learner"
             for quantity, value in loss.parts().items():
                 check_finite(value.detach(), self.method_name, where, quantity)
-        grads = torch.autograd.grad(loss.total, list(self.params.values()))
+        # allow_unused: with practice_value_head, each update leaves the other's value head out.
+        grads = grad_or_zeros(loss.total, list(self.params.values()), keep_graph=False)
         return grads, saved.detached() if kind == "practice" else None
 
     def _step(self, rollout: Rollout, returns: torch.Tensor) -> None:

@@ -221,7 +221,16 @@ def reference_a2c_meta_gradient(
     before = {name: p.detach().requires_grad_(True) for name, p in params_before.items()}
     logits, values = forward(before, practice.obs, True)
     inner = a2c_loss(logits, values, practice.actions, g_in_t, coefficients)
-    grads = torch.autograd.grad(inner.total, list(before.values()), create_graph=True)
+    grads = [
+        torch.zeros_like(p) if g is None else g  # a head the practice loss does not use
+        for p, g in zip(
+            before.values(),
+            torch.autograd.grad(
+                inner.total, list(before.values()), create_graph=True, allow_unused=True
+            ),
+            strict=True,
+        )
+    ]
     norm = torch.sqrt(torch.stack([(g**2).sum() for g in grads]).sum())
     scale = settings.max_grad_norm / torch.clamp(norm, min=settings.max_grad_norm)
     alpha = settings.alpha

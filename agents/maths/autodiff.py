@@ -44,10 +44,12 @@ def forward_mode() -> Iterator[None]:
         yield
 
 
-def grad_or_zeros(loss: torch.Tensor, wrt: Sequence[torch.Tensor]) -> tuple[torch.Tensor, ...]:
-    """∇_wrt ``loss``, zeros for what it does not depend on."""
-    # The graph is kept: a method may evaluate one practice update on several match rollouts.
-    grads = torch.autograd.grad(loss, list(wrt), allow_unused=True, retain_graph=True)
+def grad_or_zeros(
+    loss: torch.Tensor, wrt: Sequence[torch.Tensor], keep_graph: bool = True
+) -> tuple[torch.Tensor, ...]:
+    """∇_wrt ``loss``, zeros for what it does not depend on. The graph is kept by default: a
+    method may evaluate one practice update on several match rollouts."""
+    grads = torch.autograd.grad(loss, list(wrt), allow_unused=True, retain_graph=keep_graph)
     return tuple(torch.zeros_like(w) if g is None else g for w, g in zip(wrt, grads, strict=True))
 
 

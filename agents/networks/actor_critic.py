@@ -68,7 +68,8 @@ class _Functional(nn.Module):
 
 
 class ActorCritic(_Functional):
-    """Policy logits and value from one flagged trunk (A2C's shared torso), two linear heads."""
+    """Policy logits and value from one flagged trunk (A2C's shared torso): linear heads for the
+    policy and the value, and optionally one more for the values of practice."""
 
     def __init__(
         self,
@@ -78,6 +79,7 @@ class ActorCritic(_Functional):
         grid_conv: Sequence[int] = (),
         grid_centre: int | None = None,
         grid_window: tuple[int, int] | None = None,
+        practice_value_head: bool = False,
     ):
         super().__init__()
         self.body = FlaggedTrunk(
@@ -85,6 +87,15 @@ class ActorCritic(_Functional):
         )
         self.policy_head = orthogonal(nn.Linear(self.body.width, n_actions), 0.01)
         self.value_head = orthogonal(nn.Linear(self.body.width, 1), 1.0)
+        # With a head of their own, practice values (returns of a dense practice reward) are not
+        # fitted by the head that match values are read from; the trunk is still shared.
+        self.practice_value_head = (
+            orthogonal(nn.Linear(self.body.width, 1), 1.0) if practice_value_head else None
+        )
+
+    def value_head_name(self, practice: bool) -> str:
+        """The head the values of a pass with this flag come from."""
+        return "practice_value_head" if practice and self.practice_value_head else "value_head"
 
     def functional(
         self, params: Params, obs: torch.Tensor, practice: bool
@@ -99,7 +110,7 @@ class ActorCritic(_Functional):
         """:meth:`functional`, and the pass kept for :meth:`tangent`."""
         features, saved = self.body.functional_saving(params, "body.", obs, practice)
         logits = linear(params, "policy_head", features)
-        values = linear(params, "value_head", features).squeeze(1)
+        values = linear(params, self.value_head_name(practice), features).squeeze(1)
         return logits, values, SavedPass(practice, saved, features, (logits, values))
 
     def tangent(
@@ -110,7 +121,8 @@ class ActorCritic(_Functional):
         features = saved.features
         dx = self.body.tangent(params, tangents, "body.", saved.trunk, saved.practice)
         d_logits = linear_tangent(params, tangents, "policy_head", features, dx)
-        d_values = linear_tangent(params, tangents, "value_head", features, dx)
+        head = self.value_head_name(saved.practice)
+        d_values = linear_tangent(params, tangents, head, features, dx)
         return d_logits, d_values.squeeze(1)
 
     def functional_jvp(
@@ -210,6 +222,8 @@ class NumpyActorCritic:
         self.half_range = trunk.obs_half_range.numpy()
         self.embedding = network.body.embedding.detach().numpy()
         self.policy, self.value = view(network.policy_head), view(network.value_head)
+        practice_head = network.practice_value_head
+        self.practice_value = self.value if practice_head is None else view(practice_head)
 
     def __call__(self, obs: np.ndarray, practice: bool) -> tuple[np.ndarray, np.ndarray]:
         """``obs`` [B, ...] -> (logits [B, A], values [B]), float32."""
@@ -217,4 +231,5 @@ class NumpyActorCritic:
         for weight, bias in self.layers:
             x = np.maximum(x @ weight + bias, 0.0)
         x = x + self.embedding[1 if practice else 0]
-        return x @ self.policy[0] + self.policy[1], (x @ self.value[0] + self.value[1])[:, 0]
+        weight, bias = self.practice_value if practice else self.value
+        return x @ self.policy[0] + self.policy[1], (x @ weight + bias)[:, 0]

@@ -5,10 +5,15 @@ entry given (default: every entry of every leaderboard): its files against its m
 submission's files against the SHA-256 the entry recorded, the suite's digest against the shipped
 suite's, its runs against the suite's games x scoring seeds, each complete run's metrics against
 its schedule's matches. With ``--rerun K`` it re-runs K runs of each entry, drawn from ``--seed``,
-as they were scored (sandboxed), and compares their per-match metrics bit for bit; on another
-machine (CPU model, instruction set or torch build) bit-identity is not promised, and metrics
-are compared within RELATIVE_TOLERANCE, which holds only as long as the two machines' rounding
-agrees. Any failure names the entry, the file or run, and the first differing match.
+as they were scored (sandboxed), and compares their per-match metrics bit for bit. On another
+machine (CPU model, instruction set or torch build) bit-identity is not promised: float32
+kernels of another vector width (AVX2 against AVX-512) round differently in the last bits, so
+the practice-reward statistics (float32 sums) are compared within RELATIVE_TOLERANCE there, and
+everything else must still be identical — which holds for a while: the rounding moves the
+parameters, and a long run eventually acts differently (a 640-match Pong run re-run on an AVX2
+machine first differed at match 117 from its AVX-512 scoring). A difference found on another
+machine is said to be that, not tampering; re-run where the entry was scored to decide. Any
+failure names the entry, the file or run, and the first differing match.
 
 Held-out runs (leaderboard/heldout.py) are checked against the leaderboard's commitment: the
 entry's list hash must be the committed one and its held-out runs the suite's games x the
@@ -46,7 +51,13 @@ from .heldout import (
 from .machine import machine, same_machine
 from .submission import LEADERBOARDS, load_submission
 
-RELATIVE_TOLERANCE = 1e-6
+RELATIVE_TOLERANCE = 1e-3  # on another machine, for ROUNDED columns; 1e-6 absolute near 0
+ROUNDED = (
+    "practice_reward_mean",
+    "practice_reward_std",
+    "practice_reward_min",
+    "practice_reward_max",
+)
 COMPARED = (  # every per-match metric but the wall time
     "match",
     "match_return",
@@ -185,13 +196,17 @@ def check_board(board: Path) -> list[str]:
 def first_difference(
     mine: pd.DataFrame, theirs: pd.DataFrame, tolerance: float = 0.0
 ) -> str | None:
-    """The first match and metric where two runs differ (beyond ``tolerance``), or None."""
+    """The first match and metric where two runs differ, or None; with ``tolerance``, the
+    ROUNDED columns may differ by that much relative (1e-6 absolute)."""
     if len(mine) != len(theirs):
         return f"{len(theirs)} matches where the entry has {len(mine)}"
     for column in COMPARED:
         left = mine[column].to_numpy(dtype=float)
         right = theirs[column].to_numpy(dtype=float)
-        same = np.isclose(left, right, rtol=tolerance, atol=0.0, equal_nan=True)
+        if tolerance and column in ROUNDED:
+            same = np.isclose(left, right, rtol=tolerance, atol=1e-6, equal_nan=True)
+        else:
+            same = (left == right) | (np.isnan(left) & np.isnan(right))
         if not same.all():
             row = int(np.flatnonzero(~same)[0])
             return (
@@ -225,7 +240,8 @@ def rerun(
         say(
             f"note: entry {name} was scored on {record_['machine']['cpu_model']} "
             f"({record_['machine']['torch']}); on this machine bit-identity is not promised, "
-            f"so metrics are compared within a relative {RELATIVE_TOLERANCE:g}"
+            f"so the practice-reward statistics are compared within a relative "
+            f"{RELATIVE_TOLERANCE:g} and the rest must be identical"
         )
     sandbox, _ = find_sandbox()
     from practice_bench.backends import Job
@@ -273,8 +289,17 @@ def rerun(
             stored = metrics[(metrics["game"] == game) & (metrics["seed"] == run_seed)]
             difference = first_difference(stored.reset_index(drop=True), again, tolerance)
             if difference is not None:
+                why = (
+                    ""
+                    if identical
+                    else f" — on {here['cpu_model']} ({here.get('torch_capability')}), not the "
+                    f"{record_['machine']['cpu_model']} "
+                    f"({record_['machine'].get('torch_capability')}) it was scored on: float32 "
+                    "rounding differs between the two and long runs part ways, so this is not "
+                    "evidence of tampering; re-run on a machine like the scorer's to decide"
+                )
                 raise EntryError(
-                    f"entry {name}: re-run of {game} seed {run_seed} differs: {difference}"
+                    f"entry {name}: re-run of {game} seed {run_seed} differs: {difference}{why}"
                 )
             how = "bit for bit" if identical else f"within {RELATIVE_TOLERANCE:g}"
             checks.append(f"re-ran {game} seed {run_seed}: {len(again)} matches identical {how}")

@@ -169,6 +169,51 @@ def test_reward_clipping_and_frame_stacking_change_what_the_learner_learns() -> 
     assert four.shape != two.shape  # the first conv layer sees 4 frames, or 2
 
 
+def test_a_practice_value_head_is_fitted_by_practice_alone() -> None:
+    """With practice_value_head, practice updates fit a value head of their own and leave the
+    match value head as it was; match updates leave the practice head; acting in practice (the
+    numpy view) reads the practice head's values."""
+    learner, env = learner_and_env(practice_value_head=True)
+    network = learner.network
+    assert network.practice_value_head is not None
+    assert learner_and_env()[0].network.practice_value_head is None  # the default: one head
+
+    def heads() -> dict[str, torch.Tensor]:
+        return {
+            name: torch.cat([p.detach().flatten() for p in head.parameters()])
+            for name, head in [
+                ("match", network.value_head),
+                ("practice", network.practice_value_head),
+                ("policy", network.policy_head),
+            ]
+        }
+
+    method, rng = Recorder(learner), np.random.default_rng(0)
+    practice = EnvCopies("pong", {"variant": "practice", "obs_type": "features"}, learner.copies)
+    start = heads()
+    learner.play(env, Budget(1, "episodes"), False, method, rng, seed=0)
+    matched = heads()
+    assert torch.equal(matched["practice"], start["practice"])
+    assert not torch.equal(matched["match"], start["match"])
+    learner.play(practice, Budget(20, "steps"), True, method, rng, seed=1)
+    practised = heads()
+    assert torch.equal(practised["match"], matched["match"])
+    assert not torch.equal(practised["practice"], matched["practice"])
+    assert not torch.equal(practised["policy"], matched["policy"])
+    obs = env.start(3, seed=0)
+    view = NumpyActorCritic(network)
+    for flag in (False, True):
+        _, values = network(torch.from_numpy(obs), flag)
+        assert np.allclose(view(obs, flag)[1], values.detach().numpy(), atol=1e-6)
+    with torch.no_grad():
+        _, match_values = network(torch.from_numpy(obs), False)
+        _, practice_values = network(torch.from_numpy(obs), True)
+    assert not torch.allclose(match_values, practice_values)
+    # The extra head is the only new parameter.
+    one, two = parameters_after(), parameters_after(practice_value_head=True)
+    assert two.shape[0] == one.shape[0] + network.practice_value_head.weight.numel() + 1
+
+
 def test_reward_scale_scales_what_a_match_update_learns_from() -> None:
     """PacMan's rewards (a step -1, a pellet +10 - 1, caught -500) as the learner learns from
     them, and as methods see them: clipped to [-1, 1]; scaled by 1/100 first, they stay apart."""

@@ -85,6 +85,7 @@ SPACES = {
     "centred grid": GRID,
     "centred grid conv": GRID,
     "windowed grid": GRID,
+    "features, practice value head": gymnasium.spaces.Box(-1.0, 1.0, (5,), np.float32),
 }
 # Each kind's trunk options (grid_conv, grid_centre, grid_window): the MLP, the paper's conv trunk
 # (pixels), and the shapes of the grid trunk.
@@ -95,8 +96,17 @@ TRUNKS = {
     "centred grid": ((), 1, None),
     "centred grid conv": ((4,), 1, None),
     "windowed grid": ((3,), 1, (2, 3)),
+    "features, practice value head": ((), None, None),
 }
 KINDS = list(SPACES)
+# Kinds whose actor-critic has a value head of its own for practice (A2C's practice_value_head).
+PRACTICE_VALUE_HEAD = {"features, practice value head"}
+
+
+def _actor_critic(kind: str, hidden: tuple[int, ...]) -> ActorCritic:
+    return ActorCritic(
+        SPACES[kind], 4, hidden, *TRUNKS[kind], practice_value_head=kind in PRACTICE_VALUE_HEAD
+    )
 
 
 def _observations(kind: str, count: int, generator: torch.Generator) -> torch.Tensor:
@@ -112,7 +122,7 @@ def _problem(kind: str, seed: int, max_grad_norm: float):  # type: ignore[no-unt
     practice step from an RMSProp state of earlier updates, and replayed match samples."""
     torch.manual_seed(seed)
     space = SPACES[kind]
-    network = ActorCritic(space, 4, (16, 16), *TRUNKS[kind]).double()
+    network = _actor_critic(kind, (16, 16)).double()
     reward = FlaggedNetwork(space, 1, (8,), "tanh", *TRUNKS[kind]).double()
 
     def forward(params, obs, practice):  # type: ignore[no-untyped-def]
@@ -142,7 +152,9 @@ def _problem(kind: str, seed: int, max_grad_norm: float):  # type: ignore[no-unt
     leaves = {name: p.clone().requires_grad_(True) for name, p in params.items()}
     logits, values = forward(leaves, obs, True)
     loss = losses.a2c_loss(logits, values, actions, returns, COEFFICIENTS)
-    grads = dict(zip(leaves, torch.autograd.grad(loss.total, list(leaves.values())), strict=True))
+    grads = dict(
+        zip(leaves, autodiff.grad_or_zeros(loss.total, list(leaves.values())), strict=True)
+    )
     step, _ = optimizers.clipped_rmsprop_step(params, grads, state, LR, SETTINGS(max_grad_norm))
     match_obs = _observations(kind, m, generator)
     match_actions = torch.randint(0, 4, (m,), generator=generator)
@@ -238,6 +250,7 @@ HAND_DIFFERENTIATED = [  # (kind, hidden sizes, dtype): the shapes the hand-writ
     ("centred grid conv", (5, 6), torch.float64),
     ("centred grid conv", (16,), torch.float32),
     ("windowed grid", (6, 5), torch.float64),
+    ("features, practice value head", (16, 8), torch.float64),
 ]
 
 
@@ -282,7 +295,7 @@ def test_the_actor_critics_tangent_is_torch_func_jvp(
 ) -> None:
     """ActorCritic.tangent (forward mode by hand, from a saved pass) against torch.func.jvp."""
     torch.manual_seed(6)
-    network = ActorCritic(SPACES[kind], 4, hidden, *TRUNKS[kind]).to(dtype)
+    network = _actor_critic(kind, hidden).to(dtype)
     generator = torch.Generator().manual_seed(6)
     obs = _observations(kind, 9, generator)
     if kind != "pixels":

@@ -392,6 +392,12 @@ def test_on_another_machine_verify_compares_within_a_stated_tolerance(
     (checked,) = verify([entry], reruns=1, say=said.append)
     assert any("bit-identity is not promised" in line for line in said), said
     assert any(f"identical within {verifying.RELATIVE_TOLERANCE:g}" in c for c in checked.checks)
+    # A run that parts ways there is said to be the machine's doing, naming both machines.
+    monkeypatch.setattr(verifying, "first_difference", lambda *_: "match 3: match_return is -1.0")
+    with pytest.raises(EntryError, match="match 3: match_return is -1.0 — on another CPU") as error:
+        verify([entry], reruns=1, say=said.append)
+    assert "not evidence of tampering" in str(error.value)
+    assert here["cpu_model"] in str(error.value)
 
 
 def test_the_tolerance_lets_rounding_through_and_stops_a_real_difference() -> None:
@@ -399,13 +405,14 @@ def test_the_tolerance_lets_rounding_through_and_stops_a_real_difference() -> No
 
     stored = pd.DataFrame({column: [0.0, 1.0, 2.0] for column in COMPARED})
     rounded = stored.copy()
-    rounded["match_return"] = stored["match_return"] * (1 + RELATIVE_TOLERANCE / 10)
+    rounded["practice_reward_std"] = stored["practice_reward_std"] * (1 + RELATIVE_TOLERANCE / 10)
     assert first_difference(stored, rounded, RELATIVE_TOLERANCE) is None
     assert first_difference(stored, rounded) is not None  # bit for bit, it differs
+    # What decides the trajectory must be identical on any machine.
     moved = stored.copy()
-    moved.loc[1, "match_return"] = 1.5
+    moved["match_return"] = stored["match_return"] * (1 + RELATIVE_TOLERANCE / 10)
     assert first_difference(stored, moved, RELATIVE_TOLERANCE) == (
-        "match 1: match_return is 1.5, the entry has 1.0"
+        f"match 1: match_return is {1 + RELATIVE_TOLERANCE / 10!r}, the entry has 1.0"
     )
 
 
