@@ -394,7 +394,9 @@ def test_on_another_machine_verify_compares_within_a_stated_tolerance(
     assert any(f"identical within {verifying.RELATIVE_TOLERANCE:g}" in c for c in checked.checks)
     # A run that parts ways there is said to be the machine's doing, naming both machines.
     monkeypatch.setattr(verifying, "first_difference", lambda *_: "match 3: match_return is -1.0")
-    with pytest.raises(EntryError, match=r"match 3: match_return is -1\.0 — on another CPU") as error:
+    with pytest.raises(
+        EntryError, match=r"match 3: match_return is -1\.0 — on another CPU"
+    ) as error:
         verify([entry], reruns=1, say=said.append)
     assert "not evidence of tampering" in str(error.value)
     assert here["cpu_model"] in str(error.value)
