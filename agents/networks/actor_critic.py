@@ -95,7 +95,8 @@ class ActorCritic(_Functional):
 
     def value_head_name(self, practice: bool) -> str:
         """The head the values of a pass with this flag come from."""
-        return "practice_value_head" if practice and self.practice_value_head else "value_head"
+        separate = practice and self.practice_value_head is not None
+        return "practice_value_head" if separate else "value_head"
 
     def functional(
         self, params: Params, obs: torch.Tensor, practice: bool
