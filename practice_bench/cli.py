@@ -489,26 +489,35 @@ def report(
     baseline: Annotated[
         str, typer.Option(help="The method (or variant label) P(improvement) is measured over.")
     ] = "match_only",
+    improvement_on: Annotated[
+        str, typer.Option(help="The score P(improvement) is on: final or auc.")
+    ] = "final",
 ) -> None:
     """Scores per game x method with 95 % bootstrap CIs, and the paper's learning-curve figures."""
     from practice_bench.plots import default_window, plot_game
-    from practice_bench.report import FORMATS, format_report, report_table
+    from practice_bench.report import FORMATS, SCORES, format_report, report_table
     from practice_bench.results import check_writable, load_results, load_status
 
     if form not in FORMATS:
         raise fail(f"--format {form!r} is not allowed; choose one of {', '.join(FORMATS)}")
+    if improvement_on not in SCORES:
+        raise fail(
+            f"--improvement-on {improvement_on!r} is not allowed; choose one of {', '.join(SCORES)}"
+        )
     try:
         results = load_results(results_dir)
         status = load_status(results_dir)
         known = sorted(results["method"].unique())
         if baseline not in known:
             raise ValueError(f"--baseline {baseline!r} is not in the results; they hold {known}")
-        table = report_table(results, baseline=baseline, replicates=replicates)
+        table = report_table(
+            results, baseline=baseline, replicates=replicates, improvement_on=improvement_on
+        )
         if plots is not None:  # an unwritable --plots is said before the table, not after it
             check_writable(plots, "--plots")
     except ValueError as error:
         raise fail(str(error)) from None
-    typer.echo(format_report(table, form, baseline), nl=False)
+    typer.echo(format_report(table, form, baseline, improvement_on), nl=False)
     missing = status[status["status"] != "complete"]
     for row in missing.itertuples():
         detail = f": {row.error}" if row.error else ""

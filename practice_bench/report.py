@@ -9,10 +9,10 @@ Each run (one seed) gets two scores from its match returns:
 
 Over seeds, each score is summarised by its mean and its interquartile mean (IQM), each with a
 95 % stratified-bootstrap confidence interval, and each method by its probability of improvement
-over match_only on the final score, P(X > match_only), with its interval (practice_bench.stats:
-Agarwal et al., NeurIPS 2021). Rows with game "all" pool the games as strata: the probability of
-improvement averaged over games (the mean and IQM are left out there, the games' returns having
-different scales).
+over match_only on the final score (or, with ``improvement_on="auc"``, on the AUC),
+P(X > match_only), with its interval (practice_bench.stats: Agarwal et al., NeurIPS 2021).
+Rows with game "all" pool the games as strata: the probability of improvement averaged over
+games (the mean and IQM are left out there, the games' returns having different scales).
 
 ``report_table(results)`` is the table; ``format_report`` writes it as Markdown, CSV or JSON.
 """
@@ -67,16 +67,22 @@ def report_table(
     confidence: float = 0.95,
     replicates: int = 2000,
     seed: int = 0,
+    improvement_on: str = "final",
 ) -> pd.DataFrame:
     """Per game x method (and per method over all games): scores with bootstrap intervals.
 
     Columns: game, method, seeds, then for each score in final, auc and each statistic in mean,
     iqm the point estimate ``<score>_<stat>`` and ``_low`` / ``_high``, then
-    ``poi`` (P(method > baseline) on the final score), ``poi_low``, ``poi_high`` (NaN for the
-    baseline itself and where it did not run).
+    ``poi`` (P(method > baseline) on the score ``improvement_on``: final or auc), ``poi_low``,
+    ``poi_high`` (NaN for the baseline itself and where it did not run).
     """
+    if improvement_on not in SCORES:
+        raise ValueError(
+            f"improvement_on={improvement_on!r} is not allowed; choose one of {', '.join(SCORES)}"
+        )
     scores = run_scores(results)
     bootstrap: dict[str, Any] = {"replicates": replicates, "confidence": confidence, "seed": seed}
+    bootstrap["score"] = improvement_on
     statistics = {"mean": stats.batched_mean, "iqm": stats.batched_iqm}
     games = sorted(scores["game"].unique())
     rows = []
@@ -88,7 +94,11 @@ def report_table(
             for score in SCORES:
                 for name, statistic in statistics.items():
                     estimate = stats.stratified_bootstrap(
-                        [values[score].to_numpy()], statistic, **bootstrap
+                        [values[score].to_numpy()],
+                        statistic,
+                        replicates=replicates,
+                        confidence=confidence,
+                        seed=seed,
                     )
                     row[f"{score}_{name}"] = estimate.value
                     row[f"{score}_{name}_low"] = estimate.low
@@ -123,13 +133,14 @@ def _improvement(
     theirs: list[pd.DataFrame],
     method: str,
     baseline: str,
+    score: str,
     **bootstrap: Any,
 ) -> dict[str, float]:
     if method == baseline or any(frame.empty for frame in theirs):
         return {"poi": math.nan, "poi_low": math.nan, "poi_high": math.nan}
     estimate = stats.probability_of_improvement(
-        [frame["final"].to_numpy() for frame in mine],
-        [frame["final"].to_numpy() for frame in theirs],
+        [frame[score].to_numpy() for frame in mine],
+        [frame[score].to_numpy() for frame in theirs],
         **bootstrap,
     )
     return {"poi": estimate.value, "poi_low": estimate.low, "poi_high": estimate.high}
@@ -147,8 +158,12 @@ def _interval(row: pd.Series, key: str) -> str:
     return f"{_number(value)} [{_number(row[key + '_low'])}, {_number(row[key + '_high'])}]"
 
 
-def format_report(table: pd.DataFrame, form: str, baseline: str = BASELINE) -> str:
-    """The table as Markdown (one table per game), CSV or JSON (a list of row objects)."""
+def format_report(
+    table: pd.DataFrame, form: str, baseline: str = BASELINE, improvement_on: str = "final"
+) -> str:
+    """The table as Markdown (one table per game), CSV or JSON (a list of row objects);
+    ``improvement_on`` names the score the table's P(improvement) is on."""
+    on = "the final score" if improvement_on == "final" else "the AUC"
     if form not in FORMATS:
         raise ValueError(f"format {form!r} is not allowed; choose one of {', '.join(FORMATS)}")
     if form == "csv":
@@ -159,7 +174,7 @@ def format_report(table: pd.DataFrame, form: str, baseline: str = BASELINE) -> s
     lines = [
         "Scores over seeds: point estimate [95 % stratified-bootstrap CI]. Final: mean match "
         f"return over the last {FINAL_FRACTION:.0%} of matches; AUC: mean match return over all "
-        f"matches; P(> {baseline}): probability of improvement on the final score.",
+        f"matches; P(> {baseline}): probability of improvement on {on}.",
     ]
     columns = ("final (mean)", "final (IQM)", "AUC (mean)", "AUC (IQM)", f"P(> {baseline})")
     header = "| method | seeds | " + " | ".join(columns) + " |"
@@ -179,7 +194,7 @@ def format_report(table: pd.DataFrame, form: str, baseline: str = BASELINE) -> s
     if not pooled.empty:
         lines += [
             "",
-            f"### all games: P(> {baseline}) on the final score, games as strata",
+            f"### all games: P(> {baseline}) on {on}, games as strata",
             "",
             f"| method | runs | P(> {baseline}) |",
             "| --- | --- | --- |",

@@ -91,6 +91,27 @@ def test_report_table_by_hand() -> None:
     assert (mine["final_mean_low"], mine["final_mean_high"]) == (expected.low, expected.high)
 
 
+def test_the_improvement_can_be_on_the_auc() -> None:
+    # meta_gradient learns sooner (a higher AUC on every seed) and ends lower (every final).
+    results = results_of(
+        {
+            **{("g", "match_only", s): [0.0, 0.0, 0.0, 9.0 + s] for s in range(3)},
+            **{("g", "meta_gradient", s): [5.0, 5.0, 5.0, 1.0 + s] for s in range(3)},
+        }
+    )
+    on_final = report_table(results, replicates=200).set_index("method")
+    on_auc = report_table(results, replicates=200, improvement_on="auc").set_index("method")
+    assert on_final.loc["meta_gradient", "poi"] == 0.0
+    assert on_auc.loc["meta_gradient", "poi"] == 1.0
+    assert on_auc.loc["meta_gradient", "auc_mean"] == on_final.loc["meta_gradient", "auc_mean"]
+    assert "improvement on the AUC" in format_report(
+        on_auc.reset_index(), "md", "match_only", "auc"
+    )
+    assert "improvement on the final score" in format_report(on_final.reset_index(), "md")
+    with pytest.raises(ValueError, match="improvement_on='length' is not allowed; choose one of"):
+        report_table(results, improvement_on="length")
+
+
 def test_report_arguments_change_the_intervals() -> None:
     results = results_of({("g", "match_only", s): [float(s), float(s * s)] for s in range(6)})
     wide = report_table(results, replicates=500, confidence=0.99).iloc[0]
@@ -168,6 +189,14 @@ def test_the_report_command(smoke_results: Path, tmp_path: Path) -> None:
     assert json.loads(fewer.stdout)[2]["final_mean_low"] == pytest.approx(
         expected.loc[2, "final_mean_low"]
     )
+    by_auc = runner.invoke(
+        app, ["report", str(smoke_results), "--format", "json", "--improvement-on", "auc"]
+    )
+    expected = report_table(load_results(smoke_results), improvement_on="auc")
+    assert json.loads(by_auc.stdout)[2]["poi"] == pytest.approx(expected.loc[2, "poi"])
+    wrong = runner.invoke(app, ["report", str(smoke_results), "--improvement-on", "steps"])
+    assert wrong.exit_code == 2
+    assert "--improvement-on 'steps' is not allowed; choose one of final, auc" in wrong.output
 
 
 def test_the_window_smooths_the_figures(smoke_results: Path, tmp_path: Path) -> None:
