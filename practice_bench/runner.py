@@ -169,6 +169,31 @@ def _comparable(config: Mapping[str, Any], leave_out: Sequence[str] = ()) -> dic
     return {key: value for key, value in config.items() if key not in skip}
 
 
+def with_later_defaults(previous: Mapping[str, Any]) -> dict[str, Any]:
+    """A recorded run config with the learner and method settings added since it was recorded
+    filled in at their defaults: an option added later (whose default is the behaviour before
+    it, as every new option's must be) does not make a complete run a different one."""
+    import dataclasses
+
+    from practice_bench.agents.methods import get_method
+    from practice_bench.agents.registry import get_learner
+
+    filled = dict(previous)
+    defaults: dict[str, dict[str, Any]] = {}
+    try:
+        spec = get_learner(previous["learner"])
+        defaults["learner_options"] = spec.config_to_dict(spec.config())
+        options = get_method(previous["method"]).Options
+        defaults["method_options"] = json.loads(json.dumps(dataclasses.asdict(options())))
+    except (KeyError, TypeError, ValueError):  # unknown now: compared as recorded
+        return filled
+    for key, known in defaults.items():
+        recorded = previous.get(key)
+        if isinstance(recorded, dict):
+            filled[key] = {**{k: v for k, v in known.items() if k not in recorded}, **recorded}
+    return filled
+
+
 def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
     if isinstance(old, dict) and isinstance(new, dict):
         found = []
@@ -300,7 +325,7 @@ def plan_sweep(
                 folder = run_directory(out, recorded["game"], variant.label, seed)
                 status = run_status(folder)
                 if status == "complete":
-                    previous = read_config(folder)
+                    previous = with_later_defaults(read_config(folder))
                     changes = _differences(
                         _comparable(previous, CHANGEABLE), _comparable(recorded, CHANGEABLE)
                     )

@@ -220,6 +220,23 @@ def test_results_of_another_suite_or_config_are_refused(tmp_path: Path) -> None:
         ResultsError, match=r"different config \(schedule.practice_before.amount: 2 -> 3\)"
     ):
         corridor_plan(tmp_path, ["match_only"], [0])
+    # A setting the run's config.json predates (an option added since, at its default) does not
+    # make it another run; one it records with another value does.
+    config["schedule"]["practice_before"]["amount"] = 3
+    learner_options = config["learner_options"]
+    name = sorted(learner_options)[0]
+    del learner_options[name]
+    config_path.write_text(json.dumps(config))
+    complete = config_path.with_name("complete.json")  # as if it had been recorded so
+    marker = json.loads(complete.read_text())
+    marker["config_sha256"] = hashlib.sha256(config_path.read_bytes()).hexdigest()
+    complete.write_text(json.dumps(marker))
+    plan = corridor_plan(tmp_path, ["match_only"], [0])
+    assert plan.complete == ("corridor/match_only/seed_0",) and not plan.jobs
+    learner_options[name] = "another value"
+    config_path.write_text(json.dumps(config))
+    with pytest.raises(ResultsError, match=rf"learner_options.{name}: 'another value' -> "):
+        corridor_plan(tmp_path, ["match_only"], [0])
 
 
 def test_damaged_metrics_are_refused_and_kept(tmp_path: Path) -> None:
