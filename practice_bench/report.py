@@ -82,7 +82,6 @@ def report_table(
         )
     scores = run_scores(results)
     bootstrap: dict[str, Any] = {"replicates": replicates, "confidence": confidence, "seed": seed}
-    bootstrap["score"] = improvement_on
     statistics = {"mean": stats.batched_mean, "iqm": stats.batched_iqm}
     games = sorted(scores["game"].unique())
     rows = []
@@ -94,18 +93,19 @@ def report_table(
             for score in SCORES:
                 for name, statistic in statistics.items():
                     estimate = stats.stratified_bootstrap(
-                        [values[score].to_numpy()],
-                        statistic,
-                        replicates=replicates,
-                        confidence=confidence,
-                        seed=seed,
+                        [values[score].to_numpy()], statistic, **bootstrap
                     )
                     row[f"{score}_{name}"] = estimate.value
                     row[f"{score}_{name}_low"] = estimate.low
                     row[f"{score}_{name}_high"] = estimate.high
             row.update(
                 _improvement(
-                    [values], [mine[mine["method"] == baseline]], method, baseline, **bootstrap
+                    [values],
+                    [mine[mine["method"] == baseline]],
+                    method,
+                    baseline,
+                    improvement_on,
+                    **bootstrap,
                 )
             )
             rows.append(row)
@@ -118,7 +118,7 @@ def report_table(
             if any(frame.empty for frame in mine):
                 continue  # the method did not run on every game
             row = {"game": "all", "method": method, "seeds": sum(len(frame) for frame in mine)}
-            row.update(_improvement(mine, theirs, method, baseline, **bootstrap))
+            row.update(_improvement(mine, theirs, method, baseline, improvement_on, **bootstrap))
             rows.append(row)
     columns = ["game", "method", "seeds"]
     for score in SCORES:
