@@ -84,6 +84,9 @@ class A2CConfig:
     reward_scale: Annotated[float, Gt(0)] = 1.0
     clip_rewards: bool = True  # match rewards clipped to [-1, 1] (the paper's Appendix)
     frame_stack: Annotated[int, Ge(1)] = 4  # frames per pixel observation (Mnih et al.)
+    # Feature grids per observation (EnvCopies: the newest first): 2 shows where PacMan's ghosts
+    # head; 1, one grid, the games' observation as it is.
+    grid_stack: Annotated[int, Ge(1)] = 1
     # A value head of its own for practice (on the shared trunk): practice updates fit it, not
     # the head match values come from. False: one value head for both, the paper's network.
     practice_value_head: bool = False

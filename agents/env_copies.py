@@ -12,6 +12,10 @@ image spaces are: (84, 84, 1)): the last ``frame_stack`` frames, oldest first, a
 fresh episode starts from zeros with its first frame last, as OpenAI baselines' frame stack does.
 A feature grid (PacMan's (rows, columns, channels)) is handed on channels first, (channels, rows,
 columns), the layout the learners were built and measured on; flat features pass as they are.
+With ``grid_stack`` k > 1 the last k grids are handed as one of k * channels channels, the newest
+grid's channels first (so a channel index, e.g. A2C's ``grid_centre``, still names the present
+cell) and each older grid's after it: a single grid shows where each ghost is, two show where it
+is heading. A fresh episode fills the older grids with its first, so nothing seems to move.
 """
 
 from __future__ import annotations
@@ -36,13 +40,20 @@ class EnvCopies:
         kwargs: the env's keyword arguments (variant, obs_type, ...).
         copies: how many copies, >= 1.
         frame_stack: frames per pixel observation (uint8 frames of one channel, H x W x 1);
-            feature observations are not stacked.
+            feature observations are not stacked by it.
+        grid_stack: feature grids per observation (grids only; 1 hands the present grid alone).
     """
 
     def __init__(
-        self, game: str, kwargs: Mapping[str, Any], copies: int, frame_stack: int = 4
+        self,
+        game: str,
+        kwargs: Mapping[str, Any],
+        copies: int,
+        frame_stack: int = 4,
+        grid_stack: int = 1,
     ) -> None:
         check_value("copies", copies, Annotated[int, Ge(1)])
+        check_value("grid_stack", grid_stack, Annotated[int, Ge(1)])
         self.envs = [learner_env(game, **kwargs) for _ in range(copies)]
         self.copies = copies
         space = self.envs[0].observation_space
@@ -51,14 +62,21 @@ class EnvCopies:
         # A grey image (H, W, 1) is stacked; a feature grid (H, W, C) is moved to (C, H, W).
         self.stacks = space.dtype == np.uint8 and len(space.shape) == 3 and space.shape[2] == 1
         self.channels_first = not self.stacks and len(space.shape) == 3
+        if grid_stack > 1 and not self.channels_first:
+            raise ValueError(
+                f"grid_stack={grid_stack} stacks feature grids (rows, columns, channels); "
+                f"{game} with {dict(kwargs)} observes {space.shape} {space.dtype}: use grid_stack=1"
+            )
+        self.grid_stack = grid_stack
         if self.stacks:
             self.observation_space = gymnasium.spaces.Box(
                 0, 255, (frame_stack, *space.shape[:2]), np.uint8
             )
         elif self.channels_first:
-            self.observation_space = gymnasium.spaces.Box(
-                np.moveaxis(space.low, -1, 0), np.moveaxis(space.high, -1, 0), dtype=space.dtype
+            low, high = (
+                np.tile(np.moveaxis(b, -1, 0), (grid_stack, 1, 1)) for b in (space.low, space.high)
             )
+            self.observation_space = gymnasium.spaces.Box(low, high, dtype=space.dtype)
         else:
             self.observation_space = space
         self.action_space = self.envs[0].action_space
@@ -104,6 +122,8 @@ class EnvCopies:
         if self.stacks:
             self._obs[i] = 0
             self._obs[i, -1] = frame[..., 0]
+        elif self.channels_first:
+            self._obs[i] = np.tile(np.moveaxis(frame, -1, 0), (self.grid_stack, 1, 1))
         else:
             self._push(i, frame)
 
@@ -112,7 +132,9 @@ class EnvCopies:
             self._obs[i, :-1] = self._obs[i, 1:]
             self._obs[i, -1] = frame[..., 0]
         elif self.channels_first:
-            self._obs[i] = np.moveaxis(frame, -1, 0)
+            depth = frame.shape[-1]
+            self._obs[i, depth:] = self._obs[i, :-depth]  # the older grids move one place back
+            self._obs[i, :depth] = np.moveaxis(frame, -1, 0)
         else:
             self._obs[i] = frame
 

@@ -66,7 +66,7 @@ def _build_reinforce(env: Any, config: ReinforceConfig) -> Reinforce:
 
 
 def _a2c_env(game: str, kwargs: Mapping[str, Any], config: A2CConfig) -> EnvCopies:
-    return EnvCopies(game, kwargs, config.num_envs, config.frame_stack)
+    return EnvCopies(game, kwargs, config.num_envs, config.frame_stack, config.grid_stack)
 
 
 def _build_a2c(env: EnvCopies, config: A2CConfig) -> A2C:

@@ -25,6 +25,9 @@ app = typer.Typer(
 # Piped output (make bench, CI logs) gets a wide table instead of rich's default 80 columns.
 console = Console(width=None if sys.stdout.isatty() else 160)
 DEFAULT_SUITE = "paper"  # what `practice-bench run` runs without --suite
+# The shipped suites, spelled out so that --help needs no import of the suites (a test holds it
+# to practice_bench.suites.known_suites()).
+SUITE_NAMES = "smoke, quick, paper, repro"
 MAX_REPLICATES = 100_000  # more bootstrap replicates change no digit the report prints
 MAX_SEEDS = 10_000  # per sweep: no study runs more; a typo like 0-1000000 is caught at once
 
@@ -290,7 +293,7 @@ def run_command(
     out_text: Annotated[str, typer.Option("--out", help="Results directory (one folder per run).")],
     suite: Annotated[
         str,
-        typer.Option(help="smoke, quick, paper, or a suite .json file (practice-bench list)."),
+        typer.Option(help=f"{SUITE_NAMES}, or a suite .json file (practice-bench list)."),
     ] = DEFAULT_SUITE,
     games: Annotated[
         str | None, typer.Option(help="Comma-separated games of the suite (default: all of them).")
@@ -538,9 +541,7 @@ def report(
 
 @app.command()
 def anchors(
-    suite: Annotated[
-        str, typer.Option(help="smoke, quick, paper, or a suite .json file.")
-    ] = "quick",
+    suite: Annotated[str, typer.Option(help=f"{SUITE_NAMES}, or a suite .json file.")] = "quick",
     games: Annotated[
         str | None, typer.Option(help="Comma-separated games of the suite (default: all of them).")
     ] = None,
@@ -744,9 +745,7 @@ def corridor_finals(
 @experiment.command("pacman-matches")
 def pacman_matches_command(
     out: Annotated[Path, typer.Option(help="Folder for each run's matches (resumed if there).")],
-    suite: Annotated[
-        str, typer.Option(help="smoke, quick, paper, or a suite .json file.")
-    ] = "quick",
+    suite: Annotated[str, typer.Option(help=f"{SUITE_NAMES}, or a suite .json file.")] = "quick",
     seeds: Annotated[str, typer.Option(help='Seeds: "0-4", "100,101".')] = "0-4",
     method: Annotated[str, typer.Option(help="The practice method.")] = "match_only",
     matches: Annotated[int | None, typer.Option(min=1, help="Override: matches per run.")] = None,

@@ -1,4 +1,4 @@
-"""Suites: frozen, versioned, JSON-serialisable benchmark specs (smoke, quick, paper).
+"""Suites: frozen, versioned, JSON-serialisable benchmark specs (smoke, quick, paper, repro).
 
 A :class:`Suite` fixes everything a sweep depends on but the seed: for each game its schedule
 (match and practice envs with their kwargs, the budgets), the learner and its options, and each
@@ -12,6 +12,10 @@ quick      a CPU: features observations, budgets for the whole suite (3 games x 
            5 seeds) to finish within an hour on 2 cores with ``--workers 2`` (``make bench``)
 paper      the paper's setting: pixels, its schedules and replay buffers, 10 seeds (a GPU or a
            cluster)
+repro      the reproduction study's frozen settings (README, "Does practice help?"): features, the
+           paper's practice budgets, the settings tuned on seeds 100-109, 7 methods (the five and
+           the zero_reward and oracle_reward controls), evaluation seeds 0-9; days on 2 cores,
+           resumable
 =========  =====================================================================================
 
 **Versions.** A suite's *content* (games, methods, seeds; not its description) has a digest, the
@@ -441,6 +445,11 @@ ANCHORS: Mapping[str, Mapping[str, tuple[float, float]]] = MappingProxyType(
             "pong": (-18.96, 17.56),
             "pacman": (-477.23, 729.29),
         },
+        "repro": {
+            "corridor": (0.56, 3.34),
+            "pong": (-18.96, 17.56),
+            "pacman": (-477.23, 729.29),
+        },
     }
 )
 
@@ -619,13 +628,85 @@ def _paper() -> Suite:
     )
 
 
-_BUILDERS: dict[str, Callable[[], Suite]] = {"smoke": _smoke, "quick": _quick, "paper": _paper}
+# The reproduction study's settings, each chosen on tuning seeds (README, "Does practice help?",
+# which has the tables): Pong's learning rate is match_only's best of 3.5e-4, 7e-4 and 1.4e-3
+# (seeds 100-104) and every method learns at it; the practice rewards of meta_gradient and of its
+# untrained twin random_reward are scaled to the size of the match values (seeds 100-109);
+# PacMan's A2C is issue 15's best match_only setting (seeds 100-102), and its practice rewards
+# take Pong's scale, untuned; the corridor's REINFORCE is the paper's learner taken literally.
+REPRO_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
+    {
+        "pong": {"learner_options": {"learning_rate": 0.0014}},
+        "pacman": {
+            "learner_options": {
+                "grid_centre": 3,
+                "grid_window": [5, 9],
+                "learning_rate": 0.002,
+                "n_steps": 10,
+                "num_envs": 2,
+                "reward_scale": 0.01,
+            }
+        },
+        "corridor": {"learner_options": {"entropy_coefficient": 0.0, "scale_observations": False}},
+    }
+)
+REPRO_PRACTICE_REWARD_SCALE = 0.01  # meta_gradient's and random_reward's, in Pong and PacMan
+REPRO_METHODS = (*ALL_METHODS, "zero_reward", "oracle_reward")
+
+
+def _repro() -> Suite:
+    """The quick suite's games on features with the paper's practice budgets (3,000 Pong steps
+    and 3 PacMan episodes after every match) and the study's tuned settings (REPRO_OPTIONS)."""
+    scaled = {"reward_scale": REPRO_PRACTICE_REWARD_SCALE}
+    rewards = {"meta_gradient": scaled, "random_reward": scaled}
+    pong, pacman = QUICK_BUDGETS["pong"], QUICK_BUDGETS["pacman"]
+    return Suite(
+        name="repro",
+        version=1,
+        description=(
+            "the reproduction study, frozen: features, the paper's practice budgets, settings "
+            "tuned on seeds 100-109, evaluation seeds 0-9 (days on 2 cores; resumable)"
+        ),
+        games=_anchored(
+            "repro",
+            {
+                "corridor": GameEntry(
+                    paper_schedule("corridor", QUICK_BUDGETS["corridor"]["matches"]),
+                    learner="reinforce",
+                    learner_options=REPRO_OPTIONS["corridor"]["learner_options"],
+                ),
+                "pong": GameEntry(
+                    _features(paper_schedule("pong"), matches=pong["matches"]),
+                    learner="a2c",
+                    learner_options=REPRO_OPTIONS["pong"]["learner_options"],
+                    method_options=rewards,
+                ),
+                "pacman": GameEntry(
+                    _features(paper_schedule("pacman"), matches=pacman["matches"]),
+                    learner="a2c",
+                    learner_options=REPRO_OPTIONS["pacman"]["learner_options"],
+                    method_options=rewards,
+                ),
+            },
+        ),
+        methods=REPRO_METHODS,
+        seeds=tuple(range(10)),
+    )
+
+
+_BUILDERS: dict[str, Callable[[], Suite]] = {
+    "smoke": _smoke,
+    "quick": _quick,
+    "paper": _paper,
+    "repro": _repro,
+}
 # The digest of each shipped suite's current version (tests fail when content and digest differ).
 RELEASED: Mapping[str, tuple[int, str]] = MappingProxyType(
     {
         "smoke": (3, "2658eb8d39e141d4"),
         "quick": (3, "7ce32d15daa68352"),
         "paper": (3, "f971ec96a8d9ce9a"),
+        "repro": (1, "9d4478152d4abb4b"),
     }
 )
 

@@ -205,7 +205,7 @@ def test_runs_that_fail_are_recorded_and_counted(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--suite", "huge"], "unknown suite 'huge'; known suites: smoke, quick, paper"),
+        (["--suite", "huge"], "unknown suite 'huge'; known suites: smoke, quick, paper, repro"),
         (["--games", "chess"], "unknown game 'chess'; known games: pong (pong_v1)"),
         (["--methods", "telepathy"], "unknown method 'telepathy'; known methods:"),
         (["--seeds", "5-2"], "seed range '5-2' is empty"),

@@ -44,7 +44,13 @@ class Recorder(PracticeMethod):
 
 def learner_and_env(game: str = "pong", kwargs=None, **config):  # type: ignore[no-untyped-def]
     config = A2CConfig(**{"num_envs": 3, **config})
-    env = EnvCopies(game, PONG if kwargs is None else kwargs, config.num_envs, config.frame_stack)
+    env = EnvCopies(
+        game,
+        PONG if kwargs is None else kwargs,
+        config.num_envs,
+        config.frame_stack,
+        config.grid_stack,
+    )
     torch.manual_seed(0)
     return a2c_from_env(env, config), env
 
@@ -77,6 +83,34 @@ def test_frames_are_stacked_oldest_first_from_zeros_and_the_final_stack_is_kept(
 def test_features_are_not_stacked() -> None:
     env = EnvCopies("pong", PONG, 2, frame_stack=4)
     assert env.observation_space.shape == (6,) and env.start(2).shape == (2, 6)
+
+
+def test_feature_grids_are_stacked_newest_first_from_copies_of_the_first() -> None:
+    """grid_stack=2: channels 0..C-1 are the present grid, C..2C-1 the one before; a fresh
+    episode repeats its first grid, so nothing seems to move; a grid of 1 is the game's."""
+    kwargs = {"variant": "match", "obs_type": "features", "layout": "small"}
+    single, stacked = EnvCopies("pacman", kwargs, 1), EnvCopies("pacman", kwargs, 1, grid_stack=2)
+    depth = single.observation_space.shape[0]
+    assert stacked.observation_space.shape == (2 * depth, *single.observation_space.shape[1:])
+    first = stacked.start(1, seed=3)
+    assert np.array_equal(first[0, :depth], single.start(1, seed=3)[0])
+    assert np.array_equal(first[0, depth:], first[0, :depth])
+    previous = first[0, :depth]
+    for _ in range(40):
+        obs, _, terminated, truncated, final = stacked.step(np.array([0]), np.array([1]))
+        grid, _, *_ = single.step(np.array([0]), np.array([1]))
+        assert np.array_equal(obs[0, :depth], grid[0])  # the newest grid comes first
+        if terminated[0] or truncated[0]:
+            assert np.array_equal(final[0, depth:], previous)
+            assert np.array_equal(obs[0, depth:], obs[0, :depth])  # a new episode starts still
+        else:
+            assert np.array_equal(obs[0, depth:], previous)
+        previous = obs[0, :depth].copy()
+    assert stacked.observation_space.contains(obs[0])
+    with pytest.raises(ValueError, match=r"grid_stack=2 stacks feature grids .* use grid_stack=1"):
+        EnvCopies("pong", PONG, 1, grid_stack=2)
+    with pytest.raises(ValueError, match="grid_stack=0 is not allowed"):
+        EnvCopies("pacman", kwargs, 1, grid_stack=0)
 
 
 def test_each_copy_plays_its_own_budget_and_windows_are_copy_by_copy() -> None:
@@ -127,7 +161,10 @@ def parameters_after(game: str = "pong", kwargs=None, **config) -> torch.Tensor:
     method = Recorder(learner)
     rng = np.random.default_rng(0)
     practice_kwargs = {"variant": "practice", "obs_type": (kwargs or PONG)["obs_type"]}
-    practice = EnvCopies(game, practice_kwargs, learner.copies, learner.config.frame_stack)
+    config = learner.config
+    practice = EnvCopies(
+        game, practice_kwargs, learner.copies, config.frame_stack, config.grid_stack
+    )
     learner.play(env, Budget(1, "episodes"), False, method, rng, seed=0)
     learner.progress = 0.5
     learner.play(practice, Budget(20, "steps"), True, method, rng, seed=1)
@@ -167,6 +204,10 @@ def test_reward_clipping_and_frame_stacking_change_what_the_learner_learns() -> 
         parameters_after("pacman", pixels, frame_stack=2),
     )
     assert four.shape != two.shape  # the first conv layer sees 4 frames, or 2
+    one_grid, two_grids = (
+        parameters_after("pacman", pacman, grid_stack=stack, grid_centre=3) for stack in (1, 2)
+    )
+    assert one_grid.shape != two_grids.shape  # the first layer reads twice the channels
 
 
 def test_a_practice_value_head_is_fitted_by_practice_alone() -> None:

@@ -19,9 +19,10 @@ from practice_bench.anchors import (
 from practice_bench.cli import app
 from practice_bench.suites import ANCHORS, GameEntry, SuiteError, get_suite, known_suites
 
-# The paper suite's Pong and PacMan re-measure on pixels over 10 seeds (about 20 s each): in the
-# slow tests; every other anchor of every shipped suite is re-measured in the plain ones.
-SLOW = {("paper", "pong"), ("paper", "pacman")}
+# The Pong and PacMan anchors over 10 seeds (the paper suite's on pixels, the repro suite's on
+# features; about 20 s each) are in the slow tests; every other anchor of every shipped suite is
+# re-measured in the plain ones.
+SLOW = {("paper", "pong"), ("paper", "pacman"), ("repro", "pong"), ("repro", "pacman")}
 CASES = [
     pytest.param(suite, game, marks=[pytest.mark.slow] if (suite, game) in SLOW else [])
     for suite in known_suites()

@@ -70,6 +70,35 @@ def test_what_each_suite_is() -> None:
     assert max(entry.schedule.matches for entry in smoke.games.values()) <= 10
 
 
+def test_the_repro_suite_is_the_quick_games_with_the_papers_practice_and_the_tuned_settings() -> (
+    None
+):
+    """The study's frozen suite: what the README's protocol says it is."""
+    repro, quick, paper = (get_suite(name) for name in ("repro", "quick", "paper"))
+    assert repro.seeds == tuple(range(10))
+    assert repro.methods == (*ALL_METHODS, "zero_reward", "oracle_reward")
+    for game in ("corridor", "pong", "pacman"):
+        entry = repro.games[game].schedule
+        assert entry.practice_after == paper.games[game].schedule.practice_after, game
+        assert entry.practice_before == paper.games[game].schedule.practice_before, game
+        assert entry.matches == quick.games[game].schedule.matches, game
+        assert entry.match_env == quick.games[game].schedule.match_env, game
+        assert entry.practice_env == quick.games[game].schedule.practice_env, game
+    assert repro.games["pong"].schedule.practice_after.to_dict() == {
+        "amount": 3000,
+        "unit": "steps",
+    }
+    assert repro.games["corridor"].learner_options == {
+        "entropy_coefficient": 0.0,
+        "scale_observations": False,
+    }
+    assert repro.games["pong"].learner_options == {"learning_rate": 0.0014}
+    assert repro.games["pacman"].learner_options["grid_centre"] == 3
+    for game in ("pong", "pacman"):
+        for method in ("meta_gradient", "random_reward"):
+            assert repro.games[game].method_options[method] == {"reward_scale": 0.01}
+
+
 @pytest.mark.parametrize("game", ["corridor", "pong", "pacman"])
 def test_the_paper_suite_follows_the_paper_schedules(game: str) -> None:
     assert get_suite("paper").games[game].schedule == paper_schedule(game)
@@ -154,7 +183,9 @@ def test_bad_suite_files_are_clear_errors(tmp_path: Path, change, message: str) 
 
 
 def test_unknown_suites_list_the_known_ones(tmp_path: Path) -> None:
-    with pytest.raises(SuiteError, match="unknown suite 'huge'; known suites: smoke, quick, paper"):
+    with pytest.raises(
+        SuiteError, match="unknown suite 'huge'; known suites: smoke, quick, paper, repro"
+    ):
         get_suite("huge")
     with pytest.raises(SuiteError, match="cannot read suite file"):
         get_suite(str(tmp_path / "missing.json"))
@@ -215,3 +246,9 @@ def test_a_suite_file_is_validated_whole(tmp_path: Path, change, message: str) -
     assert message in str(error.value)
     listed = CliRunner().invoke(app, ["list", "--suite", str(path)])
     assert listed.exit_code == 2 and message in " ".join(listed.output.split())
+
+
+def test_the_clis_help_names_every_shipped_suite() -> None:
+    from practice_bench.cli import SUITE_NAMES
+
+    assert ", ".join(known_suites()) == SUITE_NAMES
