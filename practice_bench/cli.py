@@ -493,12 +493,20 @@ def report(
         str, typer.Option(help="The method (or variant label) P(improvement) is measured over.")
     ] = "match_only",
     improvement_on: Annotated[
-        str, typer.Option(help="The score P(improvement) is on: final or auc.")
+        str,
+        typer.Option(help="The score P(improvement) is on: final, auc or auc_env_steps."),
     ] = "final",
+    scores: Annotated[
+        str,
+        typer.Option(
+            help="Markdown: the comma-separated scores shown (final, auc, auc_env_steps; CSV "
+            "and JSON hold every one)."
+        ),
+    ] = "final,auc",
 ) -> None:
     """Scores per game x method with 95 % bootstrap CIs, and the paper's learning-curve figures."""
     from practice_bench.plots import default_window, plot_game
-    from practice_bench.report import FORMATS, SCORES, format_report, report_table
+    from practice_bench.report import FORMATS, SCORES, check_scores, format_report, report_table
     from practice_bench.results import check_writable, load_results, load_status
 
     if form not in FORMATS:
@@ -507,6 +515,13 @@ def report(
         raise fail(
             f"--improvement-on {improvement_on!r} is not allowed; choose one of {', '.join(SCORES)}"
         )
+    try:
+        shown = check_scores([score.strip() for score in scores.split(",") if score.strip()])
+    except ValueError:
+        raise fail(
+            f"--scores {scores!r} is not allowed; give a comma-separated list of "
+            f"{', '.join(SCORES)}"
+        ) from None
     try:
         results = load_results(results_dir)
         status = load_status(results_dir)
@@ -520,7 +535,7 @@ def report(
             check_writable(plots, "--plots")
     except ValueError as error:
         raise fail(str(error)) from None
-    typer.echo(format_report(table, form, baseline, improvement_on), nl=False)
+    typer.echo(format_report(table, form, baseline, improvement_on, shown), nl=False)
     missing = status[status["status"] != "complete"]
     for row in missing.itertuples():
         detail = f": {row.error}" if row.error else ""

@@ -5,22 +5,28 @@ Each run (one seed) gets two scores from its match returns:
 * **final score**: the mean match return over the last 10 % of the run's matches (at least one);
 * **AUC**: the area under the learning curve by matches, divided by the number of matches, i.e.
   the mean match return over the whole run, so that it reads on the return's scale and rewards
-  learning early as well as well.
+  learning early as well as well;
+* **AUC by env steps** (``auc_env_steps``): the area under the match return against total env
+  steps (practice + match), divided by the run's env steps: each match's return counts for the
+  env steps spent since the previous match, its practice included (the paper's Question 4; the
+  leaderboard's score of that name is this one).
 
 Over seeds, each score is summarised by its mean and its interquartile mean (IQM), each with a
 95 % stratified-bootstrap confidence interval, and each method by its probability of improvement
-over match_only on the final score (or, with ``improvement_on="auc"``, on the AUC),
+over match_only on the final score (or, with ``improvement_on``, on another score),
 P(X > match_only), with its interval (practice_bench.stats: Agarwal et al., NeurIPS 2021).
 Rows with game "all" pool the games as strata: the probability of improvement averaged over
 games (the mean and IQM are left out there, the games' returns having different scales).
 
-``report_table(results)`` is the table; ``format_report`` writes it as Markdown, CSV or JSON.
+``report_table(results)`` is the table (every score); ``format_report`` writes it as Markdown
+(the scores it is given: by default the final score and the AUC), CSV or JSON.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -32,7 +38,9 @@ from practice_bench.plots import method_order
 BASELINE = "match_only"
 FINAL_FRACTION = 0.1
 FORMATS = ("md", "csv", "json")
-SCORES = ("final", "auc")
+SCORES = ("final", "auc", "auc_env_steps")
+SHOWN = ("final", "auc")  # the scores the Markdown report shows unless told
+SCORE_LABELS = {"final": "final", "auc": "AUC", "auc_env_steps": "AUC by env steps"}
 
 
 def final_window(matches: int) -> int:
@@ -40,14 +48,23 @@ def final_window(matches: int) -> int:
     return max(1, math.ceil(FINAL_FRACTION * matches))
 
 
+def auc_by_env_steps(returns: np.ndarray, env_steps: np.ndarray) -> float:
+    """The mean match return per env step: each return weighted by the env steps spent since
+    the previous match (``env_steps`` is cumulative, practice and match steps)."""
+    steps = np.asarray(env_steps, dtype=np.float64)
+    spent = np.diff(steps, prepend=0.0)
+    return float((np.asarray(returns, dtype=np.float64) * spent).sum() / steps[-1])
+
+
 def run_scores(results: pd.DataFrame) -> pd.DataFrame:
-    """One row per run: game, method, seed, matches, final (score) and auc."""
-    missing = {"game", "method", "seed", "match", "match_return"} - set(results)
+    """One row per run: game, method, seed, matches, final (score), auc and auc_env_steps."""
+    missing = {"game", "method", "seed", "match", "match_return", "env_steps"} - set(results)
     if missing:
         raise ValueError(f"results lack the columns {sorted(missing)}; pass load_results(DIR)")
     rows = []
     for (game, method, seed), run in results.groupby(["game", "method", "seed"], sort=True):
-        returns = run.sort_values("match")["match_return"].to_numpy(dtype=float)
+        run = run.sort_values("match")
+        returns = run["match_return"].to_numpy(dtype=float)
         rows.append(
             {
                 "game": game,
@@ -56,6 +73,7 @@ def run_scores(results: pd.DataFrame) -> pd.DataFrame:
                 "matches": len(returns),
                 "final": float(returns[-final_window(len(returns)) :].mean()),
                 "auc": float(returns.mean()),
+                "auc_env_steps": auc_by_env_steps(returns, run["env_steps"].to_numpy()),
             }
         )
     return pd.DataFrame(rows)
@@ -71,9 +89,9 @@ def report_table(
 ) -> pd.DataFrame:
     """Per game x method (and per method over all games): scores with bootstrap intervals.
 
-    Columns: game, method, seeds, then for each score in final, auc and each statistic in mean,
+    Columns: game, method, seeds, then for each score in SCORES and each statistic in mean,
     iqm the point estimate ``<score>_<stat>`` and ``_low`` / ``_high``, then
-    ``poi`` (P(method > baseline) on the score ``improvement_on``: final or auc), ``poi_low``,
+    ``poi`` (P(method > baseline) on the score ``improvement_on``, one of SCORES), ``poi_low``,
     ``poi_high`` (NaN for the baseline itself and where it did not run).
     """
     if improvement_on not in SCORES:
@@ -158,12 +176,30 @@ def _interval(row: pd.Series, key: str) -> str:
     return f"{_number(value)} [{_number(row[key + '_low'])}, {_number(row[key + '_high'])}]"
 
 
+def check_scores(scores: Sequence[str], what: str = "scores") -> tuple[str, ...]:
+    """``scores`` if each is one of SCORES (at least one); else a ValueError naming the rest."""
+    wrong = [score for score in scores if score not in SCORES]
+    if wrong or not scores:
+        raise ValueError(
+            f"{what} {','.join(wrong) or '(none)'!r} not allowed; choose from {', '.join(SCORES)}"
+        )
+    return tuple(scores)
+
+
 def format_report(
-    table: pd.DataFrame, form: str, baseline: str = BASELINE, improvement_on: str = "final"
+    table: pd.DataFrame,
+    form: str,
+    baseline: str = BASELINE,
+    improvement_on: str = "final",
+    scores: Sequence[str] = SHOWN,
 ) -> str:
-    """The table as Markdown (one table per game), CSV or JSON (a list of row objects);
-    ``improvement_on`` names the score the table's P(improvement) is on."""
-    on = "the final score" if improvement_on == "final" else "the AUC"
+    """The table as Markdown (one table per game, the columns of ``scores``), CSV or JSON (a
+    list of row objects, every score); ``improvement_on`` names the score the table's
+    P(improvement) is on."""
+    on = {"final": "the final score", "auc": "the AUC", "auc_env_steps": "the AUC by env steps"}[
+        improvement_on
+    ]
+    shown = check_scores(scores)
     if form not in FORMATS:
         raise ValueError(f"format {form!r} is not allowed; choose one of {', '.join(FORMATS)}")
     if form == "csv":
@@ -171,22 +207,29 @@ def format_report(
     if form == "json":
         records = table.replace({np.nan: None}).to_dict(orient="records")
         return json.dumps(records, indent=2)
+    meaning = {
+        "final": f"Final: mean match return over the last {FINAL_FRACTION:.0%} of matches",
+        "auc": "AUC: mean match return over all matches",
+        "auc_env_steps": "AUC by env steps: mean match return per env step, practice included",
+    }
     lines = [
-        "Scores over seeds: point estimate [95 % stratified-bootstrap CI]. Final: mean match "
-        f"return over the last {FINAL_FRACTION:.0%} of matches; AUC: mean match return over all "
-        f"matches; P(> {baseline}): probability of improvement on {on}.",
+        "Scores over seeds: point estimate [95 % stratified-bootstrap CI]. "
+        + "; ".join(meaning[score] for score in shown)
+        + f"; P(> {baseline}): probability of improvement on {on}.",
     ]
-    columns = ("final (mean)", "final (IQM)", "AUC (mean)", "AUC (IQM)", f"P(> {baseline})")
+    columns = [f"{SCORE_LABELS[score]} ({name})" for score in shown for name in ("mean", "IQM")] + [
+        f"P(> {baseline})"
+    ]
     header = "| method | seeds | " + " | ".join(columns) + " |"
     for game, rows in table.groupby("game", sort=False):
         if game == "all":
             continue
-        lines += ["", f"### {game}", "", header, "|" + " --- |" * 7]
+        lines += ["", f"### {game}", "", header, "|" + " --- |" * (len(columns) + 2)]
         for _, row in rows.iterrows():
             cells = [
                 row["method"],
                 str(int(row["seeds"])),
-                *(_interval(row, f"{s}_{n}") for s in SCORES for n in ("mean", "iqm")),
+                *(_interval(row, f"{s}_{n}") for s in shown for n in ("mean", "iqm")),
                 _interval(row, "poi"),
             ]
             lines.append("| " + " | ".join(cells) + " |")

@@ -38,7 +38,7 @@ import numpy as np
 import pandas as pd
 
 from practice_bench import stats
-from practice_bench.report import final_window
+from practice_bench.report import auc_by_env_steps, final_window
 from practice_bench.suites import Suite
 
 SCORES = ("final", "auc_matches", "auc_env_steps")
@@ -60,12 +60,10 @@ def run_score(returns: np.ndarray, env_steps: np.ndarray) -> dict[str, float]:
     """The three scores of one run from its match returns and cumulative env steps (module
     docstring)."""
     returns = np.asarray(returns, dtype=np.float64)
-    steps = np.asarray(env_steps, dtype=np.float64)
-    spent = np.diff(steps, prepend=0.0)  # the env steps each match's return stands for
     return {
         "final": float(returns[-final_window(len(returns)) :].mean()),
         "auc_matches": float(returns.mean()),
-        "auc_env_steps": float((returns * spent).sum() / steps[-1]),
+        "auc_env_steps": auc_by_env_steps(returns, env_steps),
     }
 
 

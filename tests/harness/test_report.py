@@ -58,9 +58,31 @@ def test_final_window_is_a_tenth_at_least_one() -> None:
 def test_run_scores_by_hand() -> None:
     returns = list(range(20))  # 20 matches: the final score averages matches 18 and 19
     scores = run_scores(results_of({("g", "match_only", 0): returns}))
+    # match_only's matches are 10 env steps each, so by env steps its AUC is its AUC by matches.
     assert scores.to_dict("records") == [
-        {"game": "g", "method": "match_only", "seed": 0, "matches": 20, "final": 18.5, "auc": 9.5}
+        {
+            "game": "g",
+            "method": "match_only",
+            "seed": 0,
+            "matches": 20,
+            "final": 18.5,
+            "auc": 9.5,
+            "auc_env_steps": 9.5,
+        }
     ]
+
+
+def test_the_auc_by_env_steps_weights_each_return_by_the_steps_it_took() -> None:
+    """A return stands for the env steps since the previous match, its practice included: the
+    late matches that took longer count for more."""
+    frame = results_of({("g", "zero_reward", 0): [0.0, 4.0]})
+    frame["env_steps"] = [10, 40]  # the second match and its practice took 30 steps
+    assert run_scores(frame).loc[0, "auc_env_steps"] == pytest.approx((0 * 10 + 4 * 30) / 40)
+    assert run_scores(frame).loc[0, "auc"] == 2.0
+    table = report_table(frame, replicates=100)
+    assert table.loc[0, "auc_env_steps_mean"] == pytest.approx(3.0)
+    with pytest.raises(ValueError, match=r"lack the columns \['env_steps'\]"):
+        run_scores(frame.drop(columns="env_steps"))
 
 
 def test_report_table_by_hand() -> None:
@@ -196,7 +218,39 @@ def test_the_report_command(smoke_results: Path, tmp_path: Path) -> None:
     assert json.loads(by_auc.stdout)[2]["poi"] == pytest.approx(expected.loc[2, "poi"])
     wrong = runner.invoke(app, ["report", str(smoke_results), "--improvement-on", "steps"])
     assert wrong.exit_code == 2
-    assert "--improvement-on 'steps' is not allowed; choose one of final, auc" in wrong.output
+    assert (
+        "--improvement-on 'steps' is not allowed; choose one of final, auc, auc_env_steps"
+        in wrong.output
+    )
+
+
+def test_the_report_shows_the_scores_it_is_asked_for(smoke_results: Path) -> None:
+    plain = runner.invoke(app, ["report", str(smoke_results)])
+    assert "| AUC (IQM) | P(> match_only) |" in plain.stdout
+    assert "AUC by env steps" not in plain.stdout
+    every = runner.invoke(
+        app,
+        [
+            "report",
+            str(smoke_results),
+            "--scores",
+            "final,auc,auc_env_steps",
+            "--improvement-on",
+            "auc_env_steps",
+        ],
+    )
+    assert every.exit_code == 0, every.output
+    header = "| AUC (IQM) | AUC by env steps (mean) | AUC by env steps (IQM) | P(> match_only) |"
+    assert header in every.stdout
+    assert "probability of improvement on the AUC by env steps" in every.stdout
+    expected = report_table(load_results(smoke_results), improvement_on="auc_env_steps")
+    row = next(line for line in every.stdout.splitlines() if line.startswith("| meta_gradient"))
+    assert row.split("|")[-2].strip().startswith(f"{expected.loc[2, 'poi']:.3g}")
+    only = runner.invoke(app, ["report", str(smoke_results), "--scores", "auc_env_steps"])
+    assert "| method | seeds | AUC by env steps (mean) | AUC by env steps (IQM) |" in only.stdout
+    wrong = runner.invoke(app, ["report", str(smoke_results), "--scores", "final,steps"])
+    assert wrong.exit_code == 2
+    assert "--scores 'final,steps' is not allowed" in wrong.output
 
 
 def test_the_window_smooths_the_figures(smoke_results: Path, tmp_path: Path) -> None:
