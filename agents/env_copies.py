@@ -132,9 +132,12 @@ class EnvCopies:
             self._obs[i, :-1] = self._obs[i, 1:]
             self._obs[i, -1] = frame[..., 0]
         elif self.channels_first:
-            depth = frame.shape[-1]
-            self._obs[i, depth:] = self._obs[i, :-depth]  # the older grids move one place back
-            self._obs[i, :depth] = np.moveaxis(frame, -1, 0)
+            if self.grid_stack > 1:
+                depth = frame.shape[-1]
+                self._obs[i, depth:] = self._obs[i, :-depth]  # the older grids move one back
+                self._obs[i, :depth] = np.moveaxis(frame, -1, 0)
+            else:
+                self._obs[i] = np.moveaxis(frame, -1, 0)
         else:
             self._obs[i] = frame
 

@@ -634,20 +634,18 @@ def _paper() -> Suite:
 # untrained twin random_reward are scaled to the size of the match values (seeds 100-109);
 # PacMan's A2C is issue 15's best match_only setting (seeds 100-102), and its practice rewards
 # take Pong's scale, untuned; the corridor's REINFORCE is the paper's learner taken literally.
-REPRO_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
+REPRO_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
-        "pong": {"learner_options": {"learning_rate": 0.0014}},
+        "pong": {"learning_rate": 0.0014},
         "pacman": {
-            "learner_options": {
-                "grid_centre": 3,
-                "grid_window": [5, 9],
-                "learning_rate": 0.002,
-                "n_steps": 10,
-                "num_envs": 2,
-                "reward_scale": 0.01,
-            }
+            "grid_centre": 3,
+            "grid_window": [5, 9],
+            "learning_rate": 0.002,
+            "n_steps": 10,
+            "num_envs": 2,
+            "reward_scale": 0.01,
         },
-        "corridor": {"learner_options": {"entropy_coefficient": 0.0, "scale_observations": False}},
+        "corridor": {"entropy_coefficient": 0.0, "scale_observations": False},
     }
 )
 REPRO_PRACTICE_REWARD_SCALE = 0.01  # meta_gradient's and random_reward's, in Pong and PacMan
@@ -656,7 +654,8 @@ REPRO_METHODS = (*ALL_METHODS, "zero_reward", "oracle_reward")
 
 def _repro() -> Suite:
     """The quick suite's games on features with the paper's practice budgets (3,000 Pong steps
-    and 3 PacMan episodes after every match) and the study's tuned settings (REPRO_OPTIONS)."""
+    and 3 PacMan episodes after every match) and the study's tuned settings
+    (REPRO_LEARNER_OPTIONS, REPRO_PRACTICE_REWARD_SCALE)."""
     scaled = {"reward_scale": REPRO_PRACTICE_REWARD_SCALE}
     rewards = {"meta_gradient": scaled, "random_reward": scaled}
     pong, pacman = QUICK_BUDGETS["pong"], QUICK_BUDGETS["pacman"]
@@ -673,18 +672,18 @@ def _repro() -> Suite:
                 "corridor": GameEntry(
                     paper_schedule("corridor", QUICK_BUDGETS["corridor"]["matches"]),
                     learner="reinforce",
-                    learner_options=REPRO_OPTIONS["corridor"]["learner_options"],
+                    learner_options=REPRO_LEARNER_OPTIONS["corridor"],
                 ),
                 "pong": GameEntry(
                     _features(paper_schedule("pong"), matches=pong["matches"]),
                     learner="a2c",
-                    learner_options=REPRO_OPTIONS["pong"]["learner_options"],
+                    learner_options=REPRO_LEARNER_OPTIONS["pong"],
                     method_options=rewards,
                 ),
                 "pacman": GameEntry(
                     _features(paper_schedule("pacman"), matches=pacman["matches"]),
                     learner="a2c",
-                    learner_options=REPRO_OPTIONS["pacman"]["learner_options"],
+                    learner_options=REPRO_LEARNER_OPTIONS["pacman"],
                     method_options=rewards,
                 ),
             },
