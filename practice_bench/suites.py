@@ -658,7 +658,7 @@ def _repro() -> Suite:
     (REPRO_LEARNER_OPTIONS, REPRO_PRACTICE_REWARD_SCALE)."""
     scaled = {"reward_scale": REPRO_PRACTICE_REWARD_SCALE}
     rewards = {"meta_gradient": scaled, "random_reward": scaled}
-    pong, pacman = QUICK_BUDGETS["pong"], QUICK_BUDGETS["pacman"]
+    matches = {game: budgets["matches"] for game, budgets in QUICK_BUDGETS.items()}
     return Suite(
         name="repro",
         version=1,
@@ -670,18 +670,18 @@ def _repro() -> Suite:
             "repro",
             {
                 "corridor": GameEntry(
-                    paper_schedule("corridor", QUICK_BUDGETS["corridor"]["matches"]),
+                    paper_schedule("corridor", matches["corridor"]),
                     learner="reinforce",
                     learner_options=REPRO_LEARNER_OPTIONS["corridor"],
                 ),
                 "pong": GameEntry(
-                    _features(paper_schedule("pong"), matches=pong["matches"]),
+                    _features(paper_schedule("pong"), matches=matches["pong"]),
                     learner="a2c",
                     learner_options=REPRO_LEARNER_OPTIONS["pong"],
                     method_options=rewards,
                 ),
                 "pacman": GameEntry(
-                    _features(paper_schedule("pacman"), matches=pacman["matches"]),
+                    _features(paper_schedule("pacman"), matches=matches["pacman"]),
                     learner="a2c",
                     learner_options=REPRO_LEARNER_OPTIONS["pacman"],
                     method_options=rewards,
