@@ -81,17 +81,22 @@ def execute_job(
     import torch
 
     from practice_bench.agents.methods.loading import import_shipped
+    from practice_bench.leaderboard.machine import IDENTITY, machine
     from practice_bench.training import RunConfig, run
 
     start, cpu_start = time.perf_counter(), time.process_time()
     records: list[dict[str, Any]] = []
     last_report = start
+    # What bit-identical re-runs depend on: on another CPU or torch build long runs part ways.
+    facts = machine()
+    computer = {key: facts[key] for key in (*IDENTITY, "torch_capability")}
 
     def worker() -> dict[str, Any]:
         return {
             "host": socket.gethostname(),
             "pid": os.getpid(),
             "threads": torch.get_num_threads(),
+            "machine": computer,
             # CPU seconds, unlike wall seconds, hardly change when other work shares the cores.
             "cpu_seconds": round(time.process_time() - cpu_start, 3),
         }

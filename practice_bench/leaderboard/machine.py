@@ -13,6 +13,10 @@ import platform
 from pathlib import Path
 from typing import Any
 
+# The facts bit-identical re-runs depend on, besides torch's thread count (each run's complete.json
+# records them with torch's vector width).
+IDENTITY = ("cpu_model", "cpu_flags_sha256", "architecture", "torch", "torch_build_sha256")
+
 
 def _cpu() -> tuple[str, list[str]]:
     model, flags = platform.processor() or platform.machine(), []
@@ -50,5 +54,4 @@ def machine() -> dict[str, Any]:
 
 def same_machine(one: dict[str, Any], other: dict[str, Any]) -> bool:
     """Whether bit-identical re-runs are promised between two machines."""
-    keys = ("cpu_model", "cpu_flags_sha256", "architecture", "torch", "torch_build_sha256")
-    return all(one.get(key) == other.get(key) for key in (*keys, "torch_threads"))
+    return all(one.get(key) == other.get(key) for key in (*IDENTITY, "torch_threads"))

@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from practice_bench.backends import BackendError, LocalBackend, RayBackend, make_backend
+from practice_bench.leaderboard.machine import IDENTITY, machine
 from practice_bench.provenance import source_digest
 from practice_bench.results import (
     COMPLETE_FILE,
@@ -99,6 +100,11 @@ def test_each_run_records_its_backend_and_worker(sweeps: dict) -> None:
         assert marker["backend"].startswith(words)
         assert marker["worker"]["threads"] == 1 and marker["rows"] == marker["matches"] == 6
         assert 0 < marker["worker"]["cpu_seconds"] <= marker["seconds"] + 0.1
+        # The machine the run's bit-identity holds on, as the leaderboard compares machines.
+        here = machine()
+        assert marker["worker"]["machine"] == {
+            key: here[key] for key in (*IDENTITY, "torch_capability")
+        }
 
 
 def test_ray_runs_at_most_workers_at_once_in_the_plans_order(tmp_path: Path) -> None:
