@@ -7,6 +7,7 @@ results directory needs no shared file system on a cluster, and one process writ
 
 from __future__ import annotations
 
+import functools
 import os
 import socket
 import time
@@ -68,6 +69,16 @@ class Backend(Protocol):
     def execute(self, jobs: Sequence[Job], on_progress: ProgressFn) -> Iterator[Outcome]: ...
 
 
+@functools.cache
+def machine_facts() -> dict[str, Any]:
+    """What bit-identical re-runs depend on (CPU model and flags, torch build and vector width),
+    read once a process: on another CPU or torch build long runs part ways."""
+    from practice_bench.leaderboard.machine import IDENTITY, machine
+
+    facts = machine()
+    return {key: facts[key] for key in (*IDENTITY, "torch_capability")}
+
+
 def execute_job(
     job: Job, report: ProgressFn | None = None, interval: float = PROGRESS_INTERVAL_S
 ) -> Outcome:
@@ -81,15 +92,12 @@ def execute_job(
     import torch
 
     from practice_bench.agents.methods.loading import import_shipped
-    from practice_bench.leaderboard.machine import IDENTITY, machine
     from practice_bench.training import RunConfig, run
 
     start, cpu_start = time.perf_counter(), time.process_time()
     records: list[dict[str, Any]] = []
     last_report = start
-    # What bit-identical re-runs depend on: on another CPU or torch build long runs part ways.
-    facts = machine()
-    computer = {key: facts[key] for key in (*IDENTITY, "torch_capability")}
+    computer = dict(machine_facts())
 
     def worker() -> dict[str, Any]:
         return {

@@ -144,18 +144,21 @@ def _run_in_place(job: Any, task: str, interval: float, out: BinaryIO) -> None:
 
 def _warm_up() -> None:
     """Do once here what every run's process would otherwise do first: import the games, the
-    learners and the built-in methods, and take torch's first forward, backward, optimiser and
-    forward-mode steps (its lazy set-up), so that the forked runs start from it. The first
-    torch.optim optimiser a process makes imports torch._dynamo (some 800 modules, about a
-    second): without it here, every run of a method with an optimiser of its own paid that."""
+    learners and the built-in methods, read the machine's facts, and take torch's first forward,
+    backward, optimiser and forward-mode steps (its lazy set-up), so that the forked runs start
+    from it. The first torch.optim optimiser a process makes imports torch._dynamo (some 800
+    modules, about a second): without it here, every run of a method with an optimiser of its own
+    paid that."""
     import torch
 
     import practice_bench.agents.methods
     import practice_bench.agents.registry  # noqa: F401  (the learners)
+    from practice_bench.backends.jobs import machine_facts
     from practice_bench.games.registry import GAMES
 
     for spec in GAMES.values():
         spec.load()
+    machine_facts()
     layer = torch.nn.Linear(4, 2)
     for optimiser in (torch.optim.Adam, torch.optim.RMSprop, torch.optim.SGD):
         step = optimiser(layer.parameters(), lr=1e-3)
