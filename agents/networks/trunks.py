@@ -226,16 +226,17 @@ def centre_grid(
     batch, channels, height, width = obs.shape
     rows, columns = (height - 1, width - 1) if window is None else window
     where = obs[:, channel].reshape(batch, -1).argmax(1)
-    padded = F.pad(obs, (width - 1, width - 1, height - 1, height - 1))
-    # Cell (r, c) of the observation is cell (r + H - 1, c + W - 1) of the padded grid, so the
-    # window centred on it starts at the padded grid's (r + H - 1 - rows, c + W - 1 - columns):
-    # one gather of flat indices (several times faster than indexing by rows and columns).
-    padded_width = 3 * width - 2
-    cells = torch.arange(2 * rows + 1)[:, None] * padded_width + torch.arange(2 * columns + 1)
-    start = (where // width + height - 1 - rows) * padded_width + where % width + width - 1
-    start = start - columns
-    index = (start[:, None] + cells.reshape(1, -1))[:, None, :].expand(batch, channels, -1)
-    centred = padded.reshape(batch, channels, -1).gather(2, index)
+    # Each window cell's row and column on the observation; those off it read as zero. One
+    # gather from the observation itself: padding it first wrote a copy nine times its size,
+    # which took half of a PacMan meta_gradient run (its η-gradient centres 1,000 samples).
+    row = (where // width)[:, None] + torch.arange(-rows, rows + 1)
+    column = (where % width)[:, None] + torch.arange(-columns, columns + 1)
+    row_on, column_on = (row >= 0) & (row < height), (column >= 0) & (column < width)
+    on_grid = row_on[:, :, None] & column_on[:, None]
+    cell = row.clamp(0, height - 1)[:, :, None] * width + column.clamp(0, width - 1)[:, None]
+    index = cell.reshape(batch, 1, -1).expand(batch, channels, -1)
+    picked = obs.reshape(batch, channels, -1).gather(2, index)
+    centred = torch.where(on_grid.reshape(batch, 1, -1), picked, 0.0)
     return centred.view(batch, channels, 2 * rows + 1, 2 * columns + 1)
 
 

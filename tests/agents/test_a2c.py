@@ -319,6 +319,31 @@ def test_centring_shifts_the_grid_onto_the_channels_cell() -> None:
     assert torch.equal(cropped, centred[:, :, 1:4, 1:6])
 
 
+def test_centring_matches_a_cell_by_cell_shift() -> None:
+    """The gather against the plainest reading of the definition: every cell copied to its
+    shifted place, +0.0 off the grid (a -0.0 would change bits downstream)."""
+    generator = torch.Generator().manual_seed(0)
+    batch, channels, height, width = 6, 3, 5, 7
+    obs = torch.randn(batch, channels, height, width, generator=generator)
+    # Centres in every corner and inside, on channel 1.
+    for b, (r, c) in enumerate([(0, 0), (0, 6), (4, 0), (4, 6), (2, 3), (1, 5)]):
+        obs[b, 1, r, c] = 10.0
+    for window in (None, (2, 3), (4, 6), (0, 0)):
+        rows, columns = (height - 1, width - 1) if window is None else window
+        expected = torch.zeros(batch, channels, 2 * rows + 1, 2 * columns + 1)
+        for b in range(batch):
+            r, c = divmod(int(obs[b, 1].argmax()), width)
+            for i in range(2 * rows + 1):
+                for j in range(2 * columns + 1):
+                    source_row, source_column = r + i - rows, c + j - columns
+                    if 0 <= source_row < height and 0 <= source_column < width:
+                        expected[b, :, i, j] = obs[b, :, source_row, source_column]
+        centred = centre_grid(obs, 1, window)
+        assert torch.equal(centred, expected), window
+        assert not torch.signbit(centred[centred == 0]).any()
+        assert centred.is_contiguous()
+
+
 def test_bad_settings_are_named() -> None:
     for change, message in [
         ({"num_envs": 0}, "num_envs=0 is not allowed"),
