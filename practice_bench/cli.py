@@ -503,6 +503,13 @@ def report(
             "and JSON hold every one)."
         ),
     ] = "final,auc",
+    seeds: Annotated[
+        str | None,
+        typer.Option(
+            help='Only these seeds ("0-3", "0,2"): methods compared on the seeds they share, '
+            "while a sweep is part-way (default: every seed in the results)."
+        ),
+    ] = None,
 ) -> None:
     """Scores per game x method with 95 % bootstrap CIs, and the paper's learning-curve figures."""
     from practice_bench.plots import default_window, plot_game
@@ -525,6 +532,13 @@ def report(
     try:
         results = load_results(results_dir)
         status = load_status(results_dir)
+        if seeds is not None:
+            chosen = parse_seeds(seeds)
+            held = sorted(int(seed) for seed in results["seed"].unique())
+            if not set(chosen) & set(held):
+                raise ValueError(f"--seeds {seeds!r}: the results hold none of them, only {held}")
+            results = results[results["seed"].isin(chosen)]
+            status = status[status["seed"].isin(chosen)]
         known = sorted(results["method"].unique())
         if baseline not in known:
             raise ValueError(f"--baseline {baseline!r} is not in the results; they hold {known}")

@@ -253,6 +253,26 @@ def test_the_report_shows_the_scores_it_is_asked_for(smoke_results: Path) -> Non
     assert "--scores 'final,steps' is not allowed" in wrong.output
 
 
+def test_the_report_can_keep_some_seeds(smoke_results: Path) -> None:
+    results = load_results(smoke_results)
+    assert sorted(results["seed"].unique()) == [0, 1, 2]
+    one = runner.invoke(app, ["report", str(smoke_results), "--seeds", "1", "--format", "json"])
+    assert one.exit_code == 0, one.output
+    expected = report_table(results[results["seed"] == 1])
+    got = json.loads(one.stdout)
+    assert [row["seeds"] for row in got] == [1, 1, 1]
+    assert got[2]["final_mean"] == pytest.approx(expected.loc[2, "final_mean"])
+    two = runner.invoke(app, ["report", str(smoke_results), "--seeds", "0,2"])
+    assert "| meta_gradient | 2 |" in two.stdout
+    assert two.stdout != runner.invoke(app, ["report", str(smoke_results), "--seeds", "0-1"]).stdout
+    for seeds, message in [
+        ("50-51", "--seeds '50-51': the results hold none of them, only [0, 1, 2]"),
+        ("one", "'one' is not a seed"),
+    ]:
+        wrong = runner.invoke(app, ["report", str(smoke_results), "--seeds", seeds])
+        assert wrong.exit_code == 2 and message in wrong.output, wrong.output
+
+
 def test_the_window_smooths_the_figures(smoke_results: Path, tmp_path: Path) -> None:
     results = load_results(smoke_results)
     assert default_window(results) == 2  # 20 matches
