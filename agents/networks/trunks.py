@@ -11,6 +11,7 @@ gain sqrt(2).
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Sequence
@@ -215,6 +216,23 @@ class MLPTrunk(nn.Module):
         linear_parameter_vjp(f"{prefix}layers.0", saved[0], relu_backward(dx, saved[1]), grads)
 
 
+@functools.cache
+def _window_cells(
+    height: int, width: int, rows: int, columns: int
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """For every cell a grid may be centred on: the flat cell of the observation under each cell
+    of the window (clamped onto the grid) and whether it is on the grid, [H W, window cells] each.
+    A table once per shape, so that centring a batch is a lookup, a gather and a mask: each torch
+    op costs microseconds, and the acting and practice updates centre batches of 2 and 20."""
+    centre = torch.arange(height * width)
+    row = (centre // width)[:, None] + torch.arange(-rows, rows + 1)
+    column = (centre % width)[:, None] + torch.arange(-columns, columns + 1)
+    row_on, column_on = (row >= 0) & (row < height), (column >= 0) & (column < width)
+    on_grid = row_on[:, :, None] & column_on[:, None]
+    cell = row.clamp(0, height - 1)[:, :, None] * width + column.clamp(0, width - 1)[:, None]
+    return cell.reshape(height * width, -1), on_grid.reshape(height * width, -1)
+
+
 def centre_grid(
     obs: torch.Tensor, channel: int, window: tuple[int, int] | None = None
 ) -> torch.Tensor:
@@ -226,17 +244,12 @@ def centre_grid(
     batch, channels, height, width = obs.shape
     rows, columns = (height - 1, width - 1) if window is None else window
     where = obs[:, channel].reshape(batch, -1).argmax(1)
-    # Each window cell's row and column on the observation; those off it read as zero. One
-    # gather from the observation itself: padding it first wrote a copy nine times its size,
-    # which took half of a PacMan meta_gradient run (its η-gradient centres 1,000 samples).
-    row = (where // width)[:, None] + torch.arange(-rows, rows + 1)
-    column = (where % width)[:, None] + torch.arange(-columns, columns + 1)
-    row_on, column_on = (row >= 0) & (row < height), (column >= 0) & (column < width)
-    on_grid = row_on[:, :, None] & column_on[:, None]
-    cell = row.clamp(0, height - 1)[:, :, None] * width + column.clamp(0, width - 1)[:, None]
-    index = cell.reshape(batch, 1, -1).expand(batch, channels, -1)
+    # One gather from the observation itself: padding it first wrote a copy eight times its
+    # size, which took half of a PacMan meta_gradient run (its η-gradient centres 1,000 samples).
+    cells, on_grid = _window_cells(height, width, rows, columns)
+    index = cells[where][:, None].expand(batch, channels, -1)
     picked = obs.reshape(batch, channels, -1).gather(2, index)
-    centred = torch.where(on_grid.reshape(batch, 1, -1), picked, 0.0)
+    centred = torch.where(on_grid[where][:, None], picked, 0.0)
     return centred.view(batch, channels, 2 * rows + 1, 2 * columns + 1)
 
 
