@@ -49,7 +49,8 @@ def started_sweep(out: Path, own_group: bool = False) -> tuple[list[str], subpro
         text=True,
         start_new_session=own_group,
     )
-    deadline = time.monotonic() + 60
+    # Generous: the slots' warm-up (torch's first steps) took over a minute with both cores busy.
+    deadline = time.monotonic() + 180
     while len(descendants(sweep.pid)) < 3 and time.monotonic() < deadline:
         time.sleep(0.1)  # until both worker slots and a run are up
     time.sleep(0.5)  # the workers have started their runs
