@@ -218,15 +218,15 @@ class MLPTrunk(nn.Module):
 
 @functools.cache
 def _window_cells(
-    height: int, width: int, rows: int, columns: int
+    height: int, width: int, rows: int, columns: int, device: torch.device
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """For every cell a grid may be centred on: the flat cell of the observation under each cell
     of the window (clamped onto the grid) and whether it is on the grid, [H W, window cells] each.
     A table once per shape, so that centring a batch is a lookup, a gather and a mask: each torch
     op costs microseconds, and the acting and practice updates centre batches of 2 and 20."""
-    centre = torch.arange(height * width)
-    row = (centre // width)[:, None] + torch.arange(-rows, rows + 1)
-    column = (centre % width)[:, None] + torch.arange(-columns, columns + 1)
+    centre = torch.arange(height * width, device=device)
+    row = (centre // width)[:, None] + torch.arange(-rows, rows + 1, device=device)
+    column = (centre % width)[:, None] + torch.arange(-columns, columns + 1, device=device)
     row_on, column_on = (row >= 0) & (row < height), (column >= 0) & (column < width)
     on_grid = row_on[:, :, None] & column_on[:, None]
     cell = row.clamp(0, height - 1)[:, :, None] * width + column.clamp(0, width - 1)[:, None]
@@ -246,7 +246,7 @@ def centre_grid(
     where = obs[:, channel].reshape(batch, -1).argmax(1)
     # One gather from the observation itself: padding it first wrote a copy eight times its
     # size, which took half of a PacMan meta_gradient run (its η-gradient centres 1,000 samples).
-    cells, on_grid = _window_cells(height, width, rows, columns)
+    cells, on_grid = _window_cells(height, width, rows, columns, obs.device)
     index = cells[where][:, None].expand(batch, channels, -1)
     picked = obs.reshape(batch, channels, -1).gather(2, index)
     centred = torch.where(on_grid[where][:, None], picked, 0.0)
