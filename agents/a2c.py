@@ -144,6 +144,9 @@ class A2C(LearnerBase):
     def policy_parameters(self) -> list[torch.Tensor]:
         return list(self.params.values())
 
+    def prepare_observations(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.network.prepare(obs)  # PacMan's centred grid, with grid_centre
+
     def new_network(self, out_size: int, squash: str | None = None) -> FlaggedNetwork:
         """A network of this learner's trunk and flag handling (for methods' rewards too)."""
         config = self.config

@@ -56,6 +56,9 @@ class LearnerView:
     def new_network(self, out_size: int, squash: str | None = None) -> torch.nn.Module:
         return self._learner.new_network(out_size, squash)
 
+    def prepare_observations(self, obs: torch.Tensor) -> torch.Tensor:
+        return self._learner.prepare_observations(obs)
+
 
 class TamperError(RuntimeError):
     """A practice method changed the policy's parameters: only the learner may."""
@@ -123,6 +126,11 @@ class LearnerBase:
     def policy_parameters(self) -> list[torch.Tensor]:
         """The parameters no method may change: every network the learner updates."""
         raise NotImplementedError
+
+    def prepare_observations(self, obs: torch.Tensor) -> torch.Tensor:
+        """``obs`` [B, ...] as the policy's first layer reads them, which its passes take in
+        place of ``obs``: for match samples a method stores and evaluates many times."""
+        return obs
 
     def call_hook(self, method: PracticeMethod, hook: str, *args: Any) -> Any:
         """``method.<hook>(*args)``, failing the run if the hook changed the policy."""

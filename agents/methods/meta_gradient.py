@@ -263,7 +263,9 @@ class ReplayMetaGradient(MetaGradient):
         super().__init__(learner, options)
         assert self.options.buffer_size is not None
         seed = int(torch.randint(2**62, ()).item())  # drawn under the run's method seed
-        self.buffer = ReplayBuffer(self.options.buffer_size, np.random.default_rng(seed))
+        self.buffer = ReplayBuffer(
+            self.options.buffer_size, np.random.default_rng(seed), self.learner.prepare_observations
+        )
         # The diagnostics' second batches come from a generator of their own (derived from the
         # same seed), so that measuring changes nothing the run learns.
         self.diagnostic_rng = np.random.default_rng([seed, 1])

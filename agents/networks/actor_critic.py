@@ -98,6 +98,10 @@ class ActorCritic(_Functional):
         separate = practice and self.practice_value_head is not None
         return "practice_value_head" if separate else "value_head"
 
+    def prepare(self, obs: torch.Tensor) -> torch.Tensor:
+        """``obs`` as the trunk's first layer reads it (Trunk.prepare); every pass takes it."""
+        return self.body.prepare(obs)
+
     def functional(
         self, params: Params, obs: torch.Tensor, practice: bool
     ) -> tuple[torch.Tensor, torch.Tensor]:

@@ -50,6 +50,11 @@ class Trunk(Protocol):
 
     width: int
 
+    def prepare(self, obs: torch.Tensor) -> torch.Tensor:
+        """``obs`` as the first layer reads it, for samples read many times; ``functional_saving``
+        takes it in place of ``obs`` (the same result)."""
+        ...
+
     def functional_saving(
         self, params: Params, prefix: str, obs: torch.Tensor
     ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]: ...
@@ -98,6 +103,9 @@ class ConvTrunk(nn.Module):
             x = torch.relu(F.conv2d(x, weight, bias, stride=stride))
             outputs.append(x)
         return outputs
+
+    def prepare(self, obs: torch.Tensor) -> torch.Tensor:
+        return obs  # frames stay uint8 until they are read: a quarter of float32's memory
 
     def functional_saving(
         self, params: Params, prefix: str, obs: torch.Tensor
@@ -171,6 +179,9 @@ class MLPTrunk(nn.Module):
             self.layers.append(orthogonal(nn.Linear(width, int(hidden)), math.sqrt(2)))
             width = int(hidden)
         self.width = width
+
+    def prepare(self, obs: torch.Tensor) -> torch.Tensor:
+        return obs  # its scaling is two cheap ops a pass: nothing worth storing
 
     def functional_saving(
         self, params: Params, prefix: str, obs: torch.Tensor
@@ -303,6 +314,10 @@ class GridTrunk(nn.Module):
         if centre is not None:
             rows, columns = (height - 1, width - 1) if window is None else window
             height, width = 2 * rows + 1, 2 * columns + 1
+        # What :meth:`prepare` makes: the centred grid, or the observation as it is when the two
+        # shapes are the same (then a centred grid could not be told from one to centre).
+        centred = (depth, height, width)
+        self.prepared_shape = self.obs_shape if centred == self.obs_shape else centred
         self.convs = nn.ModuleList()
         for out in channels:
             self.convs.append(
@@ -316,17 +331,33 @@ class GridTrunk(nn.Module):
             size = int(hidden)
         self.width = size
 
-    def functional_saving(
-        self, params: Params, prefix: str, obs: torch.Tensor
-    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
-        """The features and what :meth:`tangent` and :meth:`vjp` need: the (centred)
-        observation and each layer's output (after its ReLU), convs first."""
+    def prepare(self, obs: torch.Tensor) -> torch.Tensor:
+        """``obs`` centred (:func:`centre_grid`), made once for samples read many times:
+        meta_gradient's replay buffer, whose 1,000-sample batch centred at every η step took 37 %
+        of a PacMan run. Gathers are exact, so passes on either form are bit-identical."""
         if obs.shape[1:] != self.obs_shape:
             raise ValueError(
                 f"obs must be [B, {', '.join(map(str, self.obs_shape))}], got {list(obs.shape)}"
             )
+        if self.prepared_shape == self.obs_shape:
+            return obs
+        assert self.centre is not None
+        return centre_grid(obs, self.centre, self.window)
+
+    def functional_saving(
+        self, params: Params, prefix: str, obs: torch.Tensor
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, ...]]:
+        """The features and what :meth:`tangent` and :meth:`vjp` need: the (centred)
+        observation and each layer's output (after its ReLU), convs first. ``obs`` is the
+        observation or what :meth:`prepare` made of it."""
+        shape = tuple(obs.shape[1:])
+        if shape not in (self.obs_shape, self.prepared_shape):
+            raise ValueError(
+                f"obs must be [B, {', '.join(map(str, self.obs_shape))}] (or prepared, [B, "
+                f"{', '.join(map(str, self.prepared_shape))}]), got {list(obs.shape)}"
+            )
         x = obs.to(params[prefix + "layers.0.weight"].dtype)
-        if self.centre is not None:
+        if self.centre is not None and shape == self.obs_shape:
             x = centre_grid(x, self.centre, self.window)
         saved = [x]
         for i in range(len(self.convs)):
@@ -433,6 +464,9 @@ class FlaggedTrunk(nn.Module):
         self.width = int(trunk.width)
         self.embedding = nn.Parameter(torch.empty(2, self.width))
         nn.init.orthogonal_(self.embedding, math.sqrt(2))
+
+    def prepare(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.trunk.prepare(obs)
 
     def functional_saving(
         self, params: Params, prefix: str, obs: torch.Tensor, practice: bool

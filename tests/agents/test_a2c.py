@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import gymnasium
 import numpy as np
 import pytest
 import torch
@@ -342,6 +343,44 @@ def test_centring_matches_a_cell_by_cell_shift() -> None:
         assert torch.equal(centred, expected), window
         assert not torch.signbit(centred[centred == 0]).any()
         assert centred.is_contiguous()
+
+
+@pytest.mark.parametrize(
+    ("window", "conv"),
+    [(None, ()), ((1, 2), ()), ((1, 2), (4,)), ((2, 3), ()), ((2, 3), (4,))],
+)
+def test_a_pass_on_prepared_grids_is_bit_identical(window, conv) -> None:  # type: ignore[no-untyped-def]
+    """What prepare makes (stored once by the replay buffer) reads as the grid itself would;
+    where the centred grid has the observation's own shape ((2, 3) on 5 x 7) prepare leaves it
+    as it is, since a pass could not tell one from the other."""
+    space = gymnasium.spaces.Box(0.0, 1.0, (3, 5, 7), np.float32)
+    trunk = GridTrunk(space, conv, (16,), centre=1, window=window)
+    obs = torch.rand(6, 3, 5, 7, generator=torch.Generator().manual_seed(1))
+    obs[:, 1] = 0.0
+    for b, cell in enumerate([0, 6, 28, 34, 17, 12]):
+        obs[b, 1].view(-1)[cell] = 1.0
+    params = dict(trunk.named_parameters())
+    prepared = trunk.prepare(obs)
+    if window == (2, 3):
+        assert prepared is obs and trunk.prepared_shape == (3, 5, 7)
+    else:
+        assert tuple(prepared.shape[1:]) == trunk.prepared_shape != (3, 5, 7)
+        assert torch.equal(prepared, centre_grid(obs, 1, window))
+    features, _ = trunk.functional_saving(params, "", obs)
+    again, _ = trunk.functional_saving(params, "", prepared)
+    assert torch.equal(features, again)
+    # Both are the pass of the same layers on the centred grid (so neither skips the centring).
+    centred = centre_grid(obs, 1, window)
+    same_layers = GridTrunk(
+        gymnasium.spaces.Box(0.0, 1.0, tuple(centred.shape[1:]), np.float32), conv, (16,)
+    )
+    assert torch.equal(features, same_layers.functional_saving(params, "", centred)[0])
+    plain = GridTrunk(space, conv, (16,))
+    assert plain.prepare(obs) is obs
+    with pytest.raises(ValueError, match=r"obs must be \[B, 3, 5, 7\] \(or prepared, \[B, 3, "):
+        trunk.functional_saving(params, "", torch.zeros(2, 3, 4, 7))
+    with pytest.raises(ValueError, match=r"obs must be \[B, 3, 5, 7\], got \[2, 3, 4, 7\]"):
+        trunk.prepare(torch.zeros(2, 3, 4, 7))
 
 
 def test_bad_settings_are_named() -> None:

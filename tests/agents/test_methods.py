@@ -351,6 +351,40 @@ def test_the_replay_buffer_keeps_the_latest_samples_and_draws_distinct_ones() ->
     assert len(set(buffer.sample(3).obs[:, 0].tolist())) == 3
     with pytest.raises(ValueError, match="need their returns"):
         buffer.add(dataclasses.replace(window(0, 1), returns=None))
+    # Observations are stored as prepare makes them, once each, and drawn so.
+    calls: list[int] = []
+
+    def prepare(obs: torch.Tensor) -> torch.Tensor:
+        calls.append(len(obs))
+        return obs + 100.0
+
+    prepared = ReplayBuffer(5, np.random.default_rng(0), prepare)
+    prepared.add(window(0, 3))
+    prepared.add(window(3, 7))  # only the 5 that fit are prepared
+    batch = prepared.sample(10)
+    assert calls == [3, 5]
+    assert sorted(batch.obs[:, 0].tolist()) == [105.0, 106.0, 107.0, 108.0, 109.0]
+    assert torch.equal(batch.returns, (batch.obs[:, 0] - 100.0) * 10)
+
+
+def test_meta_gradient_stores_pacmans_grids_centred() -> None:
+    """With a centred grid (PacMan's repro setting) the replay buffer holds the centred window,
+    which the η steps' passes read as they would the grid."""
+    schedule = Schedule(
+        match_env=EnvConfig("pacman", {"obs_type": "features", "max_cycles": 8}),
+        practice_env=EnvConfig(
+            "pacman", {"variant": "practice", "obs_type": "features", "max_cycles": 6}
+        ),
+        matches=2,
+        practice_after=Budget(1, "episodes"),
+    )
+    learner = {"num_envs": 2, "grid_centre": 3, "grid_window": (5, 9)}
+    session, _ = play(RunConfig(schedule, "meta_gradient", 0, {"batch_size": 8}, "a2c", learner))
+    stored = session.method.buffer.sample(8)
+    assert tuple(stored.obs.shape[1:]) == (7, 11, 19)  # the grid is 7 x 11 x 20
+    assert bool((stored.obs[:, 3, 5, 9] == 1.0).all())  # pacman at the centre of each
+    network = session.learner.network
+    assert network.body.trunk.prepared_shape == (7, 11, 19)
 
 
 def test_reward_prediction_learns_the_match_reward_and_rewards_practice_with_it() -> None:
@@ -497,6 +531,8 @@ def test_a_method_sees_the_learners_documented_interface_only() -> None:
     session = Session(RunConfig(paper_schedule("corridor", 1), "random_reward", 0))
     view = session.method.learner
     assert (view.name, view.discount, view.n_actions) == ("reinforce", 0.99, 2)
+    obs = torch.ones(3, 2)
+    assert view.prepare_observations(obs) is obs  # REINFORCE's MLPs read observations as they are
     assert not hasattr(view, "policy") and not hasattr(view, "practice_update")
     session.learner.progress = 0.25
     assert view.progress == 0.25
