@@ -506,14 +506,22 @@ def report(
     seeds: Annotated[
         str | None,
         typer.Option(
-            help='Only these seeds ("0-3", "0,2"): methods compared on the seeds they share, '
-            "while a sweep is part-way (default: every seed in the results)."
+            help='Only these seeds ("0-3", "0,2"), or "shared": in each game the seeds that '
+            "every method has, so that a sweep part-way compares methods on equal terms "
+            "(default: every seed in the results)."
         ),
     ] = None,
 ) -> None:
     """Scores per game x method with 95 % bootstrap CIs, and the paper's learning-curve figures."""
     from practice_bench.plots import default_window, plot_game
-    from practice_bench.report import FORMATS, SCORES, check_scores, format_report, report_table
+    from practice_bench.report import (
+        FORMATS,
+        SCORES,
+        check_scores,
+        format_report,
+        report_table,
+        shared_seeds,
+    )
     from practice_bench.results import check_writable, load_results, load_status
 
     if form not in FORMATS:
@@ -532,7 +540,11 @@ def report(
     try:
         results = load_results(results_dir)
         status = load_status(results_dir)
-        if seeds is not None:
+        if seeds == "shared":
+            results = shared_seeds(results)
+            kept = results[["game", "seed"]].drop_duplicates()
+            status = status.merge(kept, on=["game", "seed"])
+        elif seeds is not None:
             chosen = parse_seeds(seeds)
             held = sorted(int(seed) for seed in results["seed"].unique())
             if not set(chosen) & set(held):

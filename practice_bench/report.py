@@ -79,6 +79,21 @@ def run_scores(results: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def shared_seeds(results: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the seeds that every method of a game has results for, game by game: a sweep
+    part-way compared on equal terms. A game whose methods share no seed is an error naming
+    each method's seeds."""
+    kept = []
+    for game, rows in results.groupby("game", sort=True):
+        held = rows.groupby("method")["seed"].unique()
+        common = set.intersection(*({int(s) for s in seeds} for seeds in held))
+        if not common:
+            each = ", ".join(f"{m} {sorted(int(s) for s in seeds)}" for m, seeds in held.items())
+            raise ValueError(f"--seeds shared: the methods of {game} share no seed ({each})")
+        kept.append(rows[rows["seed"].isin(common)])
+    return pd.concat(kept) if kept else results
+
+
 def report_table(
     results: pd.DataFrame,
     baseline: str = BASELINE,

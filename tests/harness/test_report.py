@@ -273,6 +273,33 @@ def test_the_report_can_keep_some_seeds(smoke_results: Path) -> None:
         assert wrong.exit_code == 2 and message in wrong.output, wrong.output
 
 
+def test_the_report_can_keep_the_seeds_every_method_has(
+    smoke_results: Path, tmp_path: Path
+) -> None:
+    copy = tmp_path / "copy"
+    shutil.copytree(smoke_results, copy)
+    shutil.rmtree(copy / "corridor/random_reward/seed_1")  # a sweep part-way: not yet run
+    every = runner.invoke(app, ["report", str(copy), "--format", "json"])
+    assert [row["seeds"] for row in json.loads(every.stdout)] == [3, 2, 3]
+    shared = runner.invoke(app, ["report", str(copy), "--seeds", "shared", "--format", "json"])
+    assert shared.exit_code == 0, shared.output
+    results = load_results(copy)
+    expected = report_table(results[results["seed"].isin([0, 2])])
+    got = json.loads(shared.stdout)
+    assert [row["seeds"] for row in got] == [2, 2, 2]
+    assert got[0]["final_mean"] == pytest.approx(expected.loc[0, "final_mean"])
+    assert (
+        shared.stdout
+        == runner.invoke(app, ["report", str(copy), "--seeds", "0,2", "--format", "json"]).stdout
+    )
+    for seed in (0, 2):
+        shutil.rmtree(copy / f"corridor/meta_gradient/seed_{seed}")
+    none = runner.invoke(app, ["report", str(copy), "--seeds", "shared"])
+    assert none.exit_code == 2
+    assert "--seeds shared: the methods of corridor share no seed (" in none.output
+    assert "meta_gradient [1]" in none.output and "random_reward [0, 2]" in none.output
+
+
 def test_the_window_smooths_the_figures(smoke_results: Path, tmp_path: Path) -> None:
     results = load_results(smoke_results)
     assert default_window(results) == 2  # 20 matches
