@@ -25,6 +25,7 @@ app = typer.Typer(
 # Piped output (make bench, CI logs) gets a wide table instead of rich's default 80 columns.
 console = Console(width=None if sys.stdout.isatty() else 160)
 DEFAULT_SUITE = "paper"  # what `practice-bench run` runs without --suite
+LOG_EVERY_S = 60.0  # in a log, a run's progress lines come at most this often
 # The shipped suites, spelled out so that --help needs no import of the suites (a test holds it
 # to practice_bench.suites.known_suites()).
 SUITE_NAMES = "smoke, quick, paper, repro"
@@ -207,7 +208,9 @@ def list_command(
 class SweepDisplay:
     """The live view of a sweep: runs done of total with an ETA, and each running run's matches.
 
-    On a terminal it redraws in place; in a log (make bench, CI) it prints a line per finished run.
+    On a terminal it redraws in place; in a log (make bench, CI, a sweep left under nohup) it
+    prints a line per finished run and, for runs of minutes, one each time a run passes another
+    tenth of its matches (at most one a minute: short runs' logs stay a line a run).
     """
 
     def __init__(self, plan: Any) -> None:
@@ -237,6 +240,9 @@ class SweepDisplay:
         self.overall = self.progress.add_task("runs", total=len(plan.jobs), count=self._count())
         self.running: dict[str, Any] = {}
         self.ended: set[str] = set()
+        self.started: dict[str, float] = {}  # when each run's first report came
+        # Per run: the tenths of its matches the last log line showed, and when it was printed.
+        self.logged: dict[str, tuple[int, float]] = {}
 
     def _count(self) -> str:
         failed = f", {self.failed} failed" if self.failed else ""
@@ -265,6 +271,23 @@ class SweepDisplay:
         )
         self.fractions[run_id] = done / max(matches, 1)
         self._update_overall()
+        if not console.is_terminal:
+            self._log_progress(run_id, done, matches)
+
+    def _log_progress(self, run_id: str, done: int, matches: int) -> None:
+        # A log gets no redrawn bars: so that a long run shows how far it is, a line at each tenth.
+        import time
+
+        now = time.monotonic()
+        start = self.started.setdefault(run_id, now)
+        tenths = done * 10 // max(matches, 1)
+        shown, when = self.logged.get(run_id, (0, start))
+        if done < matches and tenths > shown and now - when >= LOG_EVERY_S:
+            self.logged[run_id] = (tenths, now)
+            console.print(
+                f"  {run_id}: {done:,}/{matches:,} matches after {(now - start) / 60:.1f} min",
+                highlight=False,
+            )
 
     def on_outcome(self, outcome: Any) -> None:
         task = self.running.pop(outcome.run_id, None)

@@ -344,3 +344,29 @@ def test_a_bad_env_argument_is_refused_when_the_sweep_is_planned(tmp_path: Path)
     with pytest.raises(ValueError, match="corridor_v1: max_length=3 is not allowed"):
         plan_sweep(suite, tmp_path / "out", ["corridor"])
     assert not (tmp_path / "out").exists()
+
+
+def test_a_sweep_in_a_log_shows_each_tenth_of_a_run(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Left under nohup a sweep has no bars to redraw: a line at each tenth of a run's matches
+    says how far it is, at most one a minute (reports come as often as the backend sends them,
+    not at the tenths), so that runs of seconds print none."""
+    from types import SimpleNamespace
+
+    from practice_bench import cli
+
+    clock = iter(range(0, 10_000, 30))  # each report comes 30 s after the one before
+    monkeypatch.setattr("time.monotonic", lambda: float(next(clock)))
+    display = cli.SweepDisplay(SimpleNamespace(total=2, jobs=(1, 2), complete=()))
+    for done in (0, 40, 110, 120, 210, 350, 360, 1_000):
+        display.on_progress("pong/match_only/seed_0", done, 1_000)
+    for done in (0, 5, 10, 45):
+        display.on_progress("pong/zero_reward/seed_0", done, 50)
+    lines = [line.strip() for line in capsys.readouterr().out.splitlines()]
+    assert lines == [
+        "pong/match_only/seed_0: 110/1,000 matches after 1.0 min",  # not the 40 (the first tenth)
+        "pong/match_only/seed_0: 210/1,000 matches after 2.0 min",  # 120: the same tenth
+        "pong/match_only/seed_0: 360/1,000 matches after 3.0 min",  # 350: too soon after 210's
+        "pong/zero_reward/seed_0: 10/50 matches after 1.0 min",  # 5: a tenth, but after 30 s
+    ]
