@@ -6,6 +6,7 @@ import json
 import re
 import signal
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any
@@ -276,8 +277,6 @@ class SweepDisplay:
 
     def _log_progress(self, run_id: str, done: int, matches: int) -> None:
         # A log gets no redrawn bars: so that a long run shows how far it is, a line at each tenth.
-        import time
-
         now = time.monotonic()
         start = self.started.setdefault(run_id, now)
         tenths = done * 10 // max(matches, 1)
