@@ -285,3 +285,21 @@ def test_zero_reward_practises_with_no_reward() -> None:
         for a, b in zip(session.learner.params.values(), only.learner.params.values(), strict=True)
     )
     assert changed  # practice updates on zero reward still move θ
+
+
+def test_the_pacman_policy_probe_reads_the_policy() -> None:
+    """The README's probe (notebooks/study/probe_pacman_policy.py) on a run of 2 matches: a
+    policy that has barely learned is near uniform, and the lines say so per env."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[2] / "notebooks/study/probe_pacman_policy.py"
+    spec = importlib.util.spec_from_file_location("probe_pacman_policy", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    lines = module.probe("oracle_reward", 100, 2, episodes=1)
+    assert lines[0].startswith("matches 2: mean return -")
+    assert lines[1].startswith("match: ") and lines[2].startswith("practice: 100.0 steps")
+    entropies = [float(line.split("entropy ")[1].split()[0]) for line in lines[1:]]
+    assert all(1.55 <= value <= 1.61 for value in entropies), lines
