@@ -23,9 +23,10 @@ from practice_bench.suites import get_suite
 from practice_bench.training import Session
 
 STOP = 4  # pacman's fifth action
+EPISODES = 5  # of each env, played with the policy as the run left it
 
 
-def probe(method: str, seed: int, matches: int, episodes: int = 5) -> list[str]:
+def probe(method: str, seed: int, matches: int) -> list[str]:
     """The probe's lines for ``method`` on tuning seed ``seed`` after ``matches`` matches."""
     entry = get_suite("repro").with_overrides(matches).entry("pacman")
     session = Session(make_run_config(entry, method, seed))
@@ -40,7 +41,7 @@ def probe(method: str, seed: int, matches: int, episodes: int = 5) -> list[str]:
             env = learner_env("pacman", variant=variant, obs_type="features")
             steps = walls = stops = pellets = 0
             entropy = 0.0
-            for episode in range(episodes):
+            for episode in range(EPISODES):
                 obs, info = env.reset(seed=episode)
                 done = False
                 while not done:
@@ -57,7 +58,7 @@ def probe(method: str, seed: int, matches: int, episodes: int = 5) -> list[str]:
                 pellets += int(info["pellets_eaten"])
             env.close()
             lines.append(
-                f"{variant}: {steps / episodes:.1f} steps and {pellets / episodes:.1f} pellets an "
+                f"{variant}: {steps / EPISODES:.1f} steps and {pellets / EPISODES:.1f} pellets an "
                 f"episode, {walls / steps:.0%} of moves into a wall, {stops / steps:.0%} STOP, "
                 f"entropy {entropy / steps:.2f} (uniform {np.log(5):.2f})"
             )

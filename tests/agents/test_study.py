@@ -298,7 +298,7 @@ def test_the_pacman_policy_probe_reads_the_policy() -> None:
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    lines = module.probe("oracle_reward", 100, 2, episodes=1)
+    lines = module.probe("oracle_reward", 100, 2)
     assert lines[0].startswith("matches 2: mean return -")
     assert lines[1].startswith("match: ") and lines[2].startswith("practice: 100.0 steps")
     entropies = [float(line.split("entropy ")[1].split()[0]) for line in lines[1:]]
