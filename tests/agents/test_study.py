@@ -291,6 +291,7 @@ def test_the_pacman_policy_probe_reads_the_policy() -> None:
     """The README's probe (notebooks/study/probe_pacman_policy.py) on a run of 2 matches: a
     policy that has barely learned is near uniform, and the lines say so per env."""
     import importlib.util
+    import re
     from pathlib import Path
 
     path = Path(__file__).parents[2] / "notebooks/study/probe_pacman_policy.py"
@@ -301,5 +302,12 @@ def test_the_pacman_policy_probe_reads_the_policy() -> None:
     lines = module.probe("oracle_reward", 100, 2)
     assert lines[0].startswith("matches 2: mean return -")
     assert lines[1].startswith("match: ") and lines[2].startswith("practice: 100.0 steps")
-    entropies = [float(line.split("entropy ")[1].split()[0]) for line in lines[1:]]
-    assert all(1.55 <= value <= 1.61 for value in entropies), lines
+    for line in lines[1:]:
+        pattern = r"([\d.]+) pellets an episode, (\d+)% of moves into a wall, (\d+)% STOP"
+        found = re.search(pattern + r", entropy ([\d.]+)", line)
+        assert found is not None, line
+        pellets, walls, stops, entropy = (float(value) for value in found.groups())
+        # A near-uniform policy: one move in five is STOP, about a third run into a wall (as
+        # the action mask reads), it still eats a few pellets, and its entropy is near ln 5.
+        assert pellets > 0 and 20 <= walls <= 50 and 10 <= stops <= 30, line
+        assert 1.55 <= entropy <= 1.61, line
