@@ -8,8 +8,10 @@ match loss through it (agents/maths/a2c_meta_gradient.py holds the maths).
 One network π_θ(a | s, flag), V_θ(s, flag) (agents/networks: the paper's conv trunk for pixels,
 an MLP trunk for features, the practice/match flag embedded and added to the trunk's output) is
 updated every ``n_steps`` steps of all copies, on the A2C loss of those samples (maths/losses.py)
-with n-step returns bootstrapped where a piece was cut, by TensorFlow's RMSProp after clipping the
-gradient's global norm, as baselines does (maths/optimizers.py). In a match the reward is the
+with n-step returns (λ-returns with ``gae_lambda``) bootstrapped where a piece was cut, by
+TensorFlow's RMSProp after clipping the gradient's global norm, as baselines does
+(maths/optimizers.py); ``match_epochs`` adds PPO's clipped steps on each match window. In a
+match the reward is the
 env's clipped to [-1, 1] (the paper's Appendix; ``reward_scale`` multiplies it first); in practice
 it is the method's practice reward, and the same loss with the practice flag trains the same
 network (the flag's embedding lets its policy and value differ between the two). An episode cut
@@ -67,6 +69,16 @@ class A2CConfig:
     value_coefficient: Annotated[float, Ge(0)] = 0.5  # c_v
     max_grad_norm: Annotated[float, Gt(0)] = 0.5  # the gradient's global norm is clipped to this
     discount: Annotated[float, Interval(ge=0, le=1)] = 0.99  # γ
+    # λ of the λ-returns every update learns from (GAE, Schulman et al. 2016): 1 is the n-step
+    # returns of baselines' A2C; below 1 each step blends in V(s_{t+1}) by 1 - λ (one more
+    # forward pass a window), trading the n-step returns' variance for the value's bias.
+    gae_lambda: Annotated[float, Interval(ge=0, le=1)] = 1.0
+    # Passes over each match window: 1 is A2C's one step; more take PPO's clipped-surrogate
+    # steps on the same samples (advantages fixed at the first pass's values). Practice updates
+    # stay one step, the step a method's meta-gradient differentiates through.
+    match_epochs: Annotated[int, Ge(1)] = 1
+    # ε of the clipped surrogate that match_epochs > 1 steps on (PPO's 0.2); unread at 1 pass.
+    clip_range: Annotated[float, Gt(0)] = 0.2
     # The hidden layers of the trunk of feature observations (after its convs, if any).
     hidden_sizes: Annotated[tuple[Annotated[int, Ge(1)], ...], MinLen(1)] = (64, 64)
     # Channels of 3x3 same-size convs over a feature grid [C, H, W] (networks.GridTrunk)
@@ -272,16 +284,19 @@ class A2C(LearnerBase):
     def _returns(
         self, rollout: Rollout, rewards: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        """n-step returns of ``rewards``, bootstrapped by V(next_obs) where a piece was cut;
-        with the discounts, continuations and bootstrap values they were computed from."""
+        """n-step returns of ``rewards`` (λ-returns with gae_lambda < 1), bootstrapped by
+        V(next_obs) where a piece was cut; with the discounts, continuations and bootstrap values
+        they were computed from (maths/returns.py's recursion)."""
         terminals, ends = rollout.terminals.numpy(), rollout.episode_ends.numpy()
-        cut = ends & ~terminals
+        lam = self.config.gae_lambda
+        # λ < 1 reads V(s_{t+1}) at every step, not only where a piece was cut.
+        read = ~terminals if lam < 1.0 else ends & ~terminals
         bootstrap = np.zeros(rollout.steps, dtype=np.float32)
-        if cut.any():
-            bootstrap[cut] = self.evaluate(rollout.next_obs.numpy()[cut], rollout.practice)[1]
+        if read.any():
+            bootstrap[read] = self.evaluate(rollout.next_obs.numpy()[read], rollout.practice)[1]
         dtype = rewards.dtype
         discount_t = torch.from_numpy(np.where(terminals, 0.0, self.discount)).to(dtype)
-        continues_t = torch.from_numpy(~ends).to(dtype)
+        continues_t = torch.from_numpy(np.where(ends, 0.0, lam)).to(dtype)
         bootstrap_t = torch.from_numpy(bootstrap).to(dtype)
         returns = discounted_returns(rewards, discount_t, continues_t, bootstrap_t)
         return returns, discount_t, continues_t, bootstrap_t
@@ -324,8 +339,19 @@ class A2C(LearnerBase):
         return grads, saved.detached() if kind == "practice" else None
 
     def _step(self, rollout: Rollout, returns: torch.Tensor) -> None:
-        """Clipped RMSProp on the A2C loss of a match window, in place."""
+        """Clipped RMSProp on the A2C loss of a match window, in place; with match_epochs > 1,
+        further steps on the clipped surrogate of the same window."""
+        advantages = None
+        if self.config.match_epochs > 1:
+            with torch.no_grad():
+                _, values = self.network.functional(self.params, rollout.obs, False)
+            advantages = returns - values
         grads, _ = self._loss_gradient("match", rollout, returns)
+        self._rmsprop_step_(grads)
+        for _ in range(self.config.match_epochs - 1):
+            self._rmsprop_step_(self._surrogate_gradient(rollout, returns, advantages))
+
+    def _rmsprop_step_(self, grads: Sequence[torch.Tensor]) -> None:
         with torch.no_grad():
             optimizers.clipped_rmsprop_step_(
                 list(self.params.values()),
@@ -334,6 +360,27 @@ class A2C(LearnerBase):
                 self.learning_rate,
                 self.rmsprop_settings,
             )
+
+    def _surrogate_gradient(
+        self, rollout: Rollout, returns: torch.Tensor, advantages: torch.Tensor | None
+    ) -> tuple[torch.Tensor, ...]:
+        """∇_θ of the clipped-surrogate loss of a match window that π_old (μ) played."""
+        logits, values = self.network.functional(self.params, rollout.obs, False)
+        loss = a2c_loss(
+            logits,
+            values,
+            rollout.actions,
+            returns,
+            self.coefficients,
+            behaviour_log_probs=rollout.behaviour_log_probs,
+            clip_range=self.config.clip_range,
+            advantages=advantages,
+        )
+        if not bool(torch.isfinite(loss.total.detach())):
+            where = f"match update {self.updates['match']} of the a2c learner (a further pass)"
+            for quantity, value in loss.parts().items():
+                check_finite(value.detach(), self.method_name, where, quantity)
+        return grad_or_zeros(loss.total, list(self.params.values()), keep_graph=False)
 
     # -- the practice update ---------------------------------------------------------------------
 

@@ -12,6 +12,13 @@
 
 with sg a stop-gradient; on-policy the first term is written as the usual
 -(1/B) Σ_t A_t log π_θ(a_t|s_t).
+
+**Clipped surrogate** (PPO, Schulman et al. 2017), for further passes over samples that π_old
+played, with advantages A_t fixed at π_old's values and ε the clip range::
+
+    -(1/B) Σ_t min(ρ_t A_t, clip(ρ_t, 1 - ε, 1 + ε) A_t),   ρ_t = π_θ(a_t|s_t) / π_old(a_t|s_t)
+
+At θ = θ_old (ρ = 1) its gradient is the A2C policy term's.
 """
 
 from __future__ import annotations
@@ -77,6 +84,8 @@ def a2c_loss(
     coefficients: LossCoefficients,
     behaviour_log_probs: torch.Tensor | None = None,
     max_ratio: float | None = None,
+    clip_range: float | None = None,
+    advantages: torch.Tensor | None = None,
 ) -> A2CLoss:
     """The A2C loss of the module docstring on a batch of B samples.
 
@@ -88,6 +97,9 @@ def a2c_loss(
             term; None for the on-policy term.
         max_ratio: ρ̄, the importance ratios truncated to min(ρ_t, ρ̄) (their gradient is 0 where
             truncated, as IMPALA's); None: untruncated.
+        clip_range: ε of the clipped surrogate (the module docstring), with
+            ``behaviour_log_probs`` the old policy's; None: the A2C policy term.
+        advantages: [B] A_t (constants) for the policy term; None: R_t - sg[V_θ(s_t)].
     """
     if logits.ndim != 2 or values.shape != (logits.shape[0],):
         raise ValueError(
@@ -95,14 +107,18 @@ def a2c_loss(
         )
     log_probs = torch.log_softmax(logits, dim=1)
     log_pi_t = log_probs.gather(1, actions[:, None]).squeeze(1)
-    advantage_t = returns - values.detach()
+    advantage_t = returns - values.detach() if advantages is None else advantages
     if behaviour_log_probs is None:
         policy = -(advantage_t * log_pi_t).mean()
     else:
         ratio_t = torch.exp(log_pi_t - behaviour_log_probs)
         if max_ratio is not None:
             ratio_t = torch.clamp(ratio_t, max=max_ratio)
-        policy = -(ratio_t * advantage_t).mean()
+        if clip_range is None:
+            policy = -(ratio_t * advantage_t).mean()
+        else:
+            clipped_t = torch.clamp(ratio_t, 1.0 - clip_range, 1.0 + clip_range)
+            policy = -torch.minimum(ratio_t * advantage_t, clipped_t * advantage_t).mean()
     value = ((values - returns) ** 2).mean()
     entropy = -(log_probs.exp() * log_probs).sum(1).mean()
     total = policy + coefficients.value * value - coefficients.entropy * entropy

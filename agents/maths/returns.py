@@ -2,10 +2,14 @@
 
 ``r_t``, ``discount_t``, ``continues_t`` and ``bootstrap_t`` are [T] over the steps of one or more
 consecutive pieces: ``discount_t`` is γ, or 0 where the episode terminated at step t;
-``continues_t`` is 1 where step t+1 belongs to the same piece; ``bootstrap_t`` a value estimate of
-s_{t+1}, read only where a piece was cut (continues 0, discount > 0)::
+``continues_t`` is 1 where step t+1 belongs to the same piece (0 where a piece ends);
+``bootstrap_t`` a value estimate of s_{t+1}, read where a piece was cut (continues 0,
+discount > 0)::
 
     G_t = r_t + discount_t (continues_t G_{t+1} + (1 - continues_t) bootstrap_t)
+
+With continues λ inside a piece (and bootstrap_t = V(s_{t+1}) at every step) the same recursion
+gives the λ-returns of GAE (Schulman et al. 2016): G_t = r_t + γ (λ G_{t+1} + (1 - λ) V(s_{t+1})).
 """
 
 from __future__ import annotations
@@ -31,7 +35,14 @@ def _returns_scan(
     g_t = [0.0] * len(rewards)
     following = 0.0
     for t in range(len(rewards) - 1, -1, -1):
-        ahead = following if continues[t] else bootstraps[t]
+        carry = continues[t]
+        # Binary continuations pick one term exactly (n-step returns stay bit for bit).
+        if carry == 1.0:
+            ahead = following
+        elif carry == 0.0:
+            ahead = bootstraps[t]
+        else:
+            ahead = carry * following + (1.0 - carry) * bootstraps[t]
         following = rewards[t] + discounts[t] * ahead
         g_t[t] = following
     return torch.tensor(g_t, dtype=r_t.dtype)

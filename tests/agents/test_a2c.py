@@ -185,6 +185,8 @@ def parameters_after(game: str = "pong", kwargs=None, **config) -> torch.Tensor:
         {"value_coefficient": 1.0},
         {"max_grad_norm": 0.05},
         {"discount": 0.9},
+        {"gae_lambda": 0.5},
+        {"match_epochs": 3},
         {"hidden_sizes": (32, 64)},
     ],
     ids=lambda change: "-".join(f"{k}={v}" for k, v in change.items()),
@@ -270,6 +272,54 @@ def test_reward_scale_scales_what_a_match_update_learns_from() -> None:
     assert seen[0.01] == pytest.approx([-1.0, -0.01, 0.09])
     base = parameters_after("pacman", pacman)
     assert not torch.allclose(base, parameters_after("pacman", pacman, reward_scale=0.01))
+
+
+def test_gae_lambda_makes_the_updates_learn_from_lambda_returns() -> None:
+    """A window's returns with gae_lambda are V(s_t) plus GAE's advantages at the θ it was played
+    with (checked against a copy of that θ); 1 is the default's n-step returns, and λ changes θ."""
+    kwargs = {"variant": "match", "obs_type": "features", "points_to_win": 1}
+    learner, env = learner_and_env("pong", kwargs, gae_lambda=0.5, n_steps=8)
+    start = {name: p.detach().clone() for name, p in learner.params.items()}
+    method = Recorder(learner)
+    learner.play(env, Budget(1, "episodes"), False, method, np.random.default_rng(0), seed=0)
+    window = method.matches[0][0]  # learned from before any update: θ is ``start``
+    with torch.no_grad():
+        _, values = learner.network.functional(start, window.obs, False)
+        _, next_values = learner.network.functional(start, window.next_obs, False)
+    discount = 0.99 * (~window.terminals).double()
+    deltas = window.rewards.double() + discount * next_values.double() - values.double()
+    advantage, expected = 0.0, torch.zeros(window.steps, dtype=torch.float64)
+    for t in range(window.steps - 1, -1, -1):
+        advantage = deltas[t] + (0.0 if window.episode_ends[t] else 0.99 * 0.5 * advantage)
+        expected[t] = advantage + values[t]
+    assert window.returns is not None
+    assert torch.allclose(window.returns.double(), expected, atol=1e-5)
+    one = parameters_after("pong", kwargs)
+    assert torch.equal(one, parameters_after("pong", kwargs, gae_lambda=1.0))
+    assert not torch.allclose(one, parameters_after("pong", kwargs, gae_lambda=0.5))
+
+
+def test_match_epochs_take_clipped_steps_on_each_match_window_and_leave_practice_alone() -> None:
+    """One pass is A2C's step; more are further steps on the same window, their size bounded by
+    clip_range (read only then); a practice update stays one step."""
+    kwargs = {"variant": "match", "obs_type": "features", "points_to_win": 1}
+    one = parameters_after("pong", kwargs)
+    assert torch.equal(one, parameters_after("pong", kwargs, match_epochs=1))
+    assert not torch.allclose(one, parameters_after("pong", kwargs, match_epochs=3))
+    # At a large step the ratios leave [0.99, 1.01], so a tighter clip range changes θ.
+    wide, tight = (
+        parameters_after("pong", kwargs, match_epochs=4, learning_rate=0.05, clip_range=clip)
+        for clip in (0.2, 0.01)
+    )
+    assert not torch.allclose(wide, tight)
+    practised = {}
+    for epochs in (1, 3):
+        learner, _ = learner_and_env("pong", kwargs, match_epochs=epochs)
+        practice = EnvCopies("pong", {"variant": "practice", "obs_type": "features"}, 3)
+        method = Recorder(learner)
+        learner.play(practice, Budget(20, "steps"), True, method, np.random.default_rng(0), seed=1)
+        practised[epochs] = torch.cat([p.detach().flatten() for p in learner.params.values()])
+    assert torch.equal(practised[1], practised[3])
 
 
 @pytest.mark.parametrize(

@@ -55,6 +55,35 @@ def test_returns_vjp_by_hand_and_against_autograd() -> None:
     assert torch.allclose(returns_vjp(w, discount, continues), expected)
 
 
+def test_fractional_continuations_give_gae_lambda_returns() -> None:
+    """continues λ and V(s_{t+1}) at every step: G_t - V(s_t) is GAE's advantage, Σ (γλ)^k δ_{t+k},
+    the last step of each piece bootstrapping fully; the VJP still matches autograd."""
+    torch.manual_seed(1)
+    gamma, lam = 0.9, 0.7
+    r = torch.randn(6, dtype=torch.float64, requires_grad=True)
+    values = torch.randn(6, dtype=torch.float64)  # V(s_t)
+    next_values = torch.randn(6, dtype=torch.float64)  # V(s_{t+1})
+    next_values[:2] = values[1:3]  # within piece 0 (steps 0-2), s_{t+1} is the next step's s
+    next_values[3:5] = values[4:6]
+    discount = torch.full((6,), gamma, dtype=torch.float64)
+    discount[2] = 0.0  # piece 0 terminated at step 2; piece 1 (steps 3-5) was cut
+    ends = torch.tensor([0, 0, 1, 0, 0, 1], dtype=torch.bool)
+    continues = torch.where(ends, 0.0, lam).to(torch.float64)
+    g = discounted_returns(r, discount, continues, next_values)
+    deltas = r.detach() + discount * next_values - values
+    advantage, expected = 0.0, []
+    for t in range(5, -1, -1):
+        advantage = deltas[t] + (0.0 if ends[t] else gamma * lam * advantage)
+        expected.insert(0, float(advantage + values[t]))
+    assert torch.allclose(g.detach(), torch.tensor(expected, dtype=torch.float64))
+    w = torch.randn(6, dtype=torch.float64)
+    (by_autograd,) = torch.autograd.grad((w * g).sum(), r)
+    assert torch.allclose(returns_vjp(w, discount, continues), by_autograd)
+    assert torch.autograd.gradcheck(
+        lambda rewards: discounted_returns(rewards, discount, continues, next_values), (r,)
+    )
+
+
 def test_returns_check_shapes() -> None:
     with pytest.raises(ValueError, match=r"r_t must be 1-D \[T\]"):
         discounted_returns(torch.zeros(2, 3), torch.zeros(2), torch.zeros(2))
@@ -75,6 +104,42 @@ def test_policy_gradient_losses_by_hand() -> None:
     behaviour = tensor([math.log(0.25), math.log(0.5)])
     loss = losses.importance_weighted_policy_gradient_loss(log_pi, behaviour, advantage)
     assert loss.item() == pytest.approx(-(2.0 * 2 + 0.5 * -1) / 2)  # ratios 2 and 0.5
+
+
+def test_clipped_surrogate_by_hand() -> None:
+    """PPO's clipped surrogate: at ρ = 1 its gradient is the A2C policy term's; a sample whose
+    ratio left the range on the side its advantage pushes to adds no gradient."""
+    torch.manual_seed(3)
+    logits = torch.randn(4, 3, requires_grad=True)
+    actions, returns = torch.tensor([0, 1, 2, 1]), torch.tensor([1.0, -1.0, 0.5, 2.0])
+    values = torch.zeros(4)
+    coefficients = losses.LossCoefficients(0.0, 0.0)
+    old = torch.log_softmax(logits, 1).gather(1, actions[:, None]).squeeze(1).detach()
+    a2c = losses.a2c_loss(logits, values, actions, returns, coefficients)
+    clipped = losses.a2c_loss(logits, values, actions, returns, coefficients, old, clip_range=0.2)
+    (g_a2c,) = torch.autograd.grad(a2c.total, logits)
+    (g_clipped,) = torch.autograd.grad(clipped.total, logits)
+    assert torch.allclose(g_a2c, g_clipped)
+    # Samples 0 (A > 0) and 1 (A < 0) moved past 1 + ε and 1 - ε: their gradients vanish.
+    moved_old = old - torch.tensor([0.5, -0.5, 0.0, 0.0])  # ρ = e^0.5, e^-0.5, 1, 1
+    moved = losses.a2c_loss(
+        logits, values, actions, returns, coefficients, moved_old, clip_range=0.2
+    )
+    (g_moved,) = torch.autograd.grad(moved.total, logits)
+    assert torch.equal(g_moved[:2], torch.zeros(2, 3))
+    assert not torch.equal(g_moved[2:], torch.zeros(2, 3))
+    assert moved.policy.item() == pytest.approx(-(1.2 * 1.0 + 0.8 * -1.0 + 0.5 + 2.0) / 4)
+    given = losses.a2c_loss(
+        logits,
+        values + 5.0,
+        actions,
+        returns,
+        coefficients,
+        old,
+        clip_range=0.2,
+        advantages=returns,
+    )
+    assert given.policy.item() == pytest.approx(clipped.policy.item())  # A given: V unread
 
 
 def test_importance_weighted_gradient_equals_the_policy_gradient_on_policy() -> None:
