@@ -117,9 +117,12 @@ def _observations(kind: str, count: int, generator: torch.Generator) -> torch.Te
     return torch.rand(count, 5, generator=generator, dtype=torch.float64) * 2 - 1
 
 
-def _problem(kind: str, seed: int, max_grad_norm: float):  # type: ignore[no-untyped-def]
+def _problem(  # type: ignore[no-untyped-def]
+    kind: str, seed: int, max_grad_norm: float, gae_lambda: float = 1.0
+):
     """Random networks (float64), a practice window of 3 pieces (one terminated, two cut), a
-    practice step from an RMSProp state of earlier updates, and replayed match samples."""
+    practice step from an RMSProp state of earlier updates, and replayed match samples; with
+    gae_lambda < 1 the practice step learns from λ-returns (continuations λ inside a piece)."""
     torch.manual_seed(seed)
     space = SPACES[kind]
     network = _actor_critic(kind, (16, 16)).double()
@@ -133,7 +136,7 @@ def _problem(kind: str, seed: int, max_grad_norm: float):  # type: ignore[no-unt
     n, m = 13, 29
     obs, next_obs = _observations(kind, n, generator), _observations(kind, n, generator)
     actions = torch.randint(0, 4, (n,), generator=generator)
-    continues = torch.ones(n, dtype=torch.float64)
+    continues = torch.full((n,), gae_lambda, dtype=torch.float64)
     continues[[4, 9, n - 1]] = 0
     discount = torch.full((n,), 0.99, dtype=torch.float64)
     discount[4] = 0.0  # the first piece terminated
@@ -202,6 +205,27 @@ def test_fast_meta_gradient_agrees_with_double_backward(
         )
         assert relative_error(grads, reference) < 1e-5
         assert torch.isfinite(loss.total)
+
+
+@pytest.mark.parametrize("clipped", [True, False], ids=["clipped", "unclipped"])
+def test_the_meta_gradient_through_a_lambda_return_practice_step_is_exact(clipped: bool) -> None:
+    """gae_lambda's practice step (continuations λ, V(s_{t+1}) read at every step) differentiates
+    as exactly as the n-step one, and λ changes the gradient."""
+    gradients = {}
+    for gae_lambda in (1.0, 0.8):
+        forward, fast, params, state, step, practice, match, eta = _problem(
+            "features", 0, 1e-3 if clipped else 1e6, gae_lambda
+        )
+        reference = amg.reference_a2c_meta_gradient(
+            forward, params, state, LR, SETTINGS(step.max_grad_norm), practice, match,
+            COEFFICIENTS, eta,
+        )  # fmt: skip
+        grads, _ = amg.a2c_meta_gradient(
+            fast.forward, step, practice, match, COEFFICIENTS, eta, fast.jvp
+        )
+        assert relative_error(grads, reference) < 1e-5
+        gradients[gae_lambda] = torch.cat([g.flatten() for g in grads])
+    assert not torch.allclose(gradients[1.0], gradients[0.8])
 
 
 @pytest.mark.parametrize("kind", KINDS)
