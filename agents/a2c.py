@@ -11,12 +11,11 @@ updated every ``n_steps`` steps of all copies, on the A2C loss of those samples 
 with n-step returns (λ-returns with ``gae_lambda``) bootstrapped where a piece was cut, by
 TensorFlow's RMSProp after clipping the gradient's global norm, as baselines does
 (maths/optimizers.py); ``match_epochs`` adds PPO's clipped steps on each match window. In a
-match the reward is the
-env's clipped to [-1, 1] (the paper's Appendix; ``reward_scale`` multiplies it first); in practice
-it is the method's practice reward, and the same loss with the practice flag trains the same
-network (the flag's embedding lets its policy and value differ between the two). An episode cut
-by truncation, by a budget or by the window bootstraps from V of the observation that followed;
-only termination does not.
+match the reward is the env's clipped to [-1, 1] (the paper's Appendix; ``reward_scale``
+multiplies it first); in practice it is the method's practice reward, and the same loss with
+the practice flag trains the same network (the flag's embedding lets its policy and value
+differ between the two). An episode cut by truncation, by a budget or by the window bootstraps
+from V of the observation that followed; only termination does not.
 
 The schedule's budgets are per copy: in a block every copy plays the practice before, one match
 and the practice after; a copy whose budget is spent sits out until the others finish theirs.
