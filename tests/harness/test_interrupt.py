@@ -36,6 +36,12 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
+def _terminal_signals() -> None:
+    """A shell's job starts with Ctrl-C's default action, whatever the test process inherited
+    (a pytest worker may ignore SIGINT, and an ignored signal stays ignored across exec)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def started_sweep(out: Path, own_group: bool = False) -> tuple[list[str], subprocess.Popen, set]:
     """A 2-worker smoke sweep into ``out`` (with ``own_group``, in a process group of its own, as
     a terminal's foreground job), once its worker slots run: its command, process and workers."""
@@ -48,6 +54,7 @@ def started_sweep(out: Path, own_group: bool = False) -> tuple[list[str], subpro
         stderr=subprocess.STDOUT,
         text=True,
         start_new_session=own_group,
+        preexec_fn=_terminal_signals,
     )
     # Generous: the slots' warm-up (torch's first steps) took over a minute with both cores busy.
     deadline = time.monotonic() + 180
