@@ -40,7 +40,7 @@ from .errors import check_finite
 from .maths import a2c_meta_gradient as amg
 from .maths import optimizers
 from .maths.autodiff import FlatBuffer, Params, grad_or_zeros, through_rewards
-from .maths.losses import LossCoefficients, a2c_loss
+from .maths.losses import A2CLoss, LossCoefficients, a2c_loss
 from .maths.returns import discounted_returns
 from .maths.samples import MatchSamples, PracticeSamples
 from .networks import ActorCritic, FlaggedNetwork, MLPTrunk, NumpyActorCritic, SavedPass
@@ -329,10 +329,7 @@ class A2C(LearnerBase):
             self.params, rollout.obs, rollout.practice
         )
         loss = a2c_loss(logits, values, rollout.actions, returns, self.coefficients)
-        if not bool(torch.isfinite(loss.total.detach())):
-            where = f"{kind} update {self.updates[kind]} of the a2c learner"
-            for quantity, value in loss.parts().items():
-                check_finite(value.detach(), self.method_name, where, quantity)
+        self._check_loss(loss, f"{kind} update {self.updates[kind]} of the a2c learner")
         # allow_unused: with practice_value_head, each update leaves the other's value head out.
         grads = grad_or_zeros(loss.total, list(self.params.values()), keep_graph=False)
         return grads, saved.detached() if kind == "practice" else None
@@ -375,11 +372,15 @@ class A2C(LearnerBase):
             clip_range=self.config.clip_range,
             advantages=advantages,
         )
+        where = f"match update {self.updates['match']} of the a2c learner (a further pass)"
+        self._check_loss(loss, where)
+        return grad_or_zeros(loss.total, list(self.params.values()), keep_graph=False)
+
+    def _check_loss(self, loss: A2CLoss, where: str) -> None:
+        """A non-finite loss raises, naming the part that is not finite and where."""
         if not bool(torch.isfinite(loss.total.detach())):
-            where = f"match update {self.updates['match']} of the a2c learner (a further pass)"
             for quantity, value in loss.parts().items():
                 check_finite(value.detach(), self.method_name, where, quantity)
-        return grad_or_zeros(loss.total, list(self.params.values()), keep_graph=False)
 
     # -- the practice update ---------------------------------------------------------------------
 
