@@ -42,12 +42,15 @@ def _terminal_signals() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def started_sweep(out: Path, own_group: bool = False) -> tuple[list[str], subprocess.Popen, set]:
-    """A 2-worker smoke sweep into ``out`` (with ``own_group``, in a process group of its own, as
-    a terminal's foreground job), once its worker slots run: its command, process and workers."""
+def started_sweep(
+    out: Path, matches: int, own_group: bool = False
+) -> tuple[list[str], subprocess.Popen, set]:
+    """A 2-worker smoke sweep of ``matches`` a run into ``out`` (with ``own_group``, in a process
+    group of its own, as a terminal's foreground job), once both runs are under way: its command,
+    process and workers."""
     command = [sys.executable, "-c", "from practice_bench.cli import app; app()", "run"]
     command += ["--suite", "smoke", "--games", "corridor", "--methods", "meta_gradient"]
-    command += ["--seeds", "0-1", "--matches", "100", "--workers", "2", "--out", str(out)]
+    command += ["--seeds", "0-1", "--matches", str(matches), "--workers", "2", "--out", str(out)]
     sweep = subprocess.Popen(
         command,
         stdout=subprocess.PIPE,
@@ -58,11 +61,13 @@ def started_sweep(out: Path, own_group: bool = False) -> tuple[list[str], subpro
     )
     # Generous: the slots' warm-up (torch's first steps) took over a minute with both cores busy.
     deadline = time.monotonic() + 180
-    while len(descendants(sweep.pid)) < 3 and time.monotonic() < deadline:
-        time.sleep(0.1)  # until both worker slots and a run are up
-    time.sleep(0.5)  # the workers have started their runs
+    # Each worker slot forks a process per run: two slots and two runs make four. A smoke run of
+    # 100 matches ends in about 1.5 s, so a short sweep could end before it was interrupted; the
+    # tests give each run enough matches to outlast the poll.
+    while len(descendants(sweep.pid)) < 4 and time.monotonic() < deadline:
+        time.sleep(0.05)
     workers = descendants(sweep.pid)
-    assert len(workers) >= 3, "the sweep runs in worker processes"
+    assert len(workers) >= 4, f"the sweep runs its two runs in worker processes: {workers}"
     return command, sweep, workers
 
 
@@ -80,17 +85,18 @@ def assert_stopped(out: Path, sweep: subprocess.Popen, workers: set) -> None:
 
 def test_a_stopped_sweep_stops_its_workers_and_resumes(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    command, sweep, workers = started_sweep(out)
+    # About 10 s a run alone: long enough not to end before the signal, short enough to resume.
+    command, sweep, workers = started_sweep(out, matches=800)
     sweep.send_signal(signal.SIGTERM)
     assert_stopped(out, sweep, workers)
     again = subprocess.run(command, capture_output=True, text=True, timeout=300, env=os.environ)
     assert again.returncode == 0, again.stdout + again.stderr
     assert "2 runs written" in again.stdout
-    assert load_results(out).groupby("seed").size().to_dict() == {0: 100, 1: 100}
+    assert load_results(out).groupby("seed").size().to_dict() == {0: 800, 1: 800}
 
 
 def test_ctrl_c_to_the_process_group_stops_the_sweep(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    _, sweep, workers = started_sweep(out, own_group=True)
+    _, sweep, workers = started_sweep(out, matches=20_000, own_group=True)
     os.killpg(sweep.pid, signal.SIGINT)
     assert_stopped(out, sweep, workers)
