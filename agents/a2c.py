@@ -64,7 +64,10 @@ class A2CConfig:
     lr_schedule: Literal["linear", "constant"] = "linear"
     rmsprop_alpha: Annotated[float, Interval(ge=0, le=1)] = 0.99  # decay of the squares' average
     rmsprop_eps: Annotated[float, Gt(0)] = 1e-5  # inside the square root, as TensorFlow's RMSProp
-    entropy_coefficient: Annotated[float, Ge(0)] = 0.01  # c_e
+    entropy_coefficient: Annotated[float, Ge(0)] = 0.01  # c_e (at the start of the run)
+    # c_e at the run's end, reached linearly from entropy_coefficient over the run's blocks (as
+    # the linear learning rate is): explore early, commit late. None keeps c_e constant.
+    entropy_final: Annotated[float, Ge(0)] | None = None
     value_coefficient: Annotated[float, Ge(0)] = 0.5  # c_v
     max_grad_norm: Annotated[float, Gt(0)] = 0.5  # the gradient's global norm is clipped to this
     discount: Annotated[float, Interval(ge=0, le=1)] = 0.99  # γ
@@ -143,7 +146,6 @@ class A2C(LearnerBase):
         self.rmsprop = optimizers.RMSPropState.initial(self.params)
         self.rmsprop_settings = config.rmsprop_settings
         self.tangent_buffer = FlatBuffer(self.params)  # the meta-gradient's, reused
-        self.coefficients = LossCoefficients(config.value_coefficient, config.entropy_coefficient)
         # Small feature networks act through a numpy view of θ (updates are made in place).
         # Larger products go to torch (one thread): numpy's OpenBLAS spreads them over threads,
         # which on a shared machine made PacMan's 1,540 features 100 times slower.
@@ -170,6 +172,15 @@ class A2C(LearnerBase):
             config.grid_centre,
             config.grid_window,
         )
+
+    @property
+    def coefficients(self) -> LossCoefficients:
+        """The loss's weights now: c_e follows ``entropy_final``'s schedule where it is set."""
+        config = self.config
+        entropy = config.entropy_coefficient
+        if config.entropy_final is not None:
+            entropy += (config.entropy_final - entropy) * self.progress
+        return LossCoefficients(config.value_coefficient, entropy)
 
     @property
     def learning_rate(self) -> float:

@@ -562,3 +562,18 @@ def test_the_learner_offers_methods_what_the_interface_promises() -> None:
     assert not torch.allclose(out, network(obs, practice=False))  # the flag's embedding
     learner.progress = 0.25
     assert learner.learning_rate == pytest.approx(7e-4 * 0.75)
+    assert learner.coefficients.entropy == 0.01  # constant without entropy_final
+
+
+def test_entropy_final_anneals_the_entropy_bonus_linearly_over_the_run() -> None:
+    learner, _ = learner_and_env(entropy_coefficient=0.005, entropy_final=0.001)
+    for progress, expected in ((0.0, 0.005), (0.25, 0.004), (0.5, 0.003), (1.0, 0.001)):
+        learner.progress = progress
+        assert learner.coefficients.entropy == pytest.approx(expected)
+        assert learner.coefficients.value == 0.5
+    # The practice period is played at progress 0.5, where the schedule has moved c_e; near the
+    # uniform initial policy the entropy's gradient is small, hence the large bonus and step.
+    large = {"entropy_coefficient": 0.5, "learning_rate": 0.01}
+    assert not torch.allclose(parameters_after(**large), parameters_after(entropy_final=0.0, **large))
+    # The schedule's end equal to its start is the constant bonus, to the bit.
+    assert parameters_after(entropy_final=0.01).equal(parameters_after())
