@@ -350,6 +350,9 @@ class A2C(LearnerBase):
         further steps on the clipped surrogate of the same window."""
         advantages = None
         if self.config.match_epochs > 1:
+            # Every pass reads the window as the first layer does: centre PacMan's grid once,
+            # not once a pass (it was a sixth of a run at 4 passes).
+            rollout = dataclasses.replace(rollout, obs=self.network.prepare(rollout.obs))
             with torch.no_grad():
                 _, values = self.network.functional(self.params, rollout.obs, False)
             advantages = returns - values
