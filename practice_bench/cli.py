@@ -1036,10 +1036,13 @@ def leaderboard_verify(
 ) -> None:
     """Check entries: files, the submission's digests, the suite, the runs; --rerun K re-runs K
     runs of each and compares them bit for bit."""
-    from practice_bench.leaderboard.verify import all_entries, verify
+    from practice_bench.leaderboard.verify import all_entries, unscored_versions, verify
 
     try:
         folders = list(entries) if entries else all_entries(_leaderboards_root(root), suite)
+        if not entries:
+            for line in unscored_versions(_leaderboards_root(root), suite):
+                console.print(line, highlight=False)
         if rerun:
             console.print(f"re-running {rerun} runs of each entry, drawn with seed {seed}")
         verified = verify(

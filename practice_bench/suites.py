@@ -547,6 +547,28 @@ QUICK_BUDGETS: Mapping[str, Mapping[str, int]] = MappingProxyType(
 )
 
 
+# The quick suite's learner settings where they depart from baselines' A2C, each chosen on tuning
+# seeds 100-109 (README, "PacMan: what we tried", has every setting tried and its figure): PacMan's
+# grid centred on pacman and cropped, 2 env copies, rewards scaled by 1/100 before the paper's
+# clip, 2e-3, λ-returns over 32-step windows with 4 clipped passes on each, entropy bonus 0.002.
+# Every method learns with them.
+QUICK_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
+    {
+        "pacman": {
+            "entropy_coefficient": 0.002,
+            "gae_lambda": 0.95,
+            "grid_centre": 3,
+            "grid_window": [5, 9],
+            "learning_rate": 0.002,
+            "match_epochs": 4,
+            "n_steps": 32,
+            "num_envs": 2,
+            "reward_scale": 0.01,
+        },
+    }
+)
+
+
 def _features(schedule: Schedule, **budgets: Any) -> Schedule:
     """``schedule`` on features observations, with some budgets changed."""
     return schedule.replace(
@@ -565,12 +587,10 @@ def _quick() -> Suite:
     pong, pacman = QUICK_BUDGETS["pong"], QUICK_BUDGETS["pacman"]
     return Suite(
         name="quick",
-        # 2: the games' ids became *_v1 (PettingZoo agent names); 3: score anchors.
-        version=3,
-        description=(
-            "a CPU: features, the whole suite within 60 minutes on 2 cores with --workers 2 "
-            "(make bench)"
-        ),
+        # 2: the games' ids became *_v1 (PettingZoo agent names); 3: score anchors; 4: PacMan's
+        # A2C settings (QUICK_LEARNER_OPTIONS).
+        version=4,
+        description="a CPU: features, budgets for make bench on 2 cores with --workers 2",
         games=_anchored(
             "quick",
             {
@@ -590,6 +610,7 @@ def _quick() -> Suite:
                         practice_after=Budget(pacman["practice_episodes"], "episodes"),
                     ),
                     learner="a2c",
+                    learner_options=QUICK_LEARNER_OPTIONS["pacman"],
                 ),
             },
         ),
@@ -703,7 +724,7 @@ _BUILDERS: dict[str, Callable[[], Suite]] = {
 RELEASED: Mapping[str, tuple[int, str]] = MappingProxyType(
     {
         "smoke": (3, "2658eb8d39e141d4"),
-        "quick": (3, "7ce32d15daa68352"),
+        "quick": (4, "683103a58f8f411c"),
         "paper": (3, "f971ec96a8d9ce9a"),
         "repro": (1, "9d4478152d4abb4b"),
     }

@@ -1,5 +1,6 @@
 """Learning is shown, not assumed: the corridor's learners deliver trash again and again, and A2C
-learns to win points at Pong and to eat pellets at PacMan (features, match_only)."""
+learns to win points at Pong and to eat pellets at PacMan (features, match_only), and with the
+quick suite's PacMan settings to outlast the random player's matches."""
 
 from __future__ import annotations
 
@@ -7,8 +8,9 @@ import numpy as np
 import pytest
 
 from practice_bench.games import learner_env
+from practice_bench.runner import make_run_config
 from practice_bench.schedule import EnvConfig, Schedule
-from practice_bench.suites import paper_schedule
+from practice_bench.suites import get_suite, paper_schedule
 from practice_bench.training import RunConfig, run
 
 
@@ -87,3 +89,24 @@ def test_a2c_match_only_learns_with_features(game: str) -> None:
     first = float(np.mean([r.match_return for r in rows[:16]]))  # the untrained policy's block
     assert abs(first - random_return) < ABOVE_RANDOM[game] / 2, (first, random_return)
     assert final >= random_return + ABOVE_RANDOM[game], (final, random_return)
+
+
+# -- The quick suite's PacMan (issue 15's settings) -----------------------------------------------
+# Evaluation seed 0 of the quick suite v4 ends at +117 over 85-step matches (README, "PacMan: what
+# we tried"); the bounds are the plateau a seed can stay on (seed 1: -290, 27 steps), so that
+# another CPU's rounding does not fail the test, and both lie far above what version 3's A2C
+# reached (-436 in 16-step matches, as long as the random player's).
+QUICK_PACMAN_FINAL_AT_LEAST = -350.0
+QUICK_PACMAN_LENGTH_AT_LEAST = 22.0
+
+
+@pytest.mark.slow
+def test_the_quick_suites_pacman_learner_outlasts_the_random_player() -> None:
+    entry = get_suite("quick").games["pacman"]
+    rows = list(run(make_run_config(entry, "match_only", 0)))
+    assert len(rows) == entry.schedule.matches
+    last = rows[-len(rows) // 10 :]
+    final = float(np.mean([r.match_return for r in last]))
+    length = float(np.mean([r.match_length for r in last]))
+    assert final >= QUICK_PACMAN_FINAL_AT_LEAST, (final, length)
+    assert length >= QUICK_PACMAN_LENGTH_AT_LEAST, (final, length)

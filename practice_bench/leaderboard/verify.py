@@ -50,6 +50,7 @@ from .heldout import (
 )
 from .machine import machine, same_machine
 from .submission import LEADERBOARDS, load_submission
+from .versions import board_versions
 
 RELATIVE_TOLERANCE = 1e-3  # on another machine, for ROUNDED columns; 1e-6 absolute near 0
 ROUNDED = (
@@ -86,6 +87,22 @@ def all_entries(root: Path = LEADERBOARDS, suite: str | None = None) -> list[Pat
     for name in names:
         found += entry_folders(board_folder(root, get_suite(name)))
     return found
+
+
+def unscored_versions(root: Path = LEADERBOARDS, suite: str | None = None) -> list[str]:
+    """A line for each shipped suite whose current version's leaderboard has no entries while an
+    older version's has: after a version bump, until the submissions are re-scored."""
+    lines = []
+    for name in [suite] if suite else list(known_suites()):
+        shipped = get_suite(name)
+        older = [v for v in board_versions(root, shipped.name) if v < shipped.version]
+        if older and not entry_folders(board_folder(root, shipped)):
+            lines.append(
+                f"{shipped.name}-v{shipped.version} has no entries yet ({shipped.name}-v"
+                f"{max(older)} holds version {max(older)}'s, which verify no longer checks): "
+                "`practice-bench leaderboard rescore --all` scores the submissions on it"
+            )
+    return lines
 
 
 def submissions_of(entry: Path) -> Path:

@@ -574,6 +574,8 @@ def test_entropy_final_anneals_the_entropy_bonus_linearly_over_the_run() -> None
     # The practice period is played at progress 0.5, where the schedule has moved c_e; near the
     # uniform initial policy the entropy's gradient is small, hence the large bonus and step.
     large = {"entropy_coefficient": 0.5, "learning_rate": 0.01}
-    assert not torch.allclose(parameters_after(**large), parameters_after(entropy_final=0.0, **large))
+    assert not torch.allclose(
+        parameters_after(**large), parameters_after(entropy_final=0.0, **large)
+    )
     # The schedule's end equal to its start is the constant bonus, to the bit.
     assert parameters_after(entropy_final=0.01).equal(parameters_after())

@@ -25,6 +25,7 @@ from practice_bench.leaderboard.build import (
 from practice_bench.leaderboard.entry import ENTRY_FILE, METRICS_FILE
 from practice_bench.leaderboard.submission import LEADERBOARDS
 from practice_bench.leaderboard.versions import ClosedLeaderboard
+from practice_bench.suites import get_suite
 
 from .boards import HELD_OUT, MADE, Made, make_board, make_entry, suite_file
 
@@ -75,12 +76,20 @@ def test_a_rebuild_writes_the_same_bytes(built: tuple[Path, Path], tmp_path: Pat
 
 
 def test_committed_leaderboards_are_what_build_makes(tmp_path: Path) -> None:
-    """Every leaderboard.json in the repository is generated: rebuilt from its entries, it is the
-    same file (edited by hand, it is not)."""
+    """Every leaderboard.json of a shipped suite version in the repository is generated: rebuilt
+    from its entries, it is the same file (edited by hand, it is not). A board of an older
+    version is history: its suite is no longer shipped and nothing writes into it again."""
     committed = sorted(LEADERBOARDS.glob(f"*-v*/{JSON_FILE}"))
-    if not committed:
-        pytest.skip("no leaderboard is committed yet (the lead builds quick-v3 from its entries)")
-    for path in committed:
+    current = [
+        path
+        for path in committed
+        if (suite := json.loads(path.read_text())["suite"])["version"]
+        == get_suite(suite["name"]).version
+    ]
+    if not current:
+        older = ", ".join(path.parent.name for path in committed) or "none"
+        pytest.skip(f"no leaderboard of a shipped suite version is committed (older: {older})")
+    for path in current:
         data = json.loads(path.read_text())
         copy = tmp_path / path.parent.name / "leaderboards"
         copy.mkdir(parents=True)

@@ -200,6 +200,9 @@ def test_held_out_seeds_scored_verified_built_then_rescored_on_a_new_version(
     data["version"] = 2
     newer = tmp_path / "tiny-2.json"
     newer.write_text(json.dumps(data))
+    code, out = cli(capsys, "leaderboard", "verify", "--suite", newer, "--root", root)
+    assert code == 0 and "0 entries verified" in out, out
+    assert "tiny-v2 has no entries yet (tiny-v1 holds version 1's" in flat(out), out
     code, out = cli(
         capsys,
         "leaderboard",
@@ -214,6 +217,8 @@ def test_held_out_seeds_scored_verified_built_then_rescored_on_a_new_version(
     )
     assert code == 0 and "1 submissions re-scored" in out and "1 workers" in flat(out), out
     rescored, _ = read_entry(root / "tiny-v2" / "entries" / "match_only")
+    code, out = cli(capsys, "leaderboard", "verify", "--suite", newer, "--root", root)
+    assert code == 0 and "1 entries verified" in out and "no entries yet" not in out, out
     assert rescored["suite"]["version"] == 2 and "held_out" not in rescored
     code, out = cli(capsys, "leaderboard", "score", submission, *where, "--replace")
     one_line_error(code, out, "tiny-v1 is read-only: tiny-v2 is the current version")
