@@ -9,7 +9,7 @@ suite      what it is for
 =========  =====================================================================================
 smoke      seconds per run, for tests: a few matches of every game, A2C on 2 envs
 quick      a CPU: features observations, budgets for the whole suite (3 games x 5 methods x
-           5 seeds) to finish within an hour on 2 cores with ``--workers 2`` (``make bench``)
+           5 seeds) on 2 cores with ``--workers 2`` (``make bench``; the README has its time)
 paper      the paper's setting: pixels, its schedules and replay buffers, 10 seeds (a GPU or a
            cluster)
 repro      the reproduction study's frozen settings (README, "Does practice help?"): features, the
@@ -534,7 +534,8 @@ def _smoke() -> Suite:
 
 
 # The quick suite's budgets, in one place because they are calibrated on the 2-core machine: the
-# whole suite must finish within 60 minutes with --workers 2, and match_only must clearly learn in
+# whole suite of version 3 finished within 60 minutes with --workers 2 (version 4's PacMan
+# learner makes more updates a match and takes longer), and match_only must clearly learn in
 # every game. First estimates, from A2C match_only on features with baselines' defaults (16
 # envs): Pong (21 points) rises from -19 to about +5 in 640 matches, PacMan (medium maze) from
 # -476 to about -440 by 5,000 matches and little more in the next 5,000.
