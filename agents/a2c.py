@@ -351,7 +351,7 @@ class A2C(LearnerBase):
         advantages = None
         if self.config.match_epochs > 1:
             # Every pass reads the window as the first layer does: centre PacMan's grid once,
-            # not once a pass (it was a sixth of a run at 4 passes).
+            # not once a pass (centring was a sixth of a run's profile at 4 passes).
             rollout = dataclasses.replace(rollout, obs=self.network.prepare(rollout.obs))
             with torch.no_grad():
                 _, values = self.network.functional(self.params, rollout.obs, False)
