@@ -569,6 +569,19 @@ QUICK_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     }
 )
 
+# The practice rewards of meta_gradient and of its untrained twin random_reward come from a tanh
+# network, in [-1, 1] a step; scaled by 0.01 they sit on the scale of the (clipped, and in PacMan
+# scaled) match rewards, so a practice update pushes no harder than a match update. Unscaled, the
+# quick suite v4's PacMan practice collapsed every seed to the random player's level (README,
+# "The quick suite: what we measured"). The repro study chose 0.01 on Pong's tuning seeds 100-109.
+PRACTICE_REWARD_SCALE = 0.01
+SCALED_PRACTICE_REWARDS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
+    {
+        "meta_gradient": {"reward_scale": PRACTICE_REWARD_SCALE},
+        "random_reward": {"reward_scale": PRACTICE_REWARD_SCALE},
+    }
+)
+
 
 def _features(schedule: Schedule, **budgets: Any) -> Schedule:
     """``schedule`` on features observations, with some budgets changed."""
@@ -589,8 +602,9 @@ def _quick() -> Suite:
     return Suite(
         name="quick",
         # 2: the games' ids became *_v1 (PettingZoo agent names); 3: score anchors; 4: PacMan's
-        # A2C settings (QUICK_LEARNER_OPTIONS).
-        version=4,
+        # A2C settings (QUICK_LEARNER_OPTIONS); 5: meta_gradient's and random_reward's practice
+        # rewards scaled to the match rewards (SCALED_PRACTICE_REWARDS), in Pong and PacMan.
+        version=5,
         description="a CPU: features, budgets for make bench on 2 cores with --workers 2",
         games=_anchored(
             "quick",
@@ -603,6 +617,7 @@ def _quick() -> Suite:
                         practice_after=Budget(pong["practice_steps"], "steps"),
                     ),
                     learner="a2c",
+                    method_options=SCALED_PRACTICE_REWARDS,
                 ),
                 "pacman": GameEntry(
                     _features(
@@ -612,6 +627,7 @@ def _quick() -> Suite:
                     ),
                     learner="a2c",
                     learner_options=QUICK_LEARNER_OPTIONS["pacman"],
+                    method_options=SCALED_PRACTICE_REWARDS,
                 ),
             },
         ),
@@ -670,16 +686,14 @@ REPRO_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
         "corridor": {"entropy_coefficient": 0.0, "scale_observations": False},
     }
 )
-REPRO_PRACTICE_REWARD_SCALE = 0.01  # meta_gradient's and random_reward's, in Pong and PacMan
 REPRO_METHODS = (*ALL_METHODS, "zero_reward", "oracle_reward")
 
 
 def _repro() -> Suite:
     """The quick suite's games on features with the paper's practice budgets (3,000 Pong steps
     and 3 PacMan episodes after every match) and the study's tuned settings
-    (REPRO_LEARNER_OPTIONS, REPRO_PRACTICE_REWARD_SCALE)."""
-    scaled = {"reward_scale": REPRO_PRACTICE_REWARD_SCALE}
-    rewards = {"meta_gradient": scaled, "random_reward": scaled}
+    (REPRO_LEARNER_OPTIONS, SCALED_PRACTICE_REWARDS)."""
+    rewards = SCALED_PRACTICE_REWARDS
     matches = {game: budgets["matches"] for game, budgets in QUICK_BUDGETS.items()}
     return Suite(
         name="repro",
@@ -725,7 +739,7 @@ _BUILDERS: dict[str, Callable[[], Suite]] = {
 RELEASED: Mapping[str, tuple[int, str]] = MappingProxyType(
     {
         "smoke": (3, "2658eb8d39e141d4"),
-        "quick": (4, "683103a58f8f411c"),
+        "quick": (5, "1a7f20985293f2bb"),
         "paper": (3, "f971ec96a8d9ce9a"),
         "repro": (1, "9d4478152d4abb4b"),
     }

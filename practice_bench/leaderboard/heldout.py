@@ -3,8 +3,9 @@
 Scoring seeds that every submitter knows invite tuning to them. A maintainer therefore draws a
 second seed list, keeps it in a file outside the repository and commits only its commitment::
 
-    practice-bench leaderboard held-out new ~/quick-v3-held-out.json --seeds 5 --suite quick
-    # writes the list (mode 0600) and leaderboards/quick-v3/held-out.json, the commitment
+    practice-bench leaderboard held-out new ~/quick-held-out.json --seeds 5 --suite quick
+    # writes the list (mode 0600) and leaderboards/quick-v<N>/held-out.json, the commitment
+    # (N: the suite's current version)
 
 The list file is ``{"salt": "<64 hex digits>", "seeds": [...]}``; its commitment is the SHA-256
 of ``"<salt>:<seed>,<seed>,..."`` (the seeds in the file's order), which ``sha256sum`` can

@@ -99,6 +99,32 @@ def test_the_repro_suite_is_the_quick_games_with_the_papers_practice_and_the_tun
             assert repro.games[game].method_options[method] == {"reward_scale": 0.01}
 
 
+@pytest.mark.parametrize("method", ["meta_gradient", "random_reward"])
+@pytest.mark.parametrize("game", ["pong", "pacman"])
+def test_the_quick_suites_practice_rewards_are_on_the_match_rewards_scale(
+    game: str, method: str
+) -> None:
+    """Version 5 scales the tanh practice rewards by 0.01; at 1 (version 4) they reach ±1."""
+    from practice_bench.runner import make_run_config
+    from practice_bench.schedule import Budget
+    from practice_bench.training import run
+
+    entry = get_suite("quick").games[game]
+    assert entry.method_options[method] == {"reward_scale": 0.01}
+    short = GameEntry(
+        entry.schedule.replace(matches=1, practice_after=Budget(40, "steps")),
+        entry.learner,
+        entry.learner_options,
+        entry.method_options,
+    )
+    largest = {}
+    for scale in (None, 1.0):
+        options = {} if scale is None else {"reward_scale": scale}
+        (row,) = run(make_run_config(short, method, 0, options))
+        largest[scale] = max(abs(row.practice_reward_min), abs(row.practice_reward_max))
+    assert 0 < largest[None] <= 0.01 < 0.05 < largest[1.0], largest
+
+
 @pytest.mark.parametrize("game", ["corridor", "pong", "pacman"])
 def test_the_paper_suite_follows_the_paper_schedules(game: str) -> None:
     assert get_suite("paper").games[game].schedule == paper_schedule(game)
