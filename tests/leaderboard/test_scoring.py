@@ -299,7 +299,8 @@ def test_hostile_submissions_fail_their_runs_in_one_line_and_change_nothing_else
             "return torch.full((practice.steps,), float('nan'))",
             "the practice reward is nan",
         ),
-        "sleeps_test": ("practice_reward", "time.sleep(10**6)", "Timeout: timeout after 3 s"),
+        # The limit is the floor (3 s) or, on a loaded machine, a multiple of the baselines' time.
+        "sleeps_test": ("practice_reward", "time.sleep(10**6)", "Timeout: timeout after "),
         "hogs_test": ("practice_reward", "np.ones(10 * 1024**3 // 8)", "memory limit 1 GiB"),
         "network_test": (
             "practice_reward",
@@ -330,6 +331,9 @@ def test_hostile_submissions_fail_their_runs_in_one_line_and_change_nothing_else
         (run,) = record["runs"]
         assert run["outcome"] == "failed", name
         assert message in run["error"] and "\n" not in run["error"], (name, run["error"])
+        if name == "sleeps_test":
+            limit = float(run["error"].split("timeout after ")[1].split(" s ")[0])
+            assert limit >= 3.0 and "(the run's time limit)" in run["error"], run["error"]
     assert connections == [], "no connection left the sandbox"
     assert tree_digest(other) == before, "another entry is untouched"
     assert tree_digest(LEADERBOARDS) == repository, "the repository's leaderboards are untouched"
