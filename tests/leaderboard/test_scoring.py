@@ -332,8 +332,9 @@ def test_hostile_submissions_fail_their_runs_in_one_line_and_change_nothing_else
         assert run["outcome"] == "failed", name
         assert message in run["error"] and "\n" not in run["error"], (name, run["error"])
         if name == "sleeps_test":
-            limit = float(run["error"].split("timeout after ")[1].split(" s ")[0])
-            assert limit >= 3.0 and "(the run's time limit)" in run["error"], run["error"]
+            assert run["timeout_s"] >= 3.0, run
+            limit = f"timeout after {run['timeout_s']:g} s (the run's time limit)"
+            assert run["error"] == f"Timeout: {limit}", run["error"]
     assert connections == [], "no connection left the sandbox"
     assert tree_digest(other) == before, "another entry is untouched"
     assert tree_digest(LEADERBOARDS) == repository, "the repository's leaderboards are untouched"
