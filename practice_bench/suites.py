@@ -693,7 +693,6 @@ def _repro() -> Suite:
     """The quick suite's games on features with the paper's practice budgets (3,000 Pong steps
     and 3 PacMan episodes after every match) and the study's tuned settings
     (REPRO_LEARNER_OPTIONS, SCALED_PRACTICE_REWARDS)."""
-    rewards = SCALED_PRACTICE_REWARDS
     matches = {game: budgets["matches"] for game, budgets in QUICK_BUDGETS.items()}
     return Suite(
         name="repro",
@@ -714,13 +713,13 @@ def _repro() -> Suite:
                     _features(paper_schedule("pong"), matches=matches["pong"]),
                     learner="a2c",
                     learner_options=REPRO_LEARNER_OPTIONS["pong"],
-                    method_options=rewards,
+                    method_options=SCALED_PRACTICE_REWARDS,
                 ),
                 "pacman": GameEntry(
                     _features(paper_schedule("pacman"), matches=matches["pacman"]),
                     learner="a2c",
                     learner_options=REPRO_LEARNER_OPTIONS["pacman"],
-                    method_options=rewards,
+                    method_options=SCALED_PRACTICE_REWARDS,
                 ),
             },
         ),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -111,11 +112,8 @@ def test_the_quick_suites_practice_rewards_are_on_the_match_rewards_scale(
 
     entry = get_suite("quick").games[game]
     assert entry.method_options[method] == {"reward_scale": 0.01}
-    short = GameEntry(
-        entry.schedule.replace(matches=1, practice_after=Budget(40, "steps")),
-        entry.learner,
-        entry.learner_options,
-        entry.method_options,
+    short = dataclasses.replace(
+        entry, schedule=entry.schedule.replace(matches=1, practice_after=Budget(40, "steps"))
     )
     largest = {}
     for scale in (None, 1.0):
