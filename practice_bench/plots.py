@@ -76,13 +76,27 @@ def method_colours(methods: Sequence[str]) -> dict[str, str]:
     return {method: method_look(method)[0] for method in methods}
 
 
+# Dates and random ids left out, so that a figure made again from the same results is the same
+# file, byte for byte (matplotlib stamps SVG and PDF with the time and salts SVG ids randomly).
+REPRODUCIBLE_METADATA = {"svg": {"Date": None}, "pdf": {"CreationDate": None}}
+
+
 def save_figure(figure: Any, path: Path) -> Path:
-    """Write a matplotlib figure atomically (results.atomic_write): never half a file."""
+    """Write a matplotlib figure atomically (results.atomic_write): never half a file, and the
+    same bytes for the same figure (:data:`REPRODUCIBLE_METADATA`)."""
+    import matplotlib
+
     from practice_bench.results import atomic_write
 
     path = Path(path)
     form = path.suffix.lstrip(".") or "png"
-    atomic_write(path, lambda temporary: figure.savefig(temporary, dpi=120, format=form))
+    metadata = REPRODUCIBLE_METADATA.get(form)
+
+    def write(temporary: Any) -> None:
+        with matplotlib.rc_context({"svg.hashsalt": "practice-bench"}):
+            figure.savefig(temporary, dpi=120, format=form, metadata=metadata)
+
+    atomic_write(path, write)
     return path
 
 

@@ -80,6 +80,16 @@ def test_plots_are_written(tmp_path: Path) -> None:
         plot_learning_curves(fake_results(), tmp_path / "x.png", methods=["oracle"])
 
 
+@pytest.mark.parametrize("suffix", ["png", "svg", "pdf"])
+def test_a_figure_made_again_from_the_same_results_is_the_same_file(
+    tmp_path: Path, suffix: str
+) -> None:
+    """No date stamp and no random SVG ids: a committed figure is what its command makes."""
+    first = plot_learning_curves(fake_results(), tmp_path / f"first.{suffix}", window=2)
+    again = plot_learning_curves(fake_results(), tmp_path / f"again.{suffix}", window=2)
+    assert first.read_bytes() == again.read_bytes()
+
+
 def test_paused_policy_stays_and_the_reward_keeps_learning(tmp_path: Path) -> None:
     config = RunConfig(paper_schedule("corridor", 2), "meta_gradient", 0)
     session = Session(config)
