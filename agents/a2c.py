@@ -40,7 +40,7 @@ from .errors import check_finite
 from .maths import a2c_meta_gradient as amg
 from .maths import optimizers
 from .maths.autodiff import FlatBuffer, Params, grad_or_zeros, through_rewards
-from .maths.losses import A2CLoss, LossCoefficients, a2c_loss
+from .maths.losses import A2CLoss, LossCoefficients, a2c_loss, standardised
 from .maths.returns import discounted_returns
 from .maths.samples import MatchSamples, PracticeSamples
 from .networks import ActorCritic, FlaggedNetwork, MLPTrunk, NumpyActorCritic, SavedPass
@@ -81,6 +81,10 @@ class A2CConfig:
     match_epochs: Annotated[int, Ge(1)] = 1
     # ε of the clipped surrogate that match_epochs > 1 steps on (PPO's 0.2); unread at 1 pass.
     clip_range: Annotated[float, Gt(0)] = 0.2
+    # Match updates' advantages standardised over their window (mean 0, standard deviation 1),
+    # as PPO's implementations do, so a window's policy step does not scale with its rewards;
+    # practice updates keep raw advantages (the step a meta-gradient differentiates through).
+    normalize_advantages: bool = False
     # The hidden layers of the trunk of feature observations (after its convs, if any).
     hidden_sizes: Annotated[tuple[Annotated[int, Ge(1)], ...], MinLen(1)] = (64, 64)
     # Channels of 3x3 same-size convs over a feature grid [C, H, W] (networks.GridTrunk)
@@ -332,14 +336,21 @@ class A2C(LearnerBase):
         self._step(rollout, returns)
 
     def _loss_gradient(
-        self, kind: str, rollout: Rollout, returns: torch.Tensor
+        self,
+        kind: str,
+        rollout: Rollout,
+        returns: torch.Tensor,
+        advantages: torch.Tensor | None = None,
     ) -> tuple[tuple[torch.Tensor, ...], SavedPass | None]:
-        """∇_θ of the A2C loss of ``rollout``, and for a practice update the forward pass it
-        was taken on (detached; the meta-gradient's JVP reuses it); a non-finite loss is named."""
+        """∇_θ of the A2C loss of ``rollout`` (policy term on ``advantages``, by default
+        R_t - V(s_t)), and for a practice update the forward pass it was taken on (detached;
+        the meta-gradient's JVP reuses it); a non-finite loss is named."""
         logits, values, saved = self.network.functional_saving(
             self.params, rollout.obs, rollout.practice
         )
-        loss = a2c_loss(logits, values, rollout.actions, returns, self.coefficients)
+        loss = a2c_loss(
+            logits, values, rollout.actions, returns, self.coefficients, advantages=advantages
+        )
         self._check_loss(loss, f"{kind} update {self.updates[kind]} of the a2c learner")
         # allow_unused: with practice_value_head, each update leaves the other's value head out.
         grads = grad_or_zeros(loss.total, list(self.params.values()), keep_graph=False)
@@ -349,14 +360,18 @@ class A2C(LearnerBase):
         """Clipped RMSProp on the A2C loss of a match window, in place; with match_epochs > 1,
         further steps on the clipped surrogate of the same window."""
         advantages = None
-        if self.config.match_epochs > 1:
+        if self.config.match_epochs > 1 or self.config.normalize_advantages:
             # Every pass reads the window as the first layer does: centre PacMan's grid once,
             # not once a pass (centring was a sixth of a run's profile at 4 passes).
             rollout = dataclasses.replace(rollout, obs=self.network.prepare(rollout.obs))
             with torch.no_grad():
                 _, values = self.network.functional(self.params, rollout.obs, False)
             advantages = returns - values
-        grads, _ = self._loss_gradient("match", rollout, returns)
+        if self.config.normalize_advantages:
+            advantages = standardised(advantages)
+            grads, _ = self._loss_gradient("match", rollout, returns, advantages)
+        else:  # the first pass computes R_t - V(s_t) itself, bit for bit as before the option
+            grads, _ = self._loss_gradient("match", rollout, returns)
         self._rmsprop_step_(grads)
         for _ in range(self.config.match_epochs - 1):
             self._rmsprop_step_(self._surrogate_gradient(rollout, returns, advantages))

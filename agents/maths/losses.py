@@ -123,3 +123,10 @@ def a2c_loss(
     entropy = -(log_probs.exp() * log_probs).sum(1).mean()
     total = policy + coefficients.value * value - coefficients.entropy * entropy
     return A2CLoss(total, policy, value, entropy)
+
+
+def standardised(advantages: torch.Tensor) -> torch.Tensor:
+    """[B] advantages shifted and scaled to mean 0 and standard deviation 1 over the batch (a
+    batch whose advantages are all equal becomes zeros: no direction to prefer)."""
+    centred = advantages - advantages.mean()
+    return centred / (centred.std(unbiased=False) + 1e-8)

@@ -13,6 +13,7 @@ from practice_bench.agents import NonFiniteLossError
 from practice_bench.agents.a2c import A2C, A2CConfig, a2c_from_env
 from practice_bench.agents.env_copies import EnvCopies
 from practice_bench.agents.maths import optimizers
+from practice_bench.agents.maths.losses import standardised
 from practice_bench.agents.methods import PracticeMethod, get_method, make_options
 from practice_bench.agents.networks import ActorCritic, GridTrunk, NumpyActorCritic
 from practice_bench.agents.networks.trunks import centre_grid
@@ -187,6 +188,7 @@ def parameters_after(game: str = "pong", kwargs=None, **config) -> torch.Tensor:
         {"discount": 0.9},
         {"gae_lambda": 0.5},
         {"match_epochs": 3},
+        {"normalize_advantages": True},
         {"hidden_sizes": (32, 64)},
     ],
     ids=lambda change: "-".join(f"{k}={v}" for k, v in change.items()),
@@ -320,6 +322,30 @@ def test_match_epochs_take_clipped_steps_on_each_match_window_and_leave_practice
         learner.play(practice, Budget(20, "steps"), True, method, np.random.default_rng(0), seed=1)
         practised[epochs] = torch.cat([p.detach().flatten() for p in learner.params.values()])
     assert torch.equal(practised[1], practised[3])
+
+
+def test_normalize_advantages_standardises_match_advantages_and_leaves_practice_alone() -> None:
+    """The match step's policy term reads the window's advantages at mean 0 and standard
+    deviation 1 (at one pass and at several); a practice update keeps its raw advantages."""
+    advantages = torch.tensor([0.5, -1.0, 2.0, 0.1])
+    normalised = standardised(advantages)
+    assert float(normalised.mean()) == pytest.approx(0.0, abs=1e-6)
+    assert float(normalised.std(unbiased=False)) == pytest.approx(1.0, abs=1e-6)
+    assert torch.equal(standardised(torch.full((3,), 0.7)), torch.zeros(3))
+    kwargs = {"variant": "match", "obs_type": "features", "points_to_win": 1}
+    for epochs in (1, 3):
+        plain = parameters_after("pong", kwargs, match_epochs=epochs)
+        assert not torch.allclose(
+            plain, parameters_after("pong", kwargs, match_epochs=epochs, normalize_advantages=True)
+        )
+    practised = {}
+    for normalize in (False, True):
+        learner, _ = learner_and_env("pong", kwargs, normalize_advantages=normalize)
+        practice = EnvCopies("pong", {"variant": "practice", "obs_type": "features"}, 3)
+        method = Recorder(learner)
+        learner.play(practice, Budget(20, "steps"), True, method, np.random.default_rng(0), seed=1)
+        practised[normalize] = torch.cat([p.detach().flatten() for p in learner.params.values()])
+    assert torch.equal(practised[False], practised[True])
 
 
 @pytest.mark.parametrize(
