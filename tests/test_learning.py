@@ -92,10 +92,11 @@ def test_a2c_match_only_learns_with_features(game: str) -> None:
 
 
 # -- The quick suite's PacMan (issue 15's settings) -----------------------------------------------
-# Evaluation seed 0 of the quick suite v4 (v5: match_only's settings unchanged) ends at +117 over
-# 85-step matches (README, "PacMan: what we tried"); the bounds are the plateau a seed can stay
-# on (seed 1: -290, 27 steps), so that another CPU's rounding does not fail the test, and both
-# lie far above what version 3's A2C reached (-436 in 16-step matches, the random player's).
+# Evaluation seed 0 of the quick suite (match_only's settings the same in v4 and v5) ends at +117
+# over 85-step matches on an Intel Xeon and +156 over 83 on an AMD EPYC (README, "PacMan: what we
+# tried"); the bounds are the plateau a seed can stay on (v4's seed 1: -290, 27 steps), so that
+# another CPU's rounding does not fail the test, and both lie far above what version 3's A2C
+# reached (-436 in 16-step matches, the random player's).
 QUICK_PACMAN_FINAL_AT_LEAST = -350.0
 QUICK_PACMAN_LENGTH_AT_LEAST = 22.0
 
