@@ -551,7 +551,9 @@ QUICK_BUDGETS: Mapping[str, Mapping[str, int]] = MappingProxyType(
 # The quick suite's learner settings where they depart from baselines' A2C, each chosen on tuning
 # seeds 100-109 (README, "PacMan: what we tried", has every setting tried and its figure): PacMan's
 # grid centred on pacman and cropped, 2 env copies, rewards scaled by 1/100 before the paper's
-# clip, 2e-3, λ-returns over 32-step windows with 4 clipped passes on each, entropy bonus 0.002.
+# clip, 2e-3, λ-returns over 32-step windows with 4 clipped passes on each, entropy bonus 0.002;
+# since version 6 a trunk of two 3x3 conv layers (16 channels) over the grid before one 64-unit
+# layer, the only setting tried whose every tuning seed left the early-death plateau.
 # Every method learns with them.
 QUICK_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
@@ -559,7 +561,9 @@ QUICK_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
             "entropy_coefficient": 0.002,
             "gae_lambda": 0.95,
             "grid_centre": 3,
+            "grid_conv": [16, 16],
             "grid_window": [5, 9],
+            "hidden_sizes": [64],
             "learning_rate": 0.002,
             "match_epochs": 4,
             "n_steps": 32,
@@ -603,8 +607,9 @@ def _quick() -> Suite:
         name="quick",
         # 2: the games' ids became *_v1 (PettingZoo agent names); 3: score anchors; 4: PacMan's
         # A2C settings (QUICK_LEARNER_OPTIONS); 5: meta_gradient's and random_reward's practice
-        # rewards scaled to the match rewards (SCALED_PRACTICE_REWARDS), in Pong and PacMan.
-        version=5,
+        # rewards scaled to the match rewards (SCALED_PRACTICE_REWARDS), in Pong and PacMan;
+        # 6: PacMan's A2C has a conv trunk over the feature grid (QUICK_LEARNER_OPTIONS).
+        version=6,
         description="a CPU: features, budgets for make bench on 2 cores with --workers 2",
         games=_anchored(
             "quick",
@@ -738,7 +743,7 @@ _BUILDERS: dict[str, Callable[[], Suite]] = {
 RELEASED: Mapping[str, tuple[int, str]] = MappingProxyType(
     {
         "smoke": (3, "2658eb8d39e141d4"),
-        "quick": (5, "1a7f20985293f2bb"),
+        "quick": (6, "0ede8a5e0352e708"),
         "paper": (3, "f971ec96a8d9ce9a"),
         "repro": (1, "9d4478152d4abb4b"),
     }
