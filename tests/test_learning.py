@@ -92,13 +92,13 @@ def test_a2c_match_only_learns_with_features(game: str) -> None:
 
 
 # -- The quick suite's PacMan (issue 15's settings) -----------------------------------------------
-# Evaluation seed 0 of the quick suite (match_only's settings the same in v4 and v5) ends at +117
-# over 85-step matches on an Intel Xeon and +156 over 83 on an AMD EPYC (README, "PacMan: what we
-# tried"); the bounds are the plateau a seed can stay on (v4's seed 1: -290, 27 steps), so that
-# another CPU's rounding does not fail the test, and both lie far above what version 3's A2C
-# reached (-436 in 16-step matches, the random player's).
-QUICK_PACMAN_FINAL_AT_LEAST = -350.0
-QUICK_PACMAN_LENGTH_AT_LEAST = 22.0
+# Evaluation seed 0 of the quick suite v6 (a conv trunk over the grid) ends at +194 over 88-step
+# matches on an AMD EPYC (README, "PacMan: what we tried"), and every one of the 15 seeds run
+# with v6's settings (tuning 100-109, evaluation 0-4) ends at +99 or more (evaluation: 77-88 steps).
+# The bounds leave room for another CPU's rounding yet fail on the plateau version 5's learner
+# could stay on (v4's seed 1: -290 in 27-step matches) and on version 3's A2C (-436, 16 steps).
+QUICK_PACMAN_FINAL_AT_LEAST = 0.0
+QUICK_PACMAN_LENGTH_AT_LEAST = 45.0
 
 
 @pytest.mark.slow
