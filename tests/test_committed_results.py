@@ -30,12 +30,13 @@ def test_a_study_report_is_the_report_of_its_runs(committed: Path) -> None:
 
 
 def test_the_readme_figures_are_the_current_quick_suite_study(tmp_path: Path) -> None:
-    current = STUDY / f"quick_v{get_suite('quick').version}"
+    suite = get_suite("quick")
+    current = STUDY / f"quick_v{suite.version}"
     assert (current / "report.md").is_file(), f"{current} has no report.md"
     assert (FIGURES / "report.md").read_text() == (current / "report.md").read_text()
     result = runner.invoke(app, ["report", str(current), "--plots", str(tmp_path)])
     assert result.exit_code == 0, result.output
-    for game in ("corridor", "pong", "pacman"):
+    for game in suite.games:
         made = (tmp_path / f"{game}.png").read_bytes()
         assert made == (current / "plots" / f"{game}.png").read_bytes(), game
         assert made == (FIGURES / f"{game}.png").read_bytes(), game
