@@ -23,6 +23,7 @@ from .rollout import Rollout
 Checks = Literal["versions", "checksum"]
 
 if TYPE_CHECKING:
+    from .integrity import Integrity
     from .methods.base import PracticeMethod
 
 
@@ -122,6 +123,8 @@ class LearnerBase:
         self.method_name = ""
         self.checks: Checks = "versions"  # the guard's (Session sets "checksum" when scoring)
         self._guard: PolicyGuard | None = None
+        # What else no hook may change (agents/integrity.py), where the leaderboard checks it.
+        self.integrity: Integrity | None = None
 
     def policy_parameters(self) -> list[torch.Tensor]:
         """The parameters no method may change: every network the learner updates."""
@@ -137,7 +140,12 @@ class LearnerBase:
         if self._guard is None or self._guard.checks != self.checks:
             self._guard = PolicyGuard(self.policy_parameters(), self.checks)
         before = self._guard.fingerprint()
+        threads = self.integrity.before() if self.integrity is not None else None
         result = getattr(method, hook)(*args)
+        if self.integrity is not None:  # first: torch's thread count moves the checksum too
+            problem = self.integrity.problem(threads)
+            if problem is not None:
+                raise TamperError(f"{method.name}: tampered in {hook}: it {problem}")
         if self._guard.fingerprint() != before:
             raise TamperError(f"{method.name}: tampered with the policy in {hook}")
         return result

@@ -88,6 +88,22 @@ class LearnerEnv(gymnasium.Env[np.ndarray, int]):
         return self.aec.observe(self.agent), self.aec.infos[self.agent]
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        reward, terminated, truncated = self.advance(action)
+        return (
+            self.aec.observe(self.agent),
+            reward,
+            terminated,
+            truncated,
+            self.aec.infos[self.agent],
+        )
+
+    def advance(self, action: int) -> tuple[float, bool, bool]:
+        """:meth:`step` without building the next observation: (reward, terminated, truncated).
+
+        The game moves exactly as it does in ``step`` (observations are drawn only when asked
+        for), so a replay of recorded actions, which needs the rewards and the ends alone, runs
+        at the speed of the rules (practice_bench/replay.py).
+        """
         aec = self.aec
         agent = self.agent
         if aec.terminations[agent] or aec.truncations[agent]:
@@ -97,13 +113,7 @@ class LearnerEnv(gymnasium.Env[np.ndarray, int]):
         reward = float(aec.cumulative_reward(agent))
         self.episode_return += reward
         self.episode_length += 1
-        return (
-            aec.observe(agent),
-            reward,
-            aec.terminations[agent],
-            aec.truncations[agent],
-            aec.infos[agent],
-        )
+        return reward, aec.terminations[agent], aec.truncations[agent]
 
     def _play_others(self) -> None:
         """Step every other agent with its policy until it is the learner's turn again."""

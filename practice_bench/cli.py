@@ -868,9 +868,17 @@ def leaderboard_score(
             "leaderboard commits to: its seeds are scored too, in a column of their own.",
         ),
     ] = None,
+    unsandboxed: Annotated[
+        bool,
+        typer.Option(
+            "--unsandboxed",
+            help="Score without the sandbox (none here): a local trial, marked so; build refuses "
+            "to publish it.",
+        ),
+    ] = False,
 ) -> None:
-    """Re-run a submission on every game x scoring seed of the suite, contained, and store its
-    entry under <root>/<suite>-v<version>/entries/<name>/."""
+    """Re-run a submission on every game x scoring seed of the suite, contained, replay every
+    match, and store its entry under <root>/<suite>-v<version>/entries/<name>/."""
     import os
 
     from practice_bench.leaderboard.scoring import score
@@ -886,6 +894,7 @@ def leaderboard_score(
             replace,
             say=lambda line: console.print(line, highlight=False),
             held_out=held_out,
+            unsandboxed=unsandboxed,
         )
     except ValueError as error:
         raise fail(str(error)) from None
@@ -1029,13 +1038,25 @@ def leaderboard_verify(
     ] = None,
     suite: Annotated[str | None, typer.Option(help="Only this suite's leaderboard.")] = None,
     rerun: Annotated[int, typer.Option(min=0, help="Re-run this many runs of each entry.")] = 0,
-    seed: Annotated[int, typer.Option(min=0, help="Draws the runs re-run.")] = 0,
+    seed: Annotated[
+        int | None,
+        typer.Option(min=0, help="Repeat a draw of the runs re-run (default: a fresh draw)."),
+    ] = None,
+    replay: Annotated[
+        bool,
+        typer.Option(
+            "--replay/--no-replay",
+            help="Re-derive each entry's claims and replay every match (--no-replay: files "
+            "only, seconds).",
+        ),
+    ] = True,
     root: Annotated[
         Path | None, typer.Option(help="The leaderboards folder (default: the repository's).")
     ] = None,
 ) -> None:
-    """Check entries: files, the submission's digests, the suite, the runs; --rerun K re-runs K
-    runs of each and compares them bit for bit."""
+    """Check entries: files, the submission's digests, the suite, the runs, what each entry
+    claims (re-derived from its submission), every match replayed; --rerun K re-runs K runs of
+    each, drawn afresh, and compares them bit for bit."""
     from practice_bench.leaderboard.verify import all_entries, unscored_versions, verify
 
     try:
@@ -1043,10 +1064,12 @@ def leaderboard_verify(
         if not entries:
             for line in unscored_versions(_leaderboards_root(root), suite):
                 console.print(line, highlight=False)
-        if rerun:
-            console.print(f"re-running {rerun} runs of each entry, drawn with seed {seed}")
         verified = verify(
-            folders, rerun, seed, say=lambda line: console.print(line, highlight=False)
+            folders,
+            rerun,
+            seed,
+            say=lambda line: console.print(line, highlight=False),
+            replay=replay,
         )
     except ValueError as error:
         raise fail(str(error)) from None

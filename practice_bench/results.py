@@ -5,7 +5,9 @@ Layout under a results directory ``DIR``::
     DIR/suite.json                                  the suite's identity and spec (first write)
     DIR/<game>/<method>/seed_<seed>/config.json     the run's fully resolved config and versions
     DIR/<game>/<method>/seed_<seed>/metrics.parquet one row per match
-    DIR/<game>/<method>/seed_<seed>/complete.json   the completion marker, written last
+    DIR/<game>/<method>/seed_<seed>/actions.parquet the actions, where the run recorded them (for
+                                                the leaderboard's replay: replay.py)
+DIR/<game>/<method>/seed_<seed>/complete.json   the completion marker, written last
     DIR/<game>/<method>/seed_<seed>/failed.json     instead of the two above: the run's error
 
 Every file is written atomically (a temporary file in the same folder, flushed to disk with its
@@ -42,6 +44,7 @@ __all__ = ["ResultsError", "load_results", "load_status"]
 SUITE_FILE = "suite.json"
 CONFIG_FILE = "config.json"
 METRICS_FILE = "metrics.parquet"
+ACTIONS_FILE = "actions.parquet"
 COMPLETE_FILE = "complete.json"
 FAILED_FILE = "failed.json"
 # The identifying columns load_results puts first, then the metrics in MatchRecord's order, then
@@ -169,6 +172,29 @@ def write_metrics(directory: Path, records: Iterable[Any]) -> dict[str, Any]:
     return {"rows": len(frame), "metrics_sha256": _sha256(path)}
 
 
+def write_actions(directory: Path, actions: Mapping[str, Any]) -> dict[str, Any]:
+    """Write a run's recorded actions (replay.actions_frame's table); what the completion
+    marker records of them (their SHA-256)."""
+    from practice_bench.replay import actions_frame
+
+    frame = actions_frame(actions)
+    path = Path(directory) / ACTIONS_FILE
+    atomic_write(path, lambda temporary: frame.to_parquet(temporary, index=False))
+    return {"actions_sha256": _sha256(path)}
+
+
+def read_actions(directory: Path) -> dict[str, list[bytes]] | None:
+    """A complete run's recorded actions, checked against its marker; None where it has none."""
+    from practice_bench.replay import frame_actions
+
+    directory = Path(directory)
+    marker = _read_json(directory / COMPLETE_FILE)
+    if "actions_sha256" not in marker:
+        return None
+    path = _checked_file(directory, ACTIONS_FILE, marker, "actions_sha256")
+    return frame_actions(pd.read_parquet(path))
+
+
 def mark_complete(directory: Path, facts: Mapping[str, Any]) -> None:
     """Write the completion marker (last), with config.json's SHA-256 beside the metrics'; a
     failure record from an earlier try is removed."""
@@ -185,7 +211,7 @@ def mark_failed(directory: Path, facts: Mapping[str, Any]) -> None:
 
 def clear_run(directory: Path) -> None:
     """Forget an earlier failed or unfinished try before the run starts again."""
-    for name in (COMPLETE_FILE, METRICS_FILE, FAILED_FILE):
+    for name in (COMPLETE_FILE, METRICS_FILE, ACTIONS_FILE, FAILED_FILE):
         (Path(directory) / name).unlink(missing_ok=True)
 
 

@@ -41,6 +41,7 @@ from practice_bench.results import (
     run_directory,
     run_folders,
     run_status,
+    write_actions,
     write_config,
     write_metrics,
     write_suite_record,
@@ -385,20 +386,31 @@ def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
+class RunRejected(ValueError):
+    """A check of run_sweep's caller refused a run's outcome (the leaderboard's replay found it
+    tampered with): the run is stored as failed with this message."""
+
+
+# check(job, outcome) -> facts for the completion marker; RunRejected fails the run instead.
+CheckFn = Callable[[Job, Outcome], Mapping[str, Any]]
+
+
 def run_sweep(
     plan: Plan,
     backend: Backend,
     on_progress: ProgressFn | None = None,
     on_outcome: Callable[[Outcome], None] | None = None,
+    check: CheckFn | None = None,
 ) -> SweepSummary:
-    """Execute a plan on ``backend``, storing every outcome as it arrives."""
+    """Execute a plan on ``backend``, storing every outcome as it arrives (after ``check``, where
+    given, has accepted it)."""
     start = time.perf_counter()
     summary = SweepSummary(plan.total, len(plan.complete))
     if not plan.jobs:
         return summary
     backend.prepare()  # an unreachable cluster fails here, before anything is written
     with results_lock(plan.out):
-        _run_locked(plan, backend, summary, on_progress, on_outcome)
+        _run_locked(plan, backend, summary, on_progress, on_outcome, check)
     summary.seconds = time.perf_counter() - start
     return summary
 
@@ -409,6 +421,7 @@ def _run_locked(
     summary: SweepSummary,
     on_progress: ProgressFn | None,
     on_outcome: Callable[[Outcome], None] | None,
+    check: CheckFn | None = None,
 ) -> None:
     if read_suite_record(plan.out) is None:
         write_suite_record(
@@ -443,10 +456,15 @@ def _run_locked(
             "backend": backend.describe(),
             "worker": dict(outcome.worker),
         }
-        if outcome.failed or outcome.records is None or len(outcome.records) != job.matches:
-            error = outcome.error or (
-                f"the run returned {outcome.matches_done} of {job.matches} matches"
-            )
+        error = outcome.error
+        if not outcome.failed and (outcome.records is None or len(outcome.records) != job.matches):
+            error = f"the run returned {outcome.matches_done} of {job.matches} matches"
+        if error is None and check is not None:
+            try:
+                facts.update(check(job, outcome))
+            except RunRejected as rejected:
+                error = str(rejected)
+        if error is not None:
             mark_failed(
                 folder,
                 {
@@ -459,7 +477,9 @@ def _run_locked(
             )
             summary.failed.append((job.run_id, error))
         else:
-            stored = write_metrics(folder, outcome.records)
+            stored = write_metrics(folder, outcome.records or [])
+            if outcome.actions is not None:
+                stored.update(write_actions(folder, outcome.actions))
             mark_complete(folder, {**facts, **stored, "matches": job.matches})
             summary.completed.append(job.run_id)
         if on_outcome is not None:

@@ -38,12 +38,14 @@ import numpy as np
 import torch
 from annotated_types import Ge
 
-from practice_bench.agents.base import Checks, LearnerView
+from practice_bench.agents.base import Checks, LearnerView, TamperError
 from practice_bench.agents.budget import Budget
+from practice_bench.agents.integrity import Integrity
 from practice_bench.agents.methods import get_method, make_options, options_to_dict
 from practice_bench.agents.registry import LEARNERS, default_learner, get_learner
 from practice_bench.agents.rollout import Played
 from practice_bench.agents.settings import check_value
+from practice_bench.replay import ActionLog, practice_replayed
 from practice_bench.schedule import Schedule
 from practice_bench.threads import set_torch_threads
 
@@ -151,7 +153,9 @@ class MatchRecord:
 DIAGNOSTIC_PREFIX = "diag_"
 
 
-def _seeds(seed: int) -> dict[str, int]:
+def run_seeds(seed: int) -> dict[str, int]:
+    """The seed of every source of a run's randomness, derived from the run's seed (the
+    leaderboard's replay seeds its envs with the same)."""
     names = (
         "learner_init",
         "method_init",
@@ -173,11 +177,17 @@ class Session:
     its learner and keeps playing blocks (practice_bench/experiments/corridor_reward_maps.py).
     """
 
-    def __init__(self, config: RunConfig, checks: Checks = "versions") -> None:
+    def __init__(
+        self,
+        config: RunConfig,
+        checks: Checks = "versions",
+        actions: ActionLog | None = None,
+        integrity: Integrity | None = None,
+    ) -> None:
         set_torch_threads()
         self.config = config
         self.schedule = schedule = config.schedule
-        seeds = _seeds(config.seed)
+        seeds = run_seeds(config.seed)
         spec = get_learner(config.learner_name)
         learner_config = config.learner_config()
         self.match_env = spec.make_env(
@@ -201,7 +211,18 @@ class Session:
         torch.manual_seed(seeds["method_init"])
         method_class = get_method(config.method)
         self.learner.checks = checks  # PolicyGuard: how a hook that changes the policy is caught
+        self.learner.integrity = integrity
         self.method = method_class(LearnerView(self.learner), config.resolved_method_options())
+        problem = integrity.problem() if integrity is not None else None
+        if problem is not None:
+            self.close()
+            raise TamperError(f"{config.method}: tampered when it was built: it {problem}")
+        if actions is not None:  # for the leaderboard's replay (practice_bench/replay.py)
+            self.match_env = actions.wrap("match", self.match_env)
+            if practice_replayed(
+                schedule, method_class.practises, method_class.plays_extra_matches
+            ):
+                self.practice_env = actions.wrap("practice", self.practice_env)
         self.rngs = {  # match and practice draw their actions from generators of their own
             "match": np.random.default_rng(seeds["match_acts"]),
             "practice": np.random.default_rng(seeds["practice_acts"]),
@@ -313,13 +334,21 @@ class Session:
         self.practice_env.close()
 
 
-def run(config: RunConfig, checks: Checks = "versions") -> Iterator[MatchRecord]:
+def run(
+    config: RunConfig,
+    checks: Checks = "versions",
+    actions: ActionLog | None = None,
+    integrity: Integrity | None = None,
+) -> Iterator[MatchRecord]:
     """Run ``config``'s schedule with its learner and method; yield one record per match.
 
     ``checks`` is how hooks that change the policy are caught (agents.base.PolicyGuard):
-    "versions" (free) or "checksum" (the leaderboard's).
+    "versions" (free) or "checksum" (the leaderboard's). With ``actions``, every action the
+    learner takes in the match env (and, where replays need it, the practice env) is recorded
+    there, for the leaderboard's replay (practice_bench/replay.py); with ``integrity``, what no
+    method may change is checked around every hook (agents/integrity.py).
     """
-    session = Session(config, checks)
+    session = Session(config, checks, actions, integrity)
     try:
         for block in range(session.blocks):
             yield from session.play_block(block)

@@ -126,6 +126,8 @@ def _import(name: str, init: Path, search: list[str] | None) -> ModuleType:
     module = importlib.util.module_from_spec(spec)
     previous = sys.modules.get(name)
     sys.modules[name] = module
+    # No __pycache__ beside a method file: a leaderboard submission may not hold one.
+    writes_bytecode, sys.dont_write_bytecode = sys.dont_write_bytecode, True
     try:
         spec.loader.exec_module(module)
     except BaseException:
@@ -134,6 +136,8 @@ def _import(name: str, init: Path, search: list[str] | None) -> ModuleType:
         else:
             sys.modules[name] = previous
         raise
+    finally:
+        sys.dont_write_bytecode = writes_bytecode
     return module
 
 

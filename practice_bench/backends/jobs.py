@@ -33,6 +33,42 @@ class Job:
     method_code: Mapping[str, str] = field(default_factory=dict)
     checks: str = "versions"  # how a hook that changes the policy is caught (agents.base)
     limits: Any = None  # this run's RunLimits where they differ from the backend's
+    # Record every action for the leaderboard's replay (practice_bench/replay.py).
+    record_actions: bool = False
+    # The top-level modules a method may import, kept by an import guard as it runs (the
+    # leaderboard's rule); None: no guard.
+    allowed_imports: tuple[str, ...] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The job as JSON-ready data, as it travels to a worker slot."""
+        return {
+            "run_id": self.run_id,
+            "config": self.config,
+            "recorded": self.recorded,
+            "matches": self.matches,
+            "method_code": dict(self.method_code),
+            "checks": self.checks,
+            "limits": None if self.limits is None else self.limits.to_dict(),
+            "record_actions": self.record_actions,
+            "allowed_imports": None if self.allowed_imports is None else list(self.allowed_imports),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Job:
+        from .limits import RunLimits
+
+        limits = data["limits"]
+        return cls(
+            data["run_id"],
+            data["config"],
+            data["recorded"],
+            data["matches"],
+            data["method_code"],
+            data["checks"],
+            None if limits is None else RunLimits(**limits),
+            data["record_actions"],
+            None if data["allowed_imports"] is None else tuple(data["allowed_imports"]),
+        )
 
 
 @dataclass(frozen=True)
@@ -46,6 +82,9 @@ class Outcome:
     matches_done: int = 0
     seconds: float = 0.0
     worker: Mapping[str, Any] = field(default_factory=dict)  # host, pid, torch threads
+    # The recorded actions where the job asked for them: {"match": [bytes per env copy],
+    # "practice": [...]} (practice_bench/replay.py).
+    actions: Mapping[str, Any] | None = None
 
     @property
     def failed(self) -> bool:
@@ -91,7 +130,10 @@ def execute_job(
     """
     import torch
 
+    from practice_bench.agents.base import TamperError
+    from practice_bench.agents.integrity import ImportGuard, Integrity
     from practice_bench.agents.methods.loading import import_shipped
+    from practice_bench.replay import ActionLog
     from practice_bench.training import RunConfig, run
 
     start, cpu_start = time.perf_counter(), time.process_time()
@@ -109,14 +151,25 @@ def execute_job(
             "cpu_seconds": round(time.process_time() - cpu_start, 3),
         }
 
+    actions = ActionLog() if job.record_actions else None
+    integrity = None
     try:
         if report is not None:
             report(job.run_id, 0, job.matches)
+        if job.allowed_imports is not None:
+            ImportGuard(job.allowed_imports).install()
+        if job.checks == "checksum":  # before any of the method's code runs
+            integrity = Integrity.capture()
         source = job.recorded.get("method_source")
         if source is not None:
             import_shipped(source, job.method_code)
+        problem = integrity.problem() if integrity is not None else None
+        if problem is not None:
+            raise TamperError(
+                f"{job.config['method']}: tampered as its code was imported: it {problem}"
+            )
         config = RunConfig.from_dict(job.config)
-        for record in run(config, job.checks):  # type: ignore[arg-type]
+        for record in run(config, job.checks, actions, integrity):  # type: ignore[arg-type]
             records.append(record.row())
             now = time.perf_counter()
             if report is not None and (
@@ -135,5 +188,12 @@ def execute_job(
             worker(),
         )
     return Outcome(
-        job.run_id, records, None, None, len(records), time.perf_counter() - start, worker()
+        job.run_id,
+        records,
+        None,
+        None,
+        len(records),
+        time.perf_counter() - start,
+        worker(),
+        None if actions is None else actions.as_bytes(),
     )

@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import dataclasses
+import math
 import os
 import signal
 import sys
@@ -50,6 +51,19 @@ class RunLimits:
 
     def memory_message(self) -> str:
         return f"memory limit {self.memory_gib:g} GiB (the run's address space) exceeded"
+
+    def cpu_message(self) -> str:
+        return (
+            f"CPU time over {self.timeout_s:g} s (the run's time limit, its threads and "
+            "processes together)"
+        )
+
+    def isolation(self) -> Any:
+        """The limits a sandboxed run's process seals itself with (backends/isolation.py): its
+        address space, and its time limit as CPU seconds (threads a method starts count)."""
+        from .isolation import Limits
+
+        return Limits(int(self.memory_gib * GIB), max(1, math.ceil(self.timeout_s)))
 
     def name_memory_error(self, outcome: Any) -> Any:
         """``outcome`` (a jobs.Outcome), its error named as the memory limit where it is an

@@ -12,7 +12,6 @@ memory, a crash in native code) fails alone, and a slot that dies is replaced.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import os
 import selectors
 import shutil
@@ -29,21 +28,31 @@ from . import protocol
 from .errors import WORKERS_PER_CORE, check_workers, threads_or_error
 from .jobs import PROGRESS_INTERVAL_S, Job, Outcome, ProgressFn, execute_job
 from .limits import RunLimits
+from .messages import check_outcome, check_progress, clean_text, outcome_limit
 from .sandbox import Sandbox
+
+
+def protocol_text(data: bytes) -> str:
+    """The end of what a slot wrote to stderr, as one clean line."""
+    return clean_text(data.decode(errors="replace").strip()[-500:], 500, newlines=False)
+
 
 TaskFn = Callable[[Job, ProgressFn, float], Outcome]  # execute_job, or a stand-in in tests
 GRACE_S = 60.0  # past a run's time limit, a slot that says nothing is presumed stuck
 MAX_FAILED_STARTS = 3  # slots dying before any run ends before the sweep gives up on them
+STDERR_KEPT = 8192  # bytes of a sandboxed slot's stderr kept, to say why it died
 
 
 @dataclass
 class _Slot:
     process: subprocess.Popen[bytes]
-    scratch: str
+    scratch: str | None  # the host folder an unsandboxed slot's runs write in
     relay: protocol.Relay
     ready: bool = False
     job: Job | None = None
     started: float = 0.0
+    stderr: bytes = b""  # the last STDERR_KEPT bytes a sandboxed slot wrote there
+    ended: bool = False  # ended by the driver (it broke the protocol): replaced, not a failure
 
 
 class LocalBackend:
@@ -94,31 +103,52 @@ class LocalBackend:
         """Nothing to connect to: the slots start with the runs."""
 
     def _start_slot(self) -> _Slot:
-        scratch = tempfile.mkdtemp(prefix="practice_bench_scratch_")
-        environment = {
-            **os.environ,
+        variables = {
             **worker_environment(self.threads),
-            protocol.SCRATCH_VARIABLE: scratch,
-            "TMPDIR": scratch,
             protocol.REUSE_VARIABLE: "1" if self.reuse_process else "0",
         }
         command = [sys.executable, "-m", "practice_bench.backends.zygote"]
+        scratch = None
         if self.sandbox is not None:
-            command = [*self.sandbox.command(scratch), *command]
+            # The sandbox passes only these (and a few harmless ones): no secrets in variables.
+            command = [*self.sandbox.command(variables), *command]
+            environment, stderr = None, subprocess.PIPE
+        else:
+            scratch = tempfile.mkdtemp(prefix="practice_bench_scratch_")
+            environment = {
+                **os.environ,
+                **variables,
+                protocol.SCRATCH_VARIABLE: scratch,
+                "TMPDIR": scratch,
+            }
+            stderr = None  # an honest sweep's warnings go to the terminal
         process = subprocess.Popen(
-            command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=environment
+            command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=stderr, env=environment
         )
         assert process.stdout is not None
         os.set_blocking(process.stdout.fileno(), False)
+        if process.stderr is not None:
+            os.set_blocking(process.stderr.fileno(), False)
         return _Slot(process, scratch, protocol.Relay(process.stdout.fileno()))
+
+    def _watch(self, selector: selectors.BaseSelector, slot: _Slot) -> None:
+        assert slot.process.stdout is not None
+        selector.register(slot.process.stdout, selectors.EVENT_READ, slot)
+        if slot.process.stderr is not None:
+            selector.register(slot.process.stderr, selectors.EVENT_READ, slot)
+
+    def _forget(self, selector: selectors.BaseSelector, slot: _Slot) -> None:
+        for stream in (slot.process.stdout, slot.process.stderr):
+            if stream is not None:
+                with contextlib.suppress(KeyError, ValueError):
+                    selector.unregister(stream)
 
     def execute(self, jobs: Sequence[Job], on_progress: ProgressFn) -> Iterator[Outcome]:
         waiting = list(jobs)
         slots = [self._start_slot() for _ in range(min(self.workers, len(waiting)))]
         selector = selectors.DefaultSelector()
         for slot in slots:
-            assert slot.process.stdout is not None
-            selector.register(slot.process.stdout, selectors.EVENT_READ, slot)
+            self._watch(selector, slot)
         try:
             while waiting or any(slot.job is not None for slot in slots):
                 for slot in slots:
@@ -126,24 +156,28 @@ class LocalBackend:
                         self._give(slot, waiting.pop(0))
                 for key, _ in selector.select(timeout=0.2):
                     slot = key.data
+                    if key.fileobj is slot.process.stderr:
+                        self._keep_stderr(slot)
+                        continue
+                    if slot not in slots:
+                        continue
                     yield from self._receive(slot, on_progress)
                     if slot.process.poll() is not None and slot.job is None and not slot.ready:
-                        selector.unregister(key.fileobj)  # a slot gone between runs
-                        self.starts_failed += 1
+                        self._forget(selector, slot)  # a slot gone between runs
+                        self.starts_failed += 0 if slot.ended else 1
                         if self.starts_failed > MAX_FAILED_STARTS:
+                            said = protocol_text(slot.stderr)
                             for job in waiting:
                                 yield Outcome.failure(
-                                    job, "WorkerDied: worker slots die as they start (see above)"
+                                    job,
+                                    "WorkerDied: worker slots die as they start"
+                                    + (f" ({said})" if said else " (see above)"),
                                 )
                             waiting = []
                             slots.remove(slot)
                             self._stop(slot)
                             continue
-                        replacement = self._replace(slot, slots)
-                        assert replacement.process.stdout is not None
-                        selector.register(
-                            replacement.process.stdout, selectors.EVENT_READ, replacement
-                        )
+                        self._watch(selector, self._replace(slot, slots))
                 now = time.monotonic()
                 for slot in slots:
                     if slot.job is None:
@@ -160,31 +194,46 @@ class LocalBackend:
                 self._stop(slot)
             selector.close()
 
+    def _keep_stderr(self, slot: _Slot) -> None:
+        assert slot.process.stderr is not None
+        with contextlib.suppress(BlockingIOError, OSError):
+            chunk = os.read(slot.process.stderr.fileno(), 1 << 16)
+            slot.stderr = (slot.stderr + chunk)[-STDERR_KEPT:]
+
     def _give(self, slot: _Slot, job: Job) -> None:
         assert slot.process.stdin is not None
-        message = ("run", job, self.task, self.progress_interval, job.limits or self.limits)
+        limit = outcome_limit(job)
+        message = {
+            "kind": "run",
+            "job": job.to_dict(),
+            "task": self.task,
+            "interval": self.progress_interval,
+            "limits": (job.limits or self.limits).to_dict(),
+            "limit": limit,
+        }
+        slot.relay.limit = limit + protocol.CONTROL_LIMIT
         with contextlib.suppress(BrokenPipeError, OSError):  # a slot gone: its EOF fails the run
             protocol.send(slot.process.stdin, message)
         slot.job, slot.started = job, time.monotonic()
 
     def _receive(self, slot: _Slot, on_progress: ProgressFn) -> Iterator[Outcome]:
-        """Handle what a slot sent; the run's outcome when it is among it (or the slot died)."""
+        """Handle what a slot sent; the run's outcome when it is among it (or the slot died, or
+        broke the protocol: then it is ended, and replaced by the caller)."""
         try:
             messages, ended = slot.relay.messages()
+        except protocol.ProtocolError as error:
+            yield from self._violation(slot, str(error))
+            return
         except OSError:
             messages, ended = [], True
         for message in messages:
-            kind = message[0]
-            if kind == "ready":
-                slot.ready = True
-            elif kind == "progress":
-                on_progress(*message[1:])
-            elif kind == "outcome":
-                _, outcome, peak_mb = message
-                slot.job, self.starts_failed = None, 0
-                yield dataclasses.replace(
-                    outcome, worker={**outcome.worker, "peak_rss_mb": peak_mb}
-                )
+            try:
+                outcome = self._handle(slot, message, on_progress)
+            except protocol.ProtocolError as error:
+                yield from self._violation(slot, str(error))
+                return
+            if outcome is not None:
+                yield outcome
         if ended:
             slot.process.wait()
             job, slot.job, slot.ready = slot.job, None, False
@@ -194,6 +243,35 @@ class LocalBackend:
                     f"WorkerDied: the worker slot running it died (exit code "
                     f"{slot.process.returncode}): killed, out of memory, or a crash in native code",
                 )
+
+    def _handle(
+        self, slot: _Slot, message: dict[str, object], on_progress: ProgressFn
+    ) -> Outcome | None:
+        kind = message["kind"]
+        if kind == "ready" and slot.job is None and not slot.ready:
+            slot.ready = True
+            return None
+        job = slot.job
+        if job is None:
+            raise protocol.ProtocolError(f"a {str(kind)[:40]!r} message with no run given")
+        if kind == "progress":
+            done, matches = check_progress(message, job)
+            on_progress(job.run_id, done, matches)
+            return None
+        if kind == "outcome":
+            outcome = check_outcome(message.get("outcome"), job, message.get("peak_rss_mb"))
+            slot.job, self.starts_failed = None, 0
+            slot.relay.limit = protocol.CONTROL_LIMIT
+            return outcome
+        raise protocol.ProtocolError(f"a message of kind {str(kind)[:40]!r}")
+
+    def _violation(self, slot: _Slot, what: str) -> Iterator[Outcome]:
+        """A slot that broke the protocol is believed no more: ended, its run failed."""
+        job, slot.job, slot.ready, slot.ended = slot.job, None, False, True
+        slot.process.kill()
+        slot.process.wait()
+        if job is not None:
+            yield Outcome.failure(job, f"ProtocolViolation: {what}")
 
     def _replace(self, slot: _Slot, slots: list[_Slot]) -> _Slot:
         self._stop(slot)
@@ -210,7 +288,8 @@ class LocalBackend:
             except subprocess.TimeoutExpired:
                 slot.process.kill()
                 slot.process.wait()
-        for stream in (slot.process.stdin, slot.process.stdout):
+        for stream in (slot.process.stdin, slot.process.stdout, slot.process.stderr):
             if stream is not None:
                 stream.close()
-        shutil.rmtree(slot.scratch, ignore_errors=True)
+        if slot.scratch is not None:
+            shutil.rmtree(slot.scratch, ignore_errors=True)

@@ -428,6 +428,23 @@ def _curves(entries: Mapping[str, tuple[Path, dict[str, Any], pd.DataFrame]]) ->
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
+WRITEUP_BYTES = 1 << 20
+
+
+def read_writeup(path: Path) -> str:
+    """A submission's README.md, a regular file of its own (never a link to another file) of
+    at most WRITEUP_BYTES, as UTF-8."""
+    import stat
+
+    info = path.lstat()
+    if not stat.S_ISREG(info.st_mode) or info.st_size > WRITEUP_BYTES:
+        raise BuildError(f"build refused: {path} is not a regular file of at most 1 MB")
+    try:
+        return path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise BuildError(f"build refused: {path} is not UTF-8") from None
+
+
 def build(
     suite_name: str = "quick",
     root: Path = LEADERBOARDS,
@@ -457,6 +474,11 @@ def build(
             raise BuildError(
                 f"build refused, an entry fails verify's file checks: {error}"
             ) from None
+        if record.get("sandboxed") is not True:
+            raise BuildError(
+                f"build refused: entry {folder.name} was scored without the sandbox (a local "
+                "trial with --unsandboxed); score it sandboxed to publish it"
+            )
         if record["suite"] != suite.identity():
             theirs, ours = record["suite"], suite.identity()
             raise BuildError(
@@ -474,7 +496,7 @@ def build(
     writeups = {}
     submissions = board.parent / "submissions"
     for name in entries:
-        writeups[name] = (submissions / name / "README.md").read_text()
+        writeups[name] = read_writeup(submissions / name / "README.md")
     page = write_page(board / PAGE_FILE, data, writeups)
     written = [JSON_FILE, CSV_FILE, README_FILE, PAGE_FILE, f"{FIGURES}/ ({len(figures)})"]
     if screenshot is False or chromium is None:

@@ -1,6 +1,8 @@
 """A scored entry: ``leaderboards/<suite>-v<version>/entries/<name>/``.
 
 ``metrics.parquet`` holds the per-match metrics of every run (columns game and seed first),
+``actions.parquet`` the actions every complete run recorded (game, seed, env, copy, the actions
+as bytes: what verify replays every match from, practice_bench/replay.py),
 ``entry.json`` what the entry is and how it was made (the submission's files and their SHA-256,
 the method's code, its options per game, the suite's identity, env ids, library versions, the
 machine, the sandbox, each run's outcome, wall time, peak memory and limits), and
@@ -24,6 +26,7 @@ import pandas as pd
 from practice_bench.results import atomic_write
 
 ENTRY_FILE, METRICS_FILE, MANIFEST_FILE = "entry.json", "metrics.parquet", "MANIFEST.json"
+ACTIONS_FILE = "actions.parquet"
 ENTRY_FILES = (ENTRY_FILE, METRICS_FILE)
 
 
@@ -47,10 +50,15 @@ def sha256(path: Path) -> str:
 
 
 def write_entry(
-    folder: Path, record: Mapping[str, Any], metrics: pd.DataFrame, replace: bool = False
+    folder: Path,
+    record: Mapping[str, Any],
+    metrics: pd.DataFrame,
+    replace: bool = False,
+    actions: pd.DataFrame | None = None,
 ) -> Path:
     """Write an entry into ``folder`` whole (module docstring); an existing one is refused
-    unless ``replace``."""
+    unless ``replace``. ``actions``: the runs' recorded actions (none for entries made up by
+    the tests, or scored before replays)."""
     folder = Path(folder)
     if folder.exists() and not replace:
         raise EntryError(f"{folder} exists: an entry is scored once (rescore with --replace)")
@@ -61,7 +69,11 @@ def write_entry(
         text = json.dumps(record, indent=2, sort_keys=True) + "\n"
         atomic_write(staging / ENTRY_FILE, lambda t: t.write_text(text))
         atomic_write(staging / METRICS_FILE, lambda t: metrics.to_parquet(t, index=False))
-        manifest = {"files": {name: sha256(staging / name) for name in ENTRY_FILES}}
+        names = list(ENTRY_FILES)
+        if actions is not None:
+            atomic_write(staging / ACTIONS_FILE, lambda t: actions.to_parquet(t, index=False))
+            names.append(ACTIONS_FILE)
+        manifest = {"files": {name: sha256(staging / name) for name in names}}
         manifest_text = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
         atomic_write(staging / MANIFEST_FILE, lambda t: t.write_text(manifest_text))
         if folder.exists():
@@ -99,6 +111,13 @@ def read_entry(folder: Path) -> tuple[dict[str, Any], pd.DataFrame]:
             )
     record = json.loads((folder / ENTRY_FILE).read_text())
     return record, pd.read_parquet(folder / METRICS_FILE)
+
+
+def read_actions(folder: Path) -> pd.DataFrame | None:
+    """An entry's recorded actions (after read_entry checked its manifest); None where it has
+    none."""
+    path = Path(folder) / ACTIONS_FILE
+    return pd.read_parquet(path) if path.is_file() and not path.is_symlink() else None
 
 
 def entry_folders(board: Path) -> list[Path]:

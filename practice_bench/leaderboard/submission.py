@@ -10,6 +10,9 @@
   tuning seeds;
 * ``README.md``: the write-up.
 
+Nothing else: each is a regular file (no symbolic link) of at most 1 MB of UTF-8 text, and no
+``__pycache__`` (compiled code that would run instead of the method.py reviewers read).
+
 Reading a submission runs none of its code: the file is parsed, never imported, here; the method
 is imported only in a sandboxed process (leaderboard/inspect_method.py and the runs themselves).
 """
@@ -35,6 +38,7 @@ LEADERBOARDS = REPOSITORY / "leaderboards"
 SUBMISSIONS = LEADERBOARDS / "submissions"
 SCHEMA = LEADERBOARDS / "submission.schema.json"
 FILES = ("method.py", "submission.toml", "README.md")
+MAX_FILE_BYTES = 1 << 20
 BUILTINS = ("match_only", "extra_matches", "random_reward", "reward_prediction", "meta_gradient")
 
 
@@ -138,6 +142,32 @@ def check_imports(path: Path) -> None:
                 )
 
 
+def check_files(folder: Path) -> None:
+    """Refuse a submission folder holding anything but its files as the module docstring says
+    (a link, a folder, a large or binary file, compiled code)."""
+    import stat
+
+    for path in sorted(folder.iterdir()):
+        if path.name == "__pycache__":
+            raise SubmissionError(
+                f"{path}: compiled code has no place in a submission (it would run instead of "
+                "method.py); delete the folder"
+            )
+        if path.name not in FILES:
+            raise SubmissionError(
+                f"{folder} holds {path.name!r}; a submission has only {', '.join(FILES)}"
+            )
+        info = path.lstat()
+        if not stat.S_ISREG(info.st_mode):
+            raise SubmissionError(f"{path}: not a regular file (a link or a folder); copy it in")
+        if info.st_size > MAX_FILE_BYTES:
+            raise SubmissionError(f"{path}: {info.st_size:,} bytes, over the 1 MB a file may be")
+        try:
+            path.read_bytes().decode("utf-8")
+        except UnicodeDecodeError:
+            raise SubmissionError(f"{path}: not UTF-8 text") from None
+
+
 def load_submission(folder: str | Path) -> Submission:
     """Read and check a submission folder (module docstring); SubmissionError names the file."""
     import jsonschema
@@ -148,11 +178,7 @@ def load_submission(folder: str | Path) -> Submission:
     toml_path = folder / "submission.toml"
     if not toml_path.is_file():
         raise SubmissionError(f"{folder} has no submission.toml (see {SCHEMA.name})")
-    extra = sorted(
-        p.name for p in folder.iterdir() if p.name not in FILES and p.name != "__pycache__"
-    )
-    if extra:
-        raise SubmissionError(f"{folder} holds files a submission has none of: {extra}")
+    check_files(folder)
     if not (folder / "README.md").is_file():
         raise SubmissionError(f"{folder} has no README.md (the write-up)")
     try:

@@ -1,11 +1,18 @@
-"""Verifying entries: their files, their provenance, and re-runs of their runs, bit for bit.
+"""Verifying entries: their files, what they claim re-derived, every match replayed, and re-runs
+of their runs, bit for bit.
 
 ``practice-bench leaderboard verify [ENTRY...] [--suite S] [--rerun K] [--seed S]`` checks every
 entry given (default: every entry of every leaderboard): its files against its manifest, the
-submission's files against the SHA-256 the entry recorded, the suite's digest against the shipped
-suite's, its runs against the suite's games x scoring seeds, each complete run's metrics against
-its schedule's matches. With ``--rerun K`` it re-runs K runs of each entry, drawn from ``--seed``,
-as they were scored (sandboxed), and compares their per-match metrics bit for bit. On another
+submission's files against the SHA-256 the entry recorded (regular files, no links), the suite's
+digest against the shipped suite's, its runs against the suite's games x scoring seeds, each
+complete run's metrics against its schedule's matches. It re-derives from the submission what
+the entry claims (its division, its submission record, the method's digest, the sandbox it was
+scored in, and its options and flags, from the method inspected afresh in the sandbox) and
+replays every match of every complete run from the actions the entry holds
+(practice_bench/replay.py), so a forged return is caught without re-training (held-out runs
+once their list is published). With ``--rerun K`` it re-runs K runs of each entry, drawn from
+fresh randomness (the seed of the draw is said; ``--seed`` repeats a draw), as they were scored
+(sandboxed), and compares their per-match metrics bit for bit. On another
 machine (CPU model, instruction set or torch build) bit-identity is not promised: float32
 kernels of another vector width (AVX2 against AVX-512) round differently in the last bits, so
 the practice-reward statistics (float32 sums) are compared within RELATIVE_TOLERANCE there, and
@@ -24,7 +31,8 @@ file must hash to the commitment.
 from __future__ import annotations
 
 import random
-import tempfile
+import secrets
+import shutil
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,11 +43,12 @@ import pandas as pd
 
 from practice_bench.backends import LocalBackend, RunLimits
 from practice_bench.backends.sandbox import find_sandbox
+from practice_bench.replay import ReplayMismatch, check_run, frame_actions
 from practice_bench.results import read_metrics
-from practice_bench.runner import Plan, record, run_sweep
+from practice_bench.runner import Plan, run_sweep
 from practice_bench.suites import get_suite, known_suites
 
-from .entry import EntryError, board_folder, entry_folders, read_entry, sha256
+from .entry import EntryError, board_folder, entry_folders, read_actions, read_entry, sha256
 from .heldout import (
     HELD_OUT_COLUMN,
     HeldOutError,
@@ -49,7 +58,7 @@ from .heldout import (
     scoring_rows,
 )
 from .machine import machine, same_machine
-from .submission import LEADERBOARDS, load_submission
+from .submission import LEADERBOARDS, SubmissionError, load_submission
 from .versions import board_versions
 
 RELATIVE_TOLERANCE = 1e-3  # on another machine, for ROUNDED columns; 1e-6 absolute near 0
@@ -124,14 +133,16 @@ def check_files(folder: Path) -> tuple[dict[str, Any], pd.DataFrame]:
     files = record_["submission"]["files"]
     for file, digest in files.items():
         path = submitted / file
+        if path.is_symlink():
+            raise EntryError(
+                f"entry {name}: {path} is a symbolic link; a submission's files are its own"
+            )
         if not path.is_file() or sha256(path) != digest:
             raise EntryError(
                 f"entry {name}: {path} is not the file scored (its SHA-256 differs from "
                 "entry.json's); score the submission again"
             )
-    extra = sorted(
-        p.name for p in submitted.iterdir() if p.name not in files and p.name != "__pycache__"
-    )
+    extra = sorted(p.name for p in submitted.iterdir() if p.name not in files)
     if extra:
         raise EntryError(
             f"entry {name}: {submitted} holds files the entry was not scored with: {extra}"
@@ -233,6 +244,129 @@ def first_difference(
     return None
 
 
+def _jobs_of(record_: dict[str, Any], submission: Any, suite: Any, options: Any, runs: Any) -> Any:
+    """The jobs the entry's runs were (game, seed) -> Job, as scoring makes them."""
+    from .scoring import make_jobs
+
+    limits = {(run["game"], run["seed"]): run["timeout_s"] for run in runs}
+    memory = record_["limits"]["memory_gib"]
+    jobs = {}
+    for game, seed in sorted(limits):
+        (job,) = make_jobs(
+            submission,
+            suite,
+            options,
+            lambda g, s: RunLimits(limits[(g, s)], memory),
+            (seed,),
+            [game],
+        )
+        jobs[(game, seed)] = job
+    return jobs
+
+
+def rederive(folder: Path, record_: dict[str, Any], sandboxed: bool = True) -> dict[str, Any]:
+    """What the entry claims, re-derived from its submission (module docstring); the method's
+    inspection (options, flags) as made now. EntryError names the first claim that differs."""
+    from .scoring import inspect
+
+    name = folder.name
+    try:
+        submission = load_submission(submissions_of(folder) / name)
+    except SubmissionError as error:
+        raise EntryError(f"entry {name}: its submission no longer loads: {error}") from None
+    claims = {
+        "division": (record_.get("division"), submission.division),
+        "submission": (record_.get("submission"), submission.to_dict()),
+        "method_source": (
+            (record_.get("method_source") or {}).get("sha256"),
+            submission.source().sha256,
+        ),
+    }
+    for claim, (said, derived) in claims.items():
+        if said != derived:
+            raise EntryError(
+                f"entry {name}: entry.json's {claim} is not what its submission gives "
+                f"({str(said)[:120]} against {str(derived)[:120]})"
+            )
+    if record_.get("sandboxed") is not True and sandboxed:
+        raise EntryError(
+            f"entry {name}: scored without a sandbox ({record_.get('sandbox')}); a published "
+            "entry is scored sandboxed"
+        )
+    sandbox, note = find_sandbox()
+    if sandbox is None:
+        raise EntryError(f"entry {name}: cannot re-derive its options and flags: {note}")
+    suite = get_suite(record_.get("suite_source", record_["suite"]["name"]))
+    inspected = inspect(submission, suite, sandbox)
+    if inspected["options"] != record_.get("options"):
+        raise EntryError(
+            f"entry {name}: entry.json's options are not what its method resolves now "
+            f"({str(record_.get('options'))[:160]} against {str(inspected['options'])[:160]})"
+        )
+    flags = {k: inspected[k] for k in ("practises", "plays_extra_matches")}
+    if "method_flags" in record_ and record_["method_flags"] != flags:
+        raise EntryError(f"entry {name}: entry.json's method flags are not the method's {flags}")
+    return {**inspected, "submission": submission, "suite": suite}
+
+
+def replay_entry(
+    folder: Path, record_: dict[str, Any], metrics: pd.DataFrame, derived: dict[str, Any]
+) -> list[str]:
+    """Replay every match of every complete run from the entry's recorded actions; the checks
+    made. EntryError names the first run whose records the replay does not reproduce."""
+    name = folder.name
+    actions = read_actions(folder)
+    complete = [run for run in record_["runs"] if run["outcome"] == "complete"]
+    if actions is None:
+        if not complete:
+            return ["no complete run to replay"]
+        raise EntryError(
+            f"entry {name}: holds no recorded actions (scored before every match was "
+            "replayed); score it again"
+        )
+    held = published(Path(folder).parent.parent)
+    groups = [(False, record_["runs"], None)]
+    if "held_out" in record_ and held is not None:
+        groups.append((True, record_["held_out"]["runs"], held.seeds))
+    steps = seconds = 0.0
+    replayed = 0
+    for held_out, runs, seeds in groups:
+        runs = [
+            {**run, "seed": seeds[run["index"]] if seeds is not None else run["seed"]}
+            for run in runs
+        ]
+        jobs = _jobs_of(record_, derived["submission"], derived["suite"], record_["options"], runs)
+        rows = held_out_rows(metrics) if held_out else scoring_rows(metrics)
+        table = actions
+        if HELD_OUT_COLUMN in table:
+            table = table[table[HELD_OUT_COLUMN] == held_out]
+        for run in runs:
+            if run["outcome"] != "complete":
+                continue
+            game, seed = run["game"], run["seed"]
+            key = run["index"] if held_out else seed
+            mine = rows[(rows["game"] == game) & (rows["seed"] == key)]
+            streams = frame_actions(table[(table["game"] == game) & (table["seed"] == key)])
+            try:
+                facts = check_run(
+                    jobs[(game, seed)].config,
+                    derived["practises"],
+                    derived["plays_extra_matches"],
+                    streams,
+                    mine.to_dict("records"),
+                )
+            except ReplayMismatch as mismatch:
+                which = f"held-out #{key}" if held_out else f"seed {seed}"
+                raise EntryError(f"entry {name}: {game} {which} is tampered: {mismatch}") from None
+            steps += facts["steps"]
+            seconds += facts["seconds"]
+            replayed += 1
+    found = [f"replayed every match of {replayed} runs ({steps:,.0f} steps, {seconds:.1f} s)"]
+    if "held_out" in record_ and held is None:
+        found.append("held-out runs are replayed once their list is published")
+    return found
+
+
 def rerun(
     folder: Path,
     record_: dict[str, Any],
@@ -240,12 +374,25 @@ def rerun(
     count: int,
     seed: int,
     say: Callable[[str], None],
+    derived: dict[str, Any] | None = None,
 ) -> list[str]:
-    """Re-run ``count`` runs of the entry drawn from ``seed``; the checks made (raises on a
+    """Re-run ``count`` runs of the entry drawn with ``seed``; the checks made (raises on a
     difference)."""
+    from .scoring import cache_folder, inspect
+
     name = folder.name
-    submission = load_submission(submissions_of(folder) / name)
-    suite = get_suite(record_.get("suite_source", record_["suite"]["name"]))
+    sandbox, note = find_sandbox()
+    if sandbox is None:
+        raise EntryError(f"entry {name}: re-running needs the sandbox it was scored in: {note}")
+    if derived is None:
+        submission = load_submission(submissions_of(folder) / name)
+        suite = get_suite(record_.get("suite_source", record_["suite"]["name"]))
+        derived = {
+            **inspect(submission, suite, sandbox),
+            "submission": submission,
+            "suite": suite,
+        }
+    submission, suite = derived["submission"], derived["suite"]
     complete = sorted(
         (run["game"], run["seed"]) for run in record_["runs"] if run["outcome"] == "complete"
     )
@@ -260,46 +407,18 @@ def rerun(
             f"so the practice-reward statistics are compared within a relative "
             f"{RELATIVE_TOLERANCE:g} and the rest must be identical"
         )
-    sandbox, _ = find_sandbox()
-    from practice_bench.backends import Job
-
-    jobs = []
-    for game, run_seed in drawn:
-        entry = suite.games[game]
-        run = next(r for r in record_["runs"] if (r["game"], r["seed"]) == (game, run_seed))
-        config = {
-            "schedule": entry.schedule.to_dict(),
-            "method": submission.method,
-            "method_options": record_["options"][game],
-            "seed": run_seed,
-            "learner": entry.learner,
-            "learner_options": None,
-        }
-        from practice_bench.agents.registry import default_learner, get_learner
-
-        learner = entry.learner or default_learner(entry.schedule.match_env.game)
-        spec = get_learner(learner)
-        config["learner"] = learner
-        config["learner_options"] = spec.config_to_dict(spec.make_config(entry.learner_options))
-        limits = RunLimits(run["timeout_s"], record_["limits"]["memory_gib"])
-        recorded = record(config, suite, name, submission.source(), limits)
-        jobs.append(
-            Job(
-                f"{game}/{name}/seed_{run_seed}",
-                config,
-                recorded,
-                entry.schedule.matches,
-                submission.code(),
-                "checksum",
-                limits,
-            )
-        )
+    runs = [run for run in record_["runs"] if (run["game"], run["seed"]) in drawn]
+    jobs = _jobs_of(record_, submission, suite, record_["options"], runs)
     checks = []
-    with tempfile.TemporaryDirectory(prefix="practice_bench_verify_") as staging:
-        out = Path(staging) / "results"
-        run_sweep(Plan(suite, out, tuple(jobs), (), ()), LocalBackend(1, sandbox=sandbox))
-        for job, (game, run_seed) in zip(jobs, drawn, strict=True):
-            folder_ = out / job.run_id
+    out = cache_folder("verify", name)
+    shutil.rmtree(out, ignore_errors=True)  # an earlier verify's, stopped half-way
+    try:
+        from .scoring import replay_check
+
+        plan = Plan(suite, out, tuple(jobs[key] for key in drawn), (), ())
+        run_sweep(plan, LocalBackend(1, sandbox=sandbox), check=replay_check(derived))
+        for game, run_seed in drawn:
+            folder_ = out / jobs[(game, run_seed)].run_id
             if not (folder_ / "complete.json").is_file():
                 raise EntryError(f"entry {name}: re-running {game} seed {run_seed} failed")
             again = read_metrics(folder_)
@@ -320,18 +439,31 @@ def rerun(
                 )
             how = "bit for bit" if identical else f"within {RELATIVE_TOLERANCE:g}"
             checks.append(f"re-ran {game} seed {run_seed}: {len(again)} matches identical {how}")
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
     return checks
+
+
+def draw_seed() -> int:
+    """A fresh seed for the draw of the runs ``verify --rerun`` re-runs: nobody can know it
+    before (the command says it, and ``--seed`` repeats it)."""
+    return secrets.randbelow(2**32)
 
 
 def verify(
     folders: Sequence[Path],
     reruns: int = 0,
-    seed: int = 0,
+    seed: int | None = None,
     say: Callable[[str], None] = print,
+    replay: bool = True,
 ) -> list[Verified]:
-    """Check each entry (module docstring); EntryError at the first that fails."""
+    """Check each entry (module docstring); EntryError at the first that fails. ``replay``
+    False checks files and claims only (the tests' made-up entries have no actions)."""
     verified = []
     boards: dict[Path, list[str]] = {}
+    if reruns and seed is None:
+        seed = draw_seed()
+        say(f"re-running {reruns} runs of each entry, drawn with seed {seed} (--seed repeats)")
     for folder in folders:
         board = Path(folder).resolve().parent.parent
         if board not in boards:
@@ -346,7 +478,13 @@ def verify(
         if "held_out" in record_:
             checks.append("held-out runs were scored on the committed list")
         checks += boards[board]
+        derived = None
+        if replay:
+            derived = rederive(folder, record_)
+            checks.append("division, submission, method digest, options and flags re-derived")
+            checks += replay_entry(folder, record_, metrics, derived)
         if reruns:
-            checks += rerun(folder, record_, scoring_rows(metrics), reruns, seed, say)
+            assert seed is not None
+            checks += rerun(folder, record_, scoring_rows(metrics), reruns, seed, say, derived)
         verified.append(Verified(folder, tuple(checks)))
     return verified

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from practice_bench.results import load_results, load_status
 from tests.reference.metrics import HERE as REFERENCE
@@ -140,3 +141,41 @@ for game in suite.games:
     lines = found.stdout.splitlines()
     assert len(lines) >= 15, found.stdout  # 3 games x 5 methods
     assert all(line.endswith(" []") for line in lines), found.stdout
+
+
+def test_a_sandboxed_runs_processes_are_held_together_to_its_limits() -> None:
+    from practice_bench.backends import Job, RunLimits, zygote
+
+    class Usage:
+        def __init__(self, resident: float, cpu: float) -> None:
+            self.resident, self.cpu = resident, cpu
+
+        def usage(self) -> tuple[float, float]:
+            return self.resident, self.cpu
+
+    job, limits, gib = Job("pong/m/seed_0", {}, {}, 1), RunLimits(10, 1), 1024**3
+    over = zygote._over_limits(job, Usage(1.5 * gib, 1), limits)
+    assert over.error == (
+        "MemoryError: memory limit 1 GiB (the run's address space) exceeded by its processes"
+    )
+    over = zygote._over_limits(job, Usage(0.5 * gib, 11), limits)
+    assert over.error == (
+        "Timeout: CPU time over 10 s (the run's time limit, its threads and processes together)"
+    )
+    assert zygote._over_limits(job, Usage(0.5 * gib, 9), limits) is None
+
+
+def test_the_run_monitor_adds_up_the_processes_of_nested_pid_namespaces() -> None:
+    from practice_bench.backends.isolation import RunMonitor
+
+    burner = "import time\nend = time.time() + 1.5\nwhile time.time() < end: pass\n"
+    process = subprocess.Popen(["unshare", "-Urpf", sys.executable, "-c", burner])
+    time.sleep(1.0)
+    try:
+        resident, cpu = RunMonitor().usage()
+    finally:
+        process.wait()
+    if process.returncode != 0:
+        pytest.skip("user and PID namespaces cannot be made here (unshare -Urpf failed)")
+    # At least the burner's (a sandbox of another test running meanwhile would add its own).
+    assert resident > 5 * 1024**2 and cpu > 0.5, (resident, cpu)

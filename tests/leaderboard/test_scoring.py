@@ -6,10 +6,8 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
-import socket
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import pandas as pd
@@ -17,7 +15,7 @@ import pytest
 
 from practice_bench.backends.sandbox import find_sandbox
 from practice_bench.leaderboard.entry import EntryError, read_entry
-from practice_bench.leaderboard.scoring import score
+from practice_bench.leaderboard.scoring import CHECKS, score
 from practice_bench.leaderboard.submission import (
     LEADERBOARDS,
     SubmissionError,
@@ -55,18 +53,6 @@ def write_submission(
     return folder
 
 
-def hostile(name: str, hook: str, code: str) -> str:
-    """A method whose ``hook`` runs ``code`` (indented into it) and then acts normally."""
-    body = "\n".join(f"        {line}" for line in code.splitlines())
-    returns = "return torch.zeros(practice.steps)" if hook == "practice_reward" else "return None"
-    args = "self, practice, update" if hook == "learn_from_practice" else "self, practice"
-    return (
-        f"{HEADER}import os, socket, time\nimport numpy as np\n\n\n@register_method\n"
-        f"class Hostile(PracticeMethod):\n    name = {name!r}\n\n    def {hook}({args}):\n"
-        f"{body}\n        {returns}\n"
-    )
-
-
 @pytest.fixture(scope="module")
 def tiny_suite(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The smoke suite's corridor alone, 3 matches, scoring seed 0: one run per entry."""
@@ -97,14 +83,6 @@ def copy_visit_counts(root: Path) -> None:
     )
 
 
-def tree_digest(folder: Path) -> str:
-    digest = hashlib.sha256()
-    for path in sorted(folder.rglob("*")):
-        if path.is_file() and "__pycache__" not in path.parts:
-            digest.update(str(path.relative_to(folder)).encode() + path.read_bytes())
-    return digest.hexdigest()
-
-
 def scored(root: Path, suite: Path, name: str, **kwargs: object) -> dict:
     score(root / "submissions" / name, str(suite), 1, root=root, say=lambda _: None, **kwargs)  # type: ignore[arg-type]
     record, _ = read_entry(root / "tiny-v1" / "entries" / name)
@@ -118,7 +96,7 @@ def test_an_entry_is_stored_with_its_provenance_and_verifies(root: Path, tiny_su
     )
     scored(root, tiny_suite, "match_only")
     record = scored(root, tiny_suite, "visit_counts")
-    assert record["sandboxed"] and record["checks"] == "checksum"
+    assert record["sandboxed"] and record["checks"] == CHECKS
     assert (
         record["submission"]["files"]["method.py"]
         == hashlib.sha256((root / "submissions/visit_counts/method.py").read_bytes()).hexdigest()
@@ -178,11 +156,22 @@ def test_verify_names_each_kind_of_change(root: Path, tiny_suite: Path) -> None:
         (entry / "metrics.parquet").read_bytes()
     ).hexdigest()
     (entry / "MANIFEST.json").write_text(json.dumps(manifest))
-    verify([entry], say=lambda _: None)  # the files agree with each other
+    verify([entry], say=lambda _: None)  # the files agree, and the replay checks no rewards
     with pytest.raises(
         EntryError, match="re-run of corridor seed 0 differs: match 2: practice_reward_mean"
     ):
         verify([entry], reruns=1, say=lambda _: None)
+    # A forged return, consistently so, is caught by the replay, without re-running.
+    metrics.loc[1, "match_return"] += 1
+    metrics.to_parquet(entry / "metrics.parquet", index=False)
+    manifest["files"]["metrics.parquet"] = hashlib.sha256(
+        (entry / "metrics.parquet").read_bytes()
+    ).hexdigest()
+    (entry / "MANIFEST.json").write_text(json.dumps(manifest))
+    with pytest.raises(
+        EntryError, match="corridor seed 0 is tampered: match 1's match return differs on replay"
+    ):
+        verify([entry], say=lambda _: None)
     # A run missing from the entry.
     restore()
     text = json.loads((entry / "entry.json").read_text())
@@ -280,76 +269,6 @@ def test_method_files_that_define_no_or_two_methods(
     with pytest.raises(SubmissionError, match=message):
         score(folder, str(tiny_suite), 1, root=root, say=lambda _: None)
     assert not (root / "tiny-v1" / "entries" / "two_test").exists()
-
-
-@needs_sandbox
-def test_hostile_submissions_fail_their_runs_in_one_line_and_change_nothing_else(
-    root: Path, tiny_suite: Path
-) -> None:
-    scored(root, tiny_suite, "match_only")
-    listener = socket.create_server(("127.0.0.1", 0))
-    port = listener.getsockname()[1]
-    connections: list[object] = []
-    threading.Thread(target=lambda: connections.append(listener.accept()), daemon=True).start()
-    other = root / "tiny-v1" / "entries" / "match_only"
-    cases = {
-        "raises_test": ("practice_reward", "raise RuntimeError('boom')", "RuntimeError: boom"),
-        "nan_test": (
-            "practice_reward",
-            "return torch.full((practice.steps,), float('nan'))",
-            "the practice reward is nan",
-        ),
-        # The limit is the floor (3 s) or, on a loaded machine, a multiple of the baselines' time.
-        "sleeps_test": ("practice_reward", "time.sleep(10**6)", "Timeout: timeout after "),
-        "hogs_test": ("practice_reward", "np.ones(10 * 1024**3 // 8)", "memory limit 1 GiB"),
-        "network_test": (
-            "practice_reward",
-            f"socket.create_connection(('127.0.0.1', {port}), timeout=2)",
-            "Error",
-        ),
-        "writes_test": (
-            "practice_reward",
-            f"open({str(other / 'entry.json')!r}, 'w').write('{{}}')",
-            "Read-only file system",
-        ),
-        "plants_test": (
-            "practice_reward",
-            f"open({str(LEADERBOARDS / 'submissions' / 'planted.txt')!r}, 'w').write('x')",
-            "Read-only file system",
-        ),
-        "tampers_test": (
-            "learn_from_practice",
-            "for p in update.learner.policy.parameters():\n    p.data.fill_(0)",
-            "tampered with the policy in learn_from_practice",
-        ),
-    }
-    repository = tree_digest(LEADERBOARDS)
-    before = tree_digest(other)
-    for name, (hook, code, message) in cases.items():
-        write_submission(root, name, hostile(name, hook, code))
-        record = scored(root, tiny_suite, name, time_floor_s=3.0, memory_gib=1.0)
-        (run,) = record["runs"]
-        assert run["outcome"] == "failed", name
-        assert message in run["error"] and "\n" not in run["error"], (name, run["error"])
-        if name == "sleeps_test":
-            assert run["timeout_s"] >= 3.0, run
-            limit = f"timeout after {run['timeout_s']:g} s (the run's time limit)"
-            assert run["error"] == f"Timeout: {limit}", run["error"]
-    assert connections == [], "no connection left the sandbox"
-    assert tree_digest(other) == before, "another entry is untouched"
-    assert tree_digest(LEADERBOARDS) == repository, "the repository's leaderboards are untouched"
-
-
-@needs_sandbox
-def test_a_process_a_method_forks_does_not_outlive_its_run(root: Path, tiny_suite: Path) -> None:
-    marker = f"practice_bench_forked_{id(root)}"
-    code = f"if os.fork() == 0:\n    os.execvp('sleep', ['sleep', '1000', {marker!r}])"
-    write_submission(root, "forks_test", hostile("forks_test", "practice_reward", code))
-    scored(root, tiny_suite, "match_only")
-    record = scored(root, tiny_suite, "forks_test")
-    assert record["runs"][0]["outcome"] == "complete"
-    left = subprocess.run(["pgrep", "-f", marker], capture_output=True, text=True)
-    assert left.stdout.strip() == "", "the forked process ended with its run"
 
 
 def test_the_scoring_command_refuses_tuning_on_scoring_seeds(root: Path, tiny_suite: Path) -> None:
