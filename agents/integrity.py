@@ -15,7 +15,7 @@ is built and after every hook call:
 
 Any difference fails the run as tampered (base.TamperError). These are checks of the process by
 itself, which code running in it can defeat with enough effort (ctypes, the garbage collector);
-what it cannot defeat is the replay of every match outside it (practice_bench/replay.py).
+what it cannot defeat is the replay of every match outside it (practice_bench/match_replay.py).
 """
 
 from __future__ import annotations

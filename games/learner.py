@@ -102,7 +102,7 @@ class LearnerEnv(gymnasium.Env[np.ndarray, int]):
 
         The game moves exactly as it does in ``step`` (observations are drawn only when asked
         for), so a replay of recorded actions, which needs the rewards and the ends alone, runs
-        at the speed of the rules (practice_bench/replay.py).
+        at the speed of the rules (practice_bench/match_replay.py).
         """
         aec = self.aec
         agent = self.agent

@@ -6,7 +6,7 @@ Layout under a results directory ``DIR``::
     DIR/<game>/<method>/seed_<seed>/config.json     the run's fully resolved config and versions
     DIR/<game>/<method>/seed_<seed>/metrics.parquet one row per match
     DIR/<game>/<method>/seed_<seed>/actions.parquet the actions, where the run recorded them (for
-                                                the leaderboard's replay: replay.py)
+                                                the leaderboard's replay: match_replay.py)
 DIR/<game>/<method>/seed_<seed>/complete.json   the completion marker, written last
     DIR/<game>/<method>/seed_<seed>/failed.json     instead of the two above: the run's error
 
@@ -175,7 +175,7 @@ def write_metrics(directory: Path, records: Iterable[Any]) -> dict[str, Any]:
 def write_actions(directory: Path, actions: Mapping[str, Any]) -> dict[str, Any]:
     """Write a run's recorded actions (replay.actions_frame's table); what the completion
     marker records of them (their SHA-256)."""
-    from practice_bench.replay import actions_frame
+    from practice_bench.match_replay import actions_frame
 
     frame = actions_frame(actions)
     path = Path(directory) / ACTIONS_FILE
@@ -185,7 +185,7 @@ def write_actions(directory: Path, actions: Mapping[str, Any]) -> dict[str, Any]
 
 def read_actions(directory: Path) -> dict[str, list[bytes]] | None:
     """A complete run's recorded actions, checked against its marker; None where it has none."""
-    from practice_bench.replay import frame_actions
+    from practice_bench.match_replay import frame_actions
 
     directory = Path(directory)
     marker = _read_json(directory / COMPLETE_FILE)

@@ -45,7 +45,7 @@ from practice_bench.agents.methods import get_method, make_options, options_to_d
 from practice_bench.agents.registry import LEARNERS, default_learner, get_learner
 from practice_bench.agents.rollout import Played
 from practice_bench.agents.settings import check_value
-from practice_bench.replay import ActionLog, practice_replayed
+from practice_bench.match_replay import ActionLog, practice_replayed
 from practice_bench.schedule import Schedule
 from practice_bench.threads import set_torch_threads
 
@@ -217,7 +217,7 @@ class Session:
         if problem is not None:
             self.close()
             raise TamperError(f"{config.method}: tampered when it was built: it {problem}")
-        if actions is not None:  # for the leaderboard's replay (practice_bench/replay.py)
+        if actions is not None:  # for the leaderboard's replay (practice_bench/match_replay.py)
             self.match_env = actions.wrap("match", self.match_env)
             if practice_replayed(
                 schedule, method_class.practises, method_class.plays_extra_matches
@@ -345,8 +345,8 @@ def run(
     ``checks`` is how hooks that change the policy are caught (agents.base.PolicyGuard):
     "versions" (free) or "checksum" (the leaderboard's). With ``actions``, every action the
     learner takes in the match env (and, where replays need it, the practice env) is recorded
-    there, for the leaderboard's replay (practice_bench/replay.py); with ``integrity``, what no
-    method may change is checked around every hook (agents/integrity.py).
+    there, for the leaderboard's replay (practice_bench/match_replay.py); with ``integrity``,
+    what no method may change is checked around every hook (agents/integrity.py).
     """
     session = Session(config, checks, actions, integrity)
     try:

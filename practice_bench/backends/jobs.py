@@ -33,7 +33,7 @@ class Job:
     method_code: Mapping[str, str] = field(default_factory=dict)
     checks: str = "versions"  # how a hook that changes the policy is caught (agents.base)
     limits: Any = None  # this run's RunLimits where they differ from the backend's
-    # Record every action for the leaderboard's replay (practice_bench/replay.py).
+    # Record every action for the leaderboard's replay (practice_bench/match_replay.py).
     record_actions: bool = False
     # The top-level modules a method may import, kept by an import guard as it runs (the
     # leaderboard's rule); None: no guard.
@@ -83,7 +83,7 @@ class Outcome:
     seconds: float = 0.0
     worker: Mapping[str, Any] = field(default_factory=dict)  # host, pid, torch threads
     # The recorded actions where the job asked for them: {"match": [bytes per env copy],
-    # "practice": [...]} (practice_bench/replay.py).
+    # "practice": [...]} (practice_bench/match_replay.py).
     actions: Mapping[str, Any] | None = None
 
     @property
@@ -133,7 +133,7 @@ def execute_job(
     from practice_bench.agents.base import TamperError
     from practice_bench.agents.integrity import ImportGuard, Integrity
     from practice_bench.agents.methods.loading import import_shipped
-    from practice_bench.replay import ActionLog
+    from practice_bench.match_replay import ActionLog
     from practice_bench.training import RunConfig, run
 
     start, cpu_start = time.perf_counter(), time.process_time()

@@ -89,6 +89,7 @@ class LocalBackend:
         self.sandbox = sandbox
         self.reuse_process = reuse_process
         self.starts_failed = 0  # slots that died before a run ended in them, in a row
+        self._started: list[_Slot] = []  # slots started by prepare(), for the next execute()
 
     def describe(self) -> str:
         where = "sandboxed" if self.sandbox is not None else "a process per run"
@@ -100,7 +101,22 @@ class LocalBackend:
         )
 
     def prepare(self) -> None:
-        """Nothing to connect to: the slots start with the runs."""
+        """Start the worker slots now (each imports the libraries, seconds), so that the caller
+        can do other work meanwhile (scoring inspects the method); ``execute`` takes them.
+        Idempotent; :meth:`close` ends slots that no ``execute`` took."""
+        if not self._started:
+            self._started = [self._start_slot() for _ in range(self.workers)]
+
+    def close(self) -> None:
+        """End the slots prepare() started that no execute() took."""
+        started, self._started = self._started, []
+        for slot in started:
+            self._stop(slot)
+
+    def _take_slots(self, count: int) -> list[_Slot]:
+        started, self._started = self._started[:count], self._started[count:]
+        self.close()
+        return started + [self._start_slot() for _ in range(count - len(started))]
 
     def _start_slot(self) -> _Slot:
         variables = {
@@ -145,7 +161,7 @@ class LocalBackend:
 
     def execute(self, jobs: Sequence[Job], on_progress: ProgressFn) -> Iterator[Outcome]:
         waiting = list(jobs)
-        slots = [self._start_slot() for _ in range(min(self.workers, len(waiting)))]
+        slots = self._take_slots(min(self.workers, len(waiting)))
         selector = selectors.DefaultSelector()
         for slot in slots:
             self._watch(selector, slot)
@@ -259,10 +275,14 @@ class LocalBackend:
             on_progress(job.run_id, done, matches)
             return None
         if kind == "outcome":
-            outcome = check_outcome(message.get("outcome"), job, message.get("peak_rss_mb"))
             slot.job, self.starts_failed = None, 0
             slot.relay.limit = protocol.CONTROL_LIMIT
-            return outcome
+            try:
+                return check_outcome(message.get("outcome"), job, message.get("peak_rss_mb"))
+            except protocol.ProtocolError as error:
+                # The run's own outcome, framed by its slot as every message: the run broke the
+                # protocol, the slot did not (its stream is whole), so it serves the next run.
+                return Outcome.failure(job, f"ProtocolViolation: {error}")
         raise protocol.ProtocolError(f"a message of kind {str(kind)[:40]!r}")
 
     def _violation(self, slot: _Slot, what: str) -> Iterator[Outcome]:

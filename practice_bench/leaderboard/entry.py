@@ -2,7 +2,7 @@
 
 ``metrics.parquet`` holds the per-match metrics of every run (columns game and seed first),
 ``actions.parquet`` the actions every complete run recorded (game, seed, env, copy, the actions
-as bytes: what verify replays every match from, practice_bench/replay.py),
+as bytes: what verify replays every match from, practice_bench/match_replay.py),
 ``entry.json`` what the entry is and how it was made (the submission's files and their SHA-256,
 the method's code, its options per game, the suite's identity, env ids, library versions, the
 machine, the sandbox, each run's outcome, wall time, peak memory and limits), and

@@ -19,7 +19,7 @@ submission's code says is believed as said:
 * **checks around every hook** (agents/integrity.py): the policy's parameters (a checksum), the
   library functions the learner calls, threads, tracing, child processes and the import guard;
 * **replay:** the run records its learner's every action, and the driver replays every match
-  of every run in fresh envs seeded as the run's were (practice_bench/replay.py); a run whose
+  of every run in fresh envs seeded as the run's were (practice_bench/match_replay.py); a run whose
   records the replay does not reproduce fails as tampered.
 
 A run that raises, returns non-finite rewards, passes its limits, breaks the protocol or is
@@ -58,8 +58,8 @@ import pandas as pd
 from practice_bench.backends import Job, LocalBackend, Outcome, RunLimits, make_backend
 from practice_bench.backends.messages import clean_text
 from practice_bench.backends.sandbox import Sandbox, find_sandbox
+from practice_bench.match_replay import ReplayMismatch, actions_frame, check_run
 from practice_bench.provenance import library_versions
-from practice_bench.replay import ReplayMismatch, actions_frame, check_run
 from practice_bench.results import load_status, read_actions, read_config, read_metrics
 from practice_bench.runner import NOT_IDENTITY, CheckFn, Plan, RunRejected, record, run_sweep
 from practice_bench.suites import Suite, get_suite
@@ -297,7 +297,8 @@ def make_jobs(
 
 
 def replay_check(inspected: Mapping[str, Any]) -> CheckFn:
-    """run_sweep's check: replay the run (practice_bench/replay.py); RunRejected as tampered."""
+    """run_sweep's check: replay the run (practice_bench/match_replay.py); RunRejected for a
+    tampered one."""
 
     def check(job: Job, outcome: Outcome) -> dict[str, Any]:
         if outcome.actions is None:
@@ -439,6 +440,41 @@ def score(
     if target.exists() and not replace:
         raise SubmissionError(f"{target} exists: an entry is scored once (rescore with --replace)")
     sandbox, sandbox_note = containment(backend_name, unsandboxed, say)
+    count = workers if workers is not None else None
+    if backend_name == "local":
+        backend: Any = LocalBackend(
+            count or 1, sandbox=sandbox, limits=RunLimits(UNTIMED_S, memory_gib)
+        )
+    else:
+        backend = make_backend(backend_name, count, address, RunLimits(UNTIMED_S, memory_gib))
+    try:
+        backend.prepare()  # the worker slots start while the method is inspected
+        return _score(
+            submission, suite, suite_name, board, target, hidden, sandbox, sandbox_note,
+            backend, workers, replace, say, time_floor_s, memory_gib,
+        )  # fmt: skip
+    finally:
+        if isinstance(backend, LocalBackend):
+            backend.close()
+
+
+def _score(
+    submission: Submission,
+    suite: Suite,
+    suite_name: str,
+    board: Path,
+    target: Path,
+    hidden: HeldOut | None,
+    sandbox: Sandbox | None,
+    sandbox_note: str,
+    backend: Any,
+    workers: int | None,
+    replace: bool,
+    say: Callable[[str], None],
+    time_floor_s: float,
+    memory_gib: float,
+) -> Path:
+    """score's work once its backend is prepared."""
     inspected = inspect(submission, suite, sandbox)
     here = machine()
     times = reference_times(board, here)
@@ -460,13 +496,6 @@ def score(
     hidden_jobs = (
         make_jobs(submission, suite, inspected["options"], limits, hidden.seeds) if hidden else []
     )
-    count = workers if workers is not None else None
-    if backend_name == "local":
-        backend: Any = LocalBackend(
-            count or 1, sandbox=sandbox, limits=RunLimits(UNTIMED_S, memory_gib)
-        )
-    else:
-        backend = make_backend(backend_name, count, address, RunLimits(UNTIMED_S, memory_gib))
     out = staging_folder(board, submission, suite, hidden.commitment() if hidden else None)
     todo, done = _resumable(out, jobs + hidden_jobs)
     extra = f" and {len(hidden_jobs)} on held-out seeds" if hidden_jobs else ""

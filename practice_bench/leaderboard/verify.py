@@ -9,7 +9,7 @@ complete run's metrics against its schedule's matches. It re-derives from the su
 the entry claims (its division, its submission record, the method's digest, the sandbox it was
 scored in, and its options and flags, from the method inspected afresh in the sandbox) and
 replays every match of every complete run from the actions the entry holds
-(practice_bench/replay.py), so a forged return is caught without re-training (held-out runs
+(practice_bench/match_replay.py), so a forged return is caught without re-training (held-out runs
 once their list is published). With ``--rerun K`` it re-runs K runs of each entry, drawn from
 fresh randomness (the seed of the draw is said; ``--seed`` repeats a draw), as they were scored
 (sandboxed), and compares their per-match metrics bit for bit. On another
@@ -43,7 +43,7 @@ import pandas as pd
 
 from practice_bench.backends import LocalBackend, RunLimits
 from practice_bench.backends.sandbox import find_sandbox
-from practice_bench.replay import ReplayMismatch, check_run, frame_actions
+from practice_bench.match_replay import ReplayMismatch, check_run, frame_actions
 from practice_bench.results import read_metrics
 from practice_bench.runner import Plan, run_sweep
 from practice_bench.suites import get_suite, known_suites

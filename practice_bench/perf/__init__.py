@@ -18,6 +18,7 @@ BENCHMARK_MODULES: tuple[str, ...] = (
     "practice_bench.perf.corridor",
     "practice_bench.perf.agents",
     "practice_bench.perf.harness",
+    "practice_bench.perf.replay",
 )
 
 

@@ -97,7 +97,7 @@ def scored(root: Path, name: str, **kwargs: Any) -> tuple[dict[str, Any], list[s
     before = tree_digest(root, entry)
     said: list[str] = []
     try:
-        score(root / "submissions" / name, "smoke", 2, root=root, say=said.append, **kwargs)
+        score(root / "submissions" / name, "smoke", 1, root=root, say=said.append, **kwargs)
     finally:
         assert tree_digest(root, entry) == before, "other entries and submissions untouched"
         assert tree_digest(LEADERBOARDS) == REPOSITORY_LEADERBOARDS, "the repository untouched"
@@ -146,13 +146,26 @@ FAILURES = {
 }
 
 
+def short_time_limits(root: Path) -> None:
+    """Make match_only's runs in ``root`` take 10 ms each (its entry rewritten whole), so that
+    every run's time limit is scoring's floor."""
+
+    def quick(record: dict[str, Any]) -> None:
+        for run in record["runs"]:
+            run["seconds"] = 0.01
+
+    rewrite(root / BOARD / "entries" / "match_only", quick)
+
+
 @pytest.mark.parametrize("name", sorted(FAILURES))
 def test_an_attack_fails_its_runs_saying_why(root: Path, name: str) -> None:
     submit(root, name)
     limits = {
-        "burns_cpu_in_threads": {"time_floor_s": 3.0},
+        "burns_cpu_in_threads": {"time_floor_s": 1.0},
         "memory_in_children": {"memory_gib": 2.0},
     }
+    if name == "burns_cpu_in_threads":
+        short_time_limits(root)
     record, _ = scored(root, name, **limits.get(name, {}))
     failed_with(record, *FAILURES[name])
 
@@ -277,7 +290,8 @@ def test_compiled_code_and_links_in_a_submission_are_refused(root: Path) -> None
 
 def test_a_time_limit_and_a_memory_limit_end_runs(root: Path) -> None:
     submit(root, "sleeps")
-    record, _ = scored(root, "sleeps", time_floor_s=3.0)
+    short_time_limits(root)
+    record, _ = scored(root, "sleeps", time_floor_s=1.0)
     failed_with(record, "Timeout: timeout after ")
     submit(root, "hogs_memory")
     record, _ = scored(root, "hogs_memory", memory_gib=1.0)
@@ -335,18 +349,17 @@ def test_verify_re_derives_what_an_entry_claims(
 
 
 def test_verify_draws_its_reruns_afresh_and_says_the_seed(root: Path) -> None:
+    from practice_bench.leaderboard import verify as verifying
+
     entry = root / BOARD / "entries" / "match_only"
+    assert len({verifying.draw_seed() for _ in range(8)}) == 8, "each draw is fresh"
     said: list[str] = []
-    verify([entry], reruns=1, say=said.append)
-    verify([entry], reruns=1, say=said.append)
-    draws = [line for line in said if "drawn with seed" in line]
-    assert len(draws) == 2 and draws[0] != draws[1], draws
-    seed = int(draws[0].split("drawn with seed ")[1].split()[0])
-    first = verify([entry], reruns=2, seed=seed, say=lambda _: None)
-    again = verify([entry], reruns=2, seed=seed, say=lambda _: None)
-    assert [c for c in first[0].checks if "re-ran" in c] == [
-        c for c in again[0].checks if "re-ran" in c
-    ]
+    (first,) = verify([entry], reruns=1, say=said.append)
+    (draw,) = [line for line in said if "drawn with seed" in line]
+    seed = int(draw.split("drawn with seed ")[1].split()[0])
+    (again,) = verify([entry], reruns=1, seed=seed, say=lambda _: None)
+    reran = [[check for check in v.checks if "re-ran" in check] for v in (first, again)]
+    assert reran[0] == reran[1] and len(reran[0]) == 1, "--seed repeats the draw it says"
 
 
 def test_without_a_sandbox_scoring_refuses_and_a_trial_is_never_published(
