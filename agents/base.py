@@ -143,7 +143,7 @@ class LearnerBase:
         threads = self.integrity.before() if self.integrity is not None else None
         result = getattr(method, hook)(*args)
         if self.integrity is not None:  # first: torch's thread count moves the checksum too
-            problem = self.integrity.problem(threads)
+            problem = self.integrity.problem(threads, every=False)
             if problem is not None:
                 raise TamperError(f"{method.name}: tampered in {hook}: it {problem}")
         if self._guard.fingerprint() != before:

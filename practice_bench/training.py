@@ -279,6 +279,9 @@ class Session:
         stats = _summary(torch.cat(rewards) if rewards else torch.zeros(0))
         wall_time = (time.perf_counter() - start) / copies
         diagnostics = self._diagnostics()
+        problem = self.learner.integrity.problem() if self.learner.integrity else None
+        if problem is not None:  # all of it, once a block (hooks read it a part at a time)
+            raise TamperError(f"{self.config.method}: tampered in block {block}: it {problem}")
         records = []
         for copy in range(copies):
             practice_steps = before.steps_of(copy) + after.steps_of(copy)

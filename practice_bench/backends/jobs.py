@@ -134,6 +134,7 @@ def execute_job(
     from practice_bench.agents.integrity import ImportGuard, Integrity
     from practice_bench.agents.methods.loading import import_shipped
     from practice_bench.match_replay import ActionLog
+    from practice_bench.threads import set_torch_threads
     from practice_bench.training import RunConfig, run
 
     start, cpu_start = time.perf_counter(), time.process_time()
@@ -159,6 +160,7 @@ def execute_job(
         if job.allowed_imports is not None:
             ImportGuard(job.allowed_imports).install()
         if job.checks == "checksum":  # before any of the method's code runs
+            set_torch_threads()  # as the run will have them
             integrity = Integrity.capture()
         source = job.recorded.get("method_source")
         if source is not None:

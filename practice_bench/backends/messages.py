@@ -92,10 +92,12 @@ def _text(value: Any, what: str, limit: int, optional: bool = True) -> str | Non
 def _fields(message: Any, allowed: frozenset[str], required: frozenset[str], what: str) -> None:
     if not isinstance(message, dict):
         raise _fail(f"{what} is {type(message).__name__}, not an object")
-    unknown = sorted(set(message) - allowed)
+    unknown = sorted(map(str, set(message) - allowed))
     missing = sorted(required - set(message))
-    if unknown or missing:
-        raise _fail(f"{what} has fields {unknown} it has none of, lacks {missing}"[:300])
+    if unknown:
+        raise _fail(f"{what} has fields {unknown} it has none of"[:300])
+    if missing:
+        raise _fail(f"{what} lack {missing}" if what.endswith("s") else f"{what} lacks {missing}")
 
 
 def check_progress(message: Mapping[str, Any], job: Job) -> tuple[int, int]:

@@ -106,8 +106,9 @@ def _end(pid: int, isolated: bool) -> None:
     from practice_bench.backends.limits import end_group
 
     if isolated:
-        with contextlib.suppress(ProcessLookupError):  # gone already
-            os.kill(pid, signal.SIGKILL)
+        if pid > 0:  # never kill(-1): the helper may have failed before the run's process began
+            with contextlib.suppress(ProcessLookupError):  # gone already
+                os.kill(pid, signal.SIGKILL)
     else:
         end_group(pid)
 

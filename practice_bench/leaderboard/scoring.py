@@ -58,7 +58,7 @@ import pandas as pd
 from practice_bench.backends import Job, LocalBackend, Outcome, RunLimits, make_backend
 from practice_bench.backends.messages import clean_text
 from practice_bench.backends.sandbox import Sandbox, find_sandbox
-from practice_bench.match_replay import ReplayMismatch, actions_frame, check_run
+from practice_bench.match_replay import COMPARED, ReplayMismatch, actions_frame, check_run
 from practice_bench.provenance import library_versions
 from practice_bench.results import load_status, read_actions, read_config, read_metrics
 from practice_bench.runner import NOT_IDENTITY, CheckFn, Plan, RunRejected, record, run_sweep
@@ -81,18 +81,8 @@ FAILURE_CHARACTERS = 300  # of a failed run's message, as the entry keeps it
 INSPECTION_ANSWER = 1 << 20  # bytes of the inspection's answer
 STDERR_KEPT = 4096  # bytes of the inspection's stderr kept for its error message
 CHECKS = "policy checksum, library and process integrity around every hook, replay of every match"
-# Held-out runs publish only what the replay checked: what else a run reports is the method's
-# to choose, and could carry the secret seed it was given.
-REPLAYED_COLUMNS = (
-    "match",
-    "match_return",
-    "match_length",
-    "match_env_steps",
-    "practice_env_steps",
-    "extra_matches",
-    "env_steps",
-    "block",
-)
+# Held-out runs publish only what the replay checked (match_replay.COMPARED): what else a run
+# reports is the method's to choose, and could carry the secret seed it was given.
 KNOWN_FAILURES = ("Timeout", "MemoryError", "WorkerDied", "ProtocolViolation", "IsolationError")
 
 
@@ -654,7 +644,7 @@ def _gather(
         if outcome == "complete":
             frame = read_metrics(folder)
             if held_out:
-                frame = frame[list(REPLAYED_COLUMNS)]
+                frame = frame[list(COMPARED)]
             frame.insert(0, "seed", seed)
             frame.insert(0, "game", game)
             frames.append(frame)
