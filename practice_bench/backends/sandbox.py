@@ -10,7 +10,8 @@ What a sandboxed process sees and may do, whatever user the driver is (root incl
   Python installation and environment running the driver, and the project's own packages. No
   home folders, no other part of the repository (no leaderboards, no entries, no held-out list),
   nothing of ``/etc`` but the dynamic linker's cache, no host sockets. A private ``/tmp`` of
-  bounded size in memory (TMPDIR and HOME), and bubblewrap's minimal ``/dev`` and own ``/proc``;
+  bounded size in memory (TMPDIR and HOME), bubblewrap's minimal ``/dev`` and a ``/proc`` of
+  the sandbox's own PID namespace (no process of the host's);
 * **whom it can reach:** no network (an empty network namespace: no host abstract sockets
   either), its own PID, IPC and host-name namespaces, and an environment of a few variables;
 * **how long:** it dies with the driver.

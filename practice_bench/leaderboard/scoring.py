@@ -354,17 +354,18 @@ def _resumable(out: Path, jobs: list[Job]) -> tuple[list[Job], list[str]]:
     run with now (any other run there is run again)."""
     from practice_bench.results import run_status
 
+    def identity(config: Mapping[str, Any]) -> dict[str, Any]:
+        return {key: value for key, value in config.items() if key not in NOT_IDENTITY}
+
     todo, done = [], []
     for job in jobs:
         folder = out / job.run_id
         if run_status(folder) == "complete":
             try:
-                same = {k: v for k, v in read_config(folder).items() if k not in NOT_IDENTITY} == {
-                    k: v
-                    for k, v in json.loads(json.dumps(job.recorded)).items()
-                    if k not in NOT_IDENTITY
-                }
-                read_metrics(folder)
+                read_metrics(folder)  # raises where a file was damaged since
+                same = identity(read_config(folder)) == identity(
+                    json.loads(json.dumps(job.recorded))
+                )
             except ValueError:
                 same = False
             if same:
