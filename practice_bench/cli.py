@@ -1045,18 +1045,22 @@ def leaderboard_verify(
     replay: Annotated[
         bool,
         typer.Option(
-            "--replay/--no-replay",
-            help="Re-derive each entry's claims and replay every match (--no-replay: files "
-            "only, seconds).",
+            "--replay",
+            help="Replay every match of every run from the entry's recorded actions (minutes an "
+            "entry on the quick suite).",
         ),
-    ] = True,
+    ] = False,
+    files_only: Annotated[
+        bool,
+        typer.Option("--files-only", help="Check the files alone, not the entries' claims."),
+    ] = False,
     root: Annotated[
         Path | None, typer.Option(help="The leaderboards folder (default: the repository's).")
     ] = None,
 ) -> None:
-    """Check entries: files, the submission's digests, the suite, the runs, what each entry
-    claims (re-derived from its submission), every match replayed; --rerun K re-runs K runs of
-    each, drawn afresh, and compares them bit for bit."""
+    """Check entries: files, the submission's digests, the suite, the runs and what each entry
+    claims (re-derived from its submission); --replay replays every match; --rerun K re-runs K
+    runs of each, drawn afresh, and compares them bit for bit."""
     from practice_bench.leaderboard.verify import all_entries, unscored_versions, verify
 
     try:
@@ -1070,6 +1074,7 @@ def leaderboard_verify(
             seed,
             say=lambda line: console.print(line, highlight=False),
             replay=replay,
+            claims=not files_only,
         )
     except ValueError as error:
         raise fail(str(error)) from None

@@ -7,14 +7,15 @@ submission's files against the SHA-256 the entry recorded (regular files, no lin
 digest against the shipped suite's, its runs against the suite's games x scoring seeds, each
 complete run's metrics against its schedule's matches. It re-derives from the submission what
 the entry claims (its division, its submission record, the method's digest, the sandbox it was
-scored in, and its options and flags, from the method inspected afresh in the sandbox) and
-replays every match of every complete run from the actions the entry holds
-(practice_bench/match_replay.py), so a forged return is caught without re-training (held-out runs
-once their list is published). With ``--rerun K`` it re-runs K runs of each entry, drawn from
-fresh randomness (the seed of the draw is said; ``--seed`` repeats a draw), as they were scored
-(sandboxed), and compares their per-match metrics bit for bit. On another
-machine (CPU model, instruction set or torch build) bit-identity is not promised: float32
-kernels of another vector width (AVX2 against AVX-512) round differently in the last bits, so
+scored in, and its options and flags, from the method inspected afresh in the sandbox); with
+``--replay`` it replays every match of every complete run from the actions the entry holds
+(practice_bench/match_replay.py), so a forged return is caught without re-training (held-out
+runs once their list is published; minutes an entry on the quick suite). With ``--rerun K`` it
+re-runs K runs of each entry, drawn from fresh randomness (the seed of the draw is said;
+``--seed`` repeats a draw), as they were scored (sandboxed), and compares their per-match
+metrics bit for bit. On another machine (CPU model, instruction set or torch build)
+bit-identity is not promised: float32 kernels of another vector width (AVX2 against AVX-512)
+round differently in the last bits, so
 the practice-reward statistics (float32 sums) are compared within RELATIVE_TOLERANCE there, and
 everything else must still be identical — which holds for a while: the rounding moves the
 parameters, and a long run eventually acts differently (a 640-match Pong run re-run on an AVX2
@@ -264,9 +265,13 @@ def _jobs_of(record_: dict[str, Any], submission: Any, suite: Any, options: Any,
     return jobs
 
 
-def rederive(folder: Path, record_: dict[str, Any], sandboxed: bool = True) -> dict[str, Any]:
-    """What the entry claims, re-derived from its submission (module docstring); the method's
-    inspection (options, flags) as made now. EntryError names the first claim that differs."""
+def rederive(
+    folder: Path, record_: dict[str, Any], inspect_method: bool = False
+) -> tuple[dict[str, Any] | None, list[str]]:
+    """What the entry claims, re-derived from its submission (module docstring), and the checks
+    made: its options and flags from the method inspected afresh in the sandbox, where there is
+    one (``inspect_method`` needs them: a replay or a re-run uses them); else said. EntryError
+    names the first claim that differs."""
     from .scoring import inspect
 
     name = folder.name
@@ -288,14 +293,17 @@ def rederive(folder: Path, record_: dict[str, Any], sandboxed: bool = True) -> d
                 f"entry {name}: entry.json's {claim} is not what its submission gives "
                 f"({str(said)[:120]} against {str(derived)[:120]})"
             )
-    if record_.get("sandboxed") is not True and sandboxed:
+    if record_.get("sandboxed") is not True:
         raise EntryError(
             f"entry {name}: scored without a sandbox ({record_.get('sandbox')}); a published "
             "entry is scored sandboxed"
         )
+    checks = ["division, submission, method digest and sandbox re-derived"]
     sandbox, note = find_sandbox()
     if sandbox is None:
-        raise EntryError(f"entry {name}: cannot re-derive its options and flags: {note}")
+        if inspect_method:
+            raise EntryError(f"entry {name}: cannot re-derive its options and flags: {note}")
+        return None, [*checks, f"options and flags not re-derived ({note})"]
     suite = get_suite(record_.get("suite_source", record_["suite"]["name"]))
     inspected = inspect(submission, suite, sandbox)
     if inspected["options"] != record_.get("options"):
@@ -306,7 +314,8 @@ def rederive(folder: Path, record_: dict[str, Any], sandboxed: bool = True) -> d
     flags = {k: inspected[k] for k in ("practises", "plays_extra_matches")}
     if "method_flags" in record_ and record_["method_flags"] != flags:
         raise EntryError(f"entry {name}: entry.json's method flags are not the method's {flags}")
-    return {**inspected, "submission": submission, "suite": suite}
+    checks.append("options and flags re-derived from the method inspected in the sandbox")
+    return {**inspected, "submission": submission, "suite": suite}, checks
 
 
 def replay_entry(
@@ -455,10 +464,12 @@ def verify(
     reruns: int = 0,
     seed: int | None = None,
     say: Callable[[str], None] = print,
-    replay: bool = True,
+    replay: bool = False,
+    claims: bool = True,
 ) -> list[Verified]:
-    """Check each entry (module docstring); EntryError at the first that fails. ``replay``
-    False checks files and claims only (the tests' made-up entries have no actions)."""
+    """Check each entry (module docstring); EntryError at the first that fails. ``claims``
+    re-derives what each entry claims (False: its files alone; the tests' made-up entries),
+    ``replay`` also replays every match of every run (minutes an entry on the quick suite)."""
     verified = []
     boards: dict[Path, list[str]] = {}
     if reruns and seed is None:
@@ -479,9 +490,11 @@ def verify(
             checks.append("held-out runs were scored on the committed list")
         checks += boards[board]
         derived = None
+        if claims or replay or reruns:
+            derived, said = rederive(folder, record_, inspect_method=replay or reruns > 0)
+            checks += said
         if replay:
-            derived = rederive(folder, record_)
-            checks.append("division, submission, method digest, options and flags re-derived")
+            assert derived is not None
             checks += replay_entry(folder, record_, metrics, derived)
         if reruns:
             assert seed is not None

@@ -302,7 +302,8 @@ def test_an_entry_whose_every_run_failed_verifies_and_builds(root: Path) -> None
     submit(root, "always_fails")
     record, _ = scored(root, "always_fails")
     failed_with(record, "RuntimeError: this method always fails")
-    (checked,) = verify([root / BOARD / "entries" / "always_fails"], say=lambda _: None)
+    entry = root / BOARD / "entries" / "always_fails"
+    (checked,) = verify([entry], say=lambda _: None, replay=True)
     assert "no complete run to replay" in checked.checks
     build("smoke", root, screenshot=False, say=lambda _: None)
     board = json.loads((root / BOARD / "leaderboard.json").read_text())

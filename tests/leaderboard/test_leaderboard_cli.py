@@ -127,11 +127,11 @@ def test_held_out_new_and_publish(tmp_path: Path, capsys: pytest.CaptureFixture[
     code, out = cli(capsys, *base, "publish", secret, *where)
     assert code == 0 and (board / PUBLISHED_FILE).is_file()
     entry = board / "entries" / "match_only"
-    code, out = cli(capsys, "leaderboard", "verify", "--no-replay", entry)
+    code, out = cli(capsys, "leaderboard", "verify", "--files-only", entry)
     assert code == 0 and "the published held-out list matches its committed SHA-256" in flat(out)
     # A published list edited afterwards no longer matches the commitment, and verify says so.
     (board / PUBLISHED_FILE).write_text(forged.read_text())
-    code, out = cli(capsys, "leaderboard", "verify", "--no-replay", entry)
+    code, out = cli(capsys, "leaderboard", "verify", "--files-only", entry)
     one_line_error(code, out, f"{PUBLISHED_FILE}: its salted SHA-256")
     code, out = cli(capsys, "leaderboard", "build", "--suite", suite, "--root", root)
     assert code == 2 and "SHA-256" in out
@@ -189,7 +189,7 @@ def test_held_out_seeds_scored_verified_built_then_rescored_on_a_new_version(
     assert [run["index"] for run in record["held_out"]["runs"]] == [0, 1]
     assert set(metrics["seed"]) == {0, 1}  # positions in the list, never the secret seeds
     assert not any(str(seed) in (entry / "entry.json").read_text() for seed in held["seeds"])
-    code, out = cli(capsys, "leaderboard", "verify", "--no-replay", entry)
+    code, out = cli(capsys, "leaderboard", "verify", "--files-only", entry)
     assert code == 0 and "held-out runs were scored on the committed list" in flat(out)
     code, _ = cli(capsys, "leaderboard", "build", *where, "--no-screenshot")
     built = json.loads((root / "tiny-v1" / JSON_FILE).read_text())
@@ -201,7 +201,7 @@ def test_held_out_seeds_scored_verified_built_then_rescored_on_a_new_version(
     newer = tmp_path / "tiny-2.json"
     newer.write_text(json.dumps(data))
     code, out = cli(
-        capsys, "leaderboard", "verify", "--no-replay", "--suite", newer, "--root", root
+        capsys, "leaderboard", "verify", "--files-only", "--suite", newer, "--root", root
     )
     assert code == 0 and "0 entries verified" in out, out
     assert "tiny-v2 has no entries yet (tiny-v1 holds version 1's" in flat(out), out
@@ -220,7 +220,7 @@ def test_held_out_seeds_scored_verified_built_then_rescored_on_a_new_version(
     assert code == 0 and "1 submissions re-scored" in out and "1 workers" in flat(out), out
     rescored, _ = read_entry(root / "tiny-v2" / "entries" / "match_only")
     code, out = cli(
-        capsys, "leaderboard", "verify", "--no-replay", "--suite", newer, "--root", root
+        capsys, "leaderboard", "verify", "--files-only", "--suite", newer, "--root", root
     )
     assert code == 0 and "1 entries verified" in out and "no entries yet" not in out, out
     assert rescored["suite"]["version"] == 2 and "held_out" not in rescored

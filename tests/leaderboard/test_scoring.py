@@ -168,10 +168,11 @@ def test_verify_names_each_kind_of_change(root: Path, tiny_suite: Path) -> None:
         (entry / "metrics.parquet").read_bytes()
     ).hexdigest()
     (entry / "MANIFEST.json").write_text(json.dumps(manifest))
+    verify([entry], say=lambda _: None)  # the claims alone do not see it
     with pytest.raises(
         EntryError, match="corridor seed 0 is tampered: match 1's match return differs on replay"
     ):
-        verify([entry], say=lambda _: None)
+        verify([entry], say=lambda _: None, replay=True)
     # A run missing from the entry.
     restore()
     text = json.loads((entry / "entry.json").read_text())
