@@ -395,6 +395,27 @@ def descendants(pid: int) -> set[int]:
     return found
 
 
+def started(pid: int) -> tuple[str, int] | None:
+    """A process's state letter and start time (which tells it from a later one with its pid)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    fields = stat[stat.rindex(")") + 2 :].split()
+    return fields[0], int(fields[19])
+
+
+def living(snapshot: dict[int, int]) -> dict[int, str]:
+    """The command lines of the processes in ``snapshot`` still running; a zombie has ended."""
+    found = {}
+    for pid, start in snapshot.items():
+        now = started(pid)
+        if now is not None and now[1] == start and now[0] not in "ZX":
+            command = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ")
+            found[pid] = command.decode(errors="replace")[:200]
+    return found
+
+
 def test_a_killed_driver_leaves_nothing_behind_and_the_next_score_resumes(
     root: Path, tmp_path: Path
 ) -> None:
@@ -410,12 +431,14 @@ def test_a_killed_driver_leaves_nothing_behind_and_the_next_score_resumes(
     deadline = time.monotonic() + 120
     while not list(staging.rglob("complete.json")) and time.monotonic() < deadline:
         time.sleep(0.05)
-    below = descendants(driver.pid)
+    below = {pid: now[1] for pid in descendants(driver.pid) if (now := started(pid))}
     assert below, "the driver's worker slot is running"
     driver.send_signal(signal.SIGKILL)
     driver.wait()
-    time.sleep(2)
-    assert not below & descendants(1) - {driver.pid}, "no process outlives the driver"
+    deadline = time.monotonic() + 20
+    while (survivors := living(below)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not survivors, f"no process outlives the driver: {survivors}"
     assert list(scratch.iterdir()) == [], "no temporary folder left behind"
     said: list[str] = []
     score(submission, "smoke", 1, root=root, replace=True, say=said.append)
