@@ -31,7 +31,7 @@ from pathlib import Path
 
 CLONE_NEWNS, CLONE_NEWIPC = 0x00020000, 0x08000000
 CLONE_NEWUSER, CLONE_NEWPID = 0x10000000, 0x20000000
-MS_NOSUID, MS_NODEV, MS_REC, MS_PRIVATE = 0x2, 0x4, 0x4000, 1 << 18
+MS_NOSUID, MS_NODEV, MS_BIND, MS_REC, MS_PRIVATE = 0x2, 0x4, 0x1000, 0x4000, 1 << 18
 PR_SET_PDEATHSIG, PR_SET_DUMPABLE, PR_CAPBSET_DROP = 1, 4, 24
 PR_SET_NO_NEW_PRIVS, PR_CAP_AMBIENT, PR_CAP_AMBIENT_CLEAR_ALL = 38, 47, 4
 LINUX_CAPABILITY_VERSION_3 = 0x20080522
@@ -86,6 +86,35 @@ def _mount_tmpfs(target: str, size: int, mode: str) -> None:
     )
 
 
+def fresh_tmpfs(folder: str, size: int, mode: str) -> None:
+    """A new tmpfs on ``folder``, with the mounts that were inside it bound again inside it (a
+    project cloned under /tmp: the slot's read-only binds of its code and environment); a bind
+    keeps the flags of its source, read-only among them."""
+    kept = [(path, os.open(path, os.O_PATH | os.O_DIRECTORY)) for path in mounts_below(folder)]
+    _mount_tmpfs(folder, size, mode)
+    for path, descriptor in kept:
+        os.makedirs(path, mode=0o755, exist_ok=True)
+        source = f"/proc/self/fd/{descriptor}".encode()
+        _call(_libc.mount(source, path.encode(), None, MS_BIND | MS_REC, None), f"bind {path}")
+        os.close(descriptor)
+
+
+def mounts_below(folder: str) -> list[str]:
+    """The mount points strictly inside ``folder``, but none inside another of them."""
+    points = []
+    for line in Path("/proc/self/mountinfo").read_text().splitlines():
+        point = line.split()[4]
+        for escape in ("\\040", "\\011", "\\012", "\\134"):  # mountinfo's octal escapes
+            point = point.replace(escape, chr(int(escape[1:], 8)))
+        if point.startswith(folder.rstrip("/") + "/"):
+            points.append(point)
+    outermost = []
+    for point in sorted(set(points)):
+        if not any(point.startswith(kept + "/") for kept in outermost):
+            outermost.append(point)
+    return outermost
+
+
 def _drop_capabilities() -> None:
     last = int(Path("/proc/sys/kernel/cap_last_cap").read_text())
     for capability in range(last + 1):
@@ -117,7 +146,7 @@ class Limits:
 def seal_run(limits: Limits) -> None:
     """Step 2 of the module docstring, in process 1 of the run's PID namespace."""
     _call(_libc.mount(None, b"/", None, MS_REC | MS_PRIVATE, None), "make mounts private")
-    _mount_tmpfs("/tmp", TMP_BYTES, "1777")
+    fresh_tmpfs("/tmp", TMP_BYTES, "1777")
     _mount_tmpfs("/dev/shm", SHM_BYTES, "1777")
     for limit in sorted(Path("/proc/sys/user").iterdir()):  # no namespaces within the run
         limit.write_text("0")

@@ -99,7 +99,7 @@ class Sandbox:
         for file in ETC_FILES:
             if os.path.exists(file):
                 binds += ["--ro-bind", file, file]
-        made: set[str] = set()
+        made: set[str] = {"/tmp"}
         for path in readable_paths():
             for parent in _parents(path):
                 if parent not in made:  # bwrap would make them 0700, closed to nobody
@@ -128,10 +128,11 @@ class Sandbox:
         command = [
             self.executable,
             "--tmpfs", "/",
+            # /tmp before the binds, so that a project cloned under /tmp stays visible.
+            "--size", str(SLOT_TMP_BYTES), "--perms", "1777", "--tmpfs", "/tmp",
             *binds,
             "--proc", "/proc",
             "--dev", "/dev",
-            "--size", str(SLOT_TMP_BYTES), "--perms", "1777", "--tmpfs", "/tmp",
             "--remount-ro", "/",
             "--unshare-pid", "--unshare-net", "--unshare-ipc", "--unshare-uts",
             "--unshare-cgroup-try",

@@ -179,3 +179,31 @@ def test_the_run_monitor_adds_up_the_processes_of_nested_pid_namespaces() -> Non
         pytest.skip("user and PID namespaces cannot be made here (unshare -Urpf failed)")
     # At least the burner's (a sandbox of another test running meanwhile would add its own).
     assert resident > 5 * 1024**2 and cpu > 0.5, (resident, cpu)
+
+
+def test_a_fresh_tmp_keeps_the_read_only_binds_inside_it(tmp_path: Path) -> None:
+    """A project cloned under /tmp stays visible to its runs, and read-only."""
+    script = f"""
+import os, subprocess, sys
+from practice_bench.backends.isolation import fresh_tmpfs
+top = {str(tmp_path)!r}
+subprocess.run(["mount", "-t", "tmpfs", "tmpfs", top], check=True)
+os.makedirs(top + "/clone/code")
+subprocess.run(["mount", "--bind", "-o", "ro", sys.prefix, top + "/clone/code"], check=True)
+subprocess.run(["mount", "-o", "remount,bind,ro", top + "/clone/code"], check=True)
+open(top + "/scratch", "w").write("gone with the old tmpfs")
+fresh_tmpfs(top, 1 << 20, "1777")
+print(sorted(os.listdir(top)), os.path.exists(top + "/clone/code/pyvenv.cfg") or
+      os.path.isdir(top + "/clone/code/lib"))
+try:
+    open(top + "/clone/code/planted", "w")
+except OSError as error:
+    print(error.strerror)
+"""
+    done = subprocess.run(
+        ["unshare", "-Urm", sys.executable, "-c", script], capture_output=True, text=True
+    )
+    if done.returncode != 0 and "unshare" in done.stderr:
+        pytest.skip(f"user and mount namespaces cannot be made here: {done.stderr.strip()}")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == ["['clone'] True", "Read-only file system"], done.stdout

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from practice_bench.backends.sandbox import find_sandbox
 from practice_bench.cli import main
 from practice_bench.leaderboard.browser import find_chromium
 from practice_bench.leaderboard.build import JSON_FILE, PAGE_FILE, SCREENSHOT_FILE
@@ -165,6 +166,7 @@ def tiny(tmp_path: Path) -> tuple[Path, Path]:
     return root, path
 
 
+@pytest.mark.skipif(find_sandbox()[0] is None, reason=find_sandbox()[1])  # build needs it
 def test_held_out_seeds_scored_verified_built_then_rescored_on_a_new_version(
     tiny: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
