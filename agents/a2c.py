@@ -43,7 +43,15 @@ from .maths.autodiff import FlatBuffer, Params, grad_or_zeros, through_rewards
 from .maths.losses import A2CLoss, LossCoefficients, a2c_loss, standardised
 from .maths.returns import discounted_returns
 from .maths.samples import MatchSamples, PracticeSamples
-from .networks import ActorCritic, FlaggedNetwork, MLPTrunk, NumpyActorCritic, SavedPass
+from .networks import (
+    ActorCritic,
+    FlaggedNetwork,
+    GridActing,
+    GridTrunk,
+    MLPTrunk,
+    NumpyActorCritic,
+    SavedPass,
+)
 from .rollout import Played, Rollout
 from .settings import check_fields
 
@@ -154,9 +162,12 @@ class A2C(LearnerBase):
         # Larger products go to torch (one thread): numpy's OpenBLAS spreads them over threads,
         # which on a shared machine made PacMan's 1,540 features 100 times slower.
         self._numpy: NumpyActorCritic | None = None
+        self._grid: GridActing | None = None  # and grids through a lean view, bit for bit
         trunk = self.network.body.trunk
         if isinstance(trunk, MLPTrunk) and np.prod(trunk.obs_shape) <= NUMPY_MAX_INPUTS:
             self._numpy = NumpyActorCritic(self.network)
+        elif isinstance(trunk, GridTrunk) and observation_space.dtype == np.float32:
+            self._grid = GridActing(self.network)
 
     def policy_parameters(self) -> list[torch.Tensor]:
         return list(self.params.values())
@@ -206,6 +217,9 @@ class A2C(LearnerBase):
             logits, values = self._numpy(obs, practice)
             shifted = logits - logits.max(1, keepdims=True)
             return shifted - np.log(np.exp(shifted).sum(1, keepdims=True)), values
+        if self._grid is not None:
+            logits, values = self._grid(obs, practice)
+            return torch.log_softmax(logits, 1).numpy(), values.numpy()
         with torch.inference_mode():
             logits, values = self.network.functional(self.params, torch.from_numpy(obs), practice)
             return torch.log_softmax(logits, 1).numpy(), values.numpy()

@@ -6,7 +6,7 @@ Atari agents' conv and MLP trunks with the flag's embedding added), ``actor_crit
 ActorCritic and the one-head FlaggedNetwork on such a trunk).
 """
 
-from .actor_critic import ActorCritic, FlaggedNetwork, NumpyActorCritic, SavedPass
+from .actor_critic import ActorCritic, FlaggedNetwork, GridActing, NumpyActorCritic, SavedPass
 from .layers import MATCH_FLAG, PRACTICE_FLAG, Params, observation_scaling
 from .mlp import FlaggedMLP, NumpyMLP
 from .trunks import (
@@ -27,6 +27,7 @@ __all__ = [
     "FlaggedMLP",
     "FlaggedNetwork",
     "FlaggedTrunk",
+    "GridActing",
     "GridTrunk",
     "MLPTrunk",
     "NumpyActorCritic",

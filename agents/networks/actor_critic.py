@@ -24,10 +24,11 @@ from typing import Any
 import gymnasium
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from .layers import Params, linear, linear_tangent, linear_vjp, orthogonal
-from .trunks import FlaggedTrunk, MLPTrunk, make_trunk
+from .trunks import GRID_PADDING, FlaggedTrunk, GridTrunk, MLPTrunk, make_trunk, window_cells
 
 
 @dataclass(frozen=True)
@@ -238,3 +239,64 @@ class NumpyActorCritic:
         x = x + self.embedding[1 if practice else 0]
         weight, bias = self.practice_value if practice else self.value
         return x @ self.policy[0] + self.policy[1], (x @ weight + bias)[:, 0]
+
+
+class GridActing:
+    """A lean acting view of an :class:`ActorCritic` with a grid trunk: (logits, values) of a
+    batch from numpy observations, the same numbers as :meth:`ActorCritic.functional` bit for
+    bit, at a fraction of its per-call cost (A2C acts once per env step, on 2 observations).
+
+    The centring is a gather, exact in numpy; the convolutions and layers are the same torch ops
+    on detached views of θ, which share memory with the parameters (so the view follows updates
+    made in place) and record no graph.
+    """
+
+    def __init__(self, network: ActorCritic) -> None:
+        trunk = network.body.trunk
+        if not isinstance(trunk, GridTrunk):
+            raise TypeError("only a grid trunk has this acting view")
+        if any(p.dtype != torch.float32 for p in network.parameters()):
+            raise TypeError("the acting view reads float32 parameters")
+
+        def view(layer: Any) -> tuple[torch.Tensor, torch.Tensor]:
+            return layer.weight.detach(), layer.bias.detach()
+
+        self.convs = [view(conv) for conv in trunk.convs]
+        self.layers = [view(layer) for layer in trunk.layers]
+        self.embedding = network.body.embedding.detach()
+        self.policy, self.value = view(network.policy_head), view(network.value_head)
+        practice_head = network.practice_value_head
+        self.practice_value = self.value if practice_head is None else view(practice_head)
+        self.obs_shape = trunk.obs_shape
+        self.centre, self.centred = trunk.centre, trunk.prepared_shape != trunk.obs_shape
+        if self.centred:
+            assert trunk.centre is not None
+            _, height, width = trunk.obs_shape
+            rows, columns = trunk.prepared_shape[1] // 2, trunk.prepared_shape[2] // 2
+            cells, on_grid = window_cells(height, width, rows, columns, torch.device("cpu"))
+            self.cells, self.on_grid = cells.numpy(), on_grid.numpy()
+        self.prepared_grid = trunk.prepared_shape[1:]
+
+    def __call__(self, obs: np.ndarray, practice: bool) -> tuple[torch.Tensor, torch.Tensor]:
+        """``obs`` [B, C, H, W] float32 -> (logits [B, A], values [B])."""
+        if obs.shape[1:] != self.obs_shape or obs.dtype != np.float32:
+            raise ValueError(
+                f"obs must be float32 [B, {', '.join(map(str, self.obs_shape))}], got "
+                f"{obs.dtype} {list(obs.shape)}"
+            )
+        batch, depth = obs.shape[:2]
+        if self.centred:
+            flat = obs.reshape(batch, depth, -1)
+            where = flat[:, self.centre].argmax(1)  # the first hottest cell, as torch's argmax
+            picked = np.take_along_axis(flat, self.cells[where][:, None, :], 2)
+            obs = np.where(self.on_grid[where][:, None, :], picked, np.float32(0.0))
+            obs = obs.reshape(batch, depth, *self.prepared_grid)
+        x = torch.from_numpy(obs)
+        for weight, bias in self.convs:
+            x = torch.relu(F.conv2d(x, weight, bias, padding=GRID_PADDING))
+        x = x.flatten(1)
+        for weight, bias in self.layers:
+            x = torch.relu(F.linear(x, weight, bias))
+        x = x + self.embedding[1 if practice else 0]
+        weight, bias = self.practice_value if practice else self.value
+        return F.linear(x, *self.policy), F.linear(x, weight, bias).squeeze(1)

@@ -228,7 +228,7 @@ class MLPTrunk(nn.Module):
 
 
 @functools.cache
-def _window_cells(
+def window_cells(
     height: int, width: int, rows: int, columns: int, device: torch.device
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """For every cell a grid may be centred on: the flat cell of the observation under each cell
@@ -257,7 +257,7 @@ def centre_grid(
     where = obs[:, channel].reshape(batch, -1).argmax(1)
     # One gather from the observation itself: padding it first wrote a copy eight times its
     # size, which took half of a PacMan meta_gradient run (its η-gradient centres 1,000 samples).
-    cells, on_grid = _window_cells(height, width, rows, columns, obs.device)
+    cells, on_grid = window_cells(height, width, rows, columns, obs.device)
     index = cells[where][:, None].expand(batch, channels, -1)
     picked = obs.reshape(batch, channels, -1).gather(2, index)
     centred = torch.where(on_grid[where][:, None], picked, 0.0)

@@ -16,6 +16,8 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+from .allocator import keep_freed_memory
+
 PROGRESS_INTERVAL_S = 0.5  # how often a worker reports a running run's matches
 ProgressFn = Callable[[str, int, int], None]  # (run_id, matches done, matches in all)
 
@@ -137,6 +139,7 @@ def execute_job(
     from practice_bench.threads import set_torch_threads
     from practice_bench.training import RunConfig, run
 
+    keep_freed_memory()
     start, cpu_start = time.perf_counter(), time.process_time()
     records: list[dict[str, Any]] = []
     last_report = start

@@ -15,7 +15,7 @@ from practice_bench.agents.env_copies import EnvCopies
 from practice_bench.agents.maths import optimizers
 from practice_bench.agents.maths.losses import standardised
 from practice_bench.agents.methods import PracticeMethod, get_method, make_options
-from practice_bench.agents.networks import ActorCritic, GridTrunk, NumpyActorCritic
+from practice_bench.agents.networks import ActorCritic, GridActing, GridTrunk, NumpyActorCritic
 from practice_bench.agents.networks.trunks import centre_grid
 from practice_bench.agents.rollout import Rollout
 from practice_bench.schedule import Budget
@@ -364,7 +364,7 @@ def test_grid_trunks_change_the_network_and_what_it_learns(trunk: dict) -> None:
     pacman = {"variant": "match", "obs_type": "features"}
     learner, _ = learner_and_env("pacman", pacman, **trunk)
     assert isinstance(learner.network.body.trunk, GridTrunk)
-    assert learner._numpy is None  # a grid trunk acts through torch
+    assert learner._numpy is None and learner._grid is not None  # a grid trunk acts through torch
     reward = learner.new_network(1, squash="tanh")
     assert isinstance(reward.body.trunk, GridTrunk)
     assert len(reward.body.trunk.convs) == len(trunk.get("grid_conv", ()))
@@ -515,6 +515,40 @@ def test_the_numpy_view_computes_the_network_and_follows_in_place_updates() -> N
     assert np.allclose(view(obs, False)[0], logits.detach().numpy(), atol=1e-5)
     with pytest.raises(TypeError, match="float32"):
         NumpyActorCritic(ActorCritic(env.observation_space, 3, (8,)).double())
+
+
+@pytest.mark.parametrize(
+    "trunk",
+    [
+        {"grid_conv": (4,)},
+        {"grid_centre": 3, "grid_window": (4, 6), "practice_value_head": True},
+        {"grid_conv": (4, 2), "grid_centre": 3},
+        {"grid_conv": (16, 16), "grid_centre": 3, "grid_window": (5, 9), "hidden_sizes": (64,)},
+    ],
+    ids=lambda trunk: "-".join(f"{k}={v}" for k, v in trunk.items()),
+)
+def test_the_grid_acting_view_is_the_network_bit_for_bit_and_follows_updates(trunk: dict) -> None:
+    learner, env = learner_and_env("pacman", {"variant": "match", "obs_type": "features"}, **trunk)
+    view = GridActing(learner.network)
+    rng = np.random.default_rng(3)
+    obs = (rng.random((5, *env.observation_space.shape)) < 0.3).astype(np.float32)
+    obs[:, 3] = 0.0
+    obs[:, 3, 1, 2] = obs[:, 3, 4, 8] = 1.0  # a tie: the first hottest cell is the centre
+    for step in range(3):
+        for batch in (obs[:1], obs[:2], obs):
+            for practice in (False, True):
+                with torch.inference_mode():
+                    logits, values = learner.network(torch.from_numpy(batch), practice)
+                mine = view(batch, practice)
+                assert torch.equal(mine[0], logits) and torch.equal(mine[1], values), step
+                assert not mine[0].requires_grad
+        with torch.no_grad():
+            for p in learner.network.parameters():
+                p.add_(0.05 * torch.randn_like(p))
+    with pytest.raises(ValueError, match=r"obs must be float32 \[B, 7, 11, 20\], got float64"):
+        view(obs.astype(np.float64), False)
+    with pytest.raises(TypeError, match="only a grid trunk"):
+        GridActing(learner_and_env()[0].network)
 
 
 @pytest.mark.parametrize("obs_type", ["features", "pixels"])
