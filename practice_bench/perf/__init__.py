@@ -19,6 +19,7 @@ BENCHMARK_MODULES: tuple[str, ...] = (
     "practice_bench.perf.agents",
     "practice_bench.perf.harness",
     "practice_bench.perf.replay",
+    "practice_bench.perf.suite_cost",
 )
 
 

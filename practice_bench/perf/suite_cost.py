@@ -1,0 +1,166 @@
+"""What a whole quick suite costs, this version against version 6 (benchmark "suite-cost").
+
+The sample is one run of every game x method of each suite, on tuning seed 100 (a cost is not a
+result, so no evaluation seed is spent on it), each in a fresh process set up as a sweep's run
+process is. Each plays the first ``seconds`` percent of its schedule's blocks (at least two;
+``--seconds 100`` plays the full schedules): its first block, which pays for building the run,
+counts once, and the mean of the others counts for every later block of the run; the run's
+figure is then scaled by the suite's seeds to the whole suite. Version 6 comes from its frozen
+release (practice_bench/released/quick-v6.json); the runs of the two alternate, game by game and
+method by method, so that both see the same machine.
+
+* suite_cost_v6_cpu_s, suite_cost_current_cpu_s: the two suites' estimated CPU seconds;
+* suite_cost_ratio: the current suite's over version 6's (target <= 1/8, issue 34);
+* suite_cost_longest_share: the longest run's CPU seconds over the current suite's wall time on
+  2 workers (its CPU seconds / 2), target <= 1/4, so that both cores stay busy to the end.
+
+An early prefix holds PacMan's shortest matches (a learner that has not learned to survive), so
+the scaled figures are below what full runs cost; the ratio compares like with like. From a
+shell: ``practice-bench perf --only suite-cost --seconds 2``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from importlib import resources
+from typing import Any
+
+from . import Figure, at_most, benchmark
+
+SEED = 100
+WORKERS = 2
+
+# One run's prefix in a fresh process: the suite as JSON on stdin, CPU seconds on stdout.
+_RUN = """
+import json, sys, time
+from practice_bench.backends.allocator import keep_freed_memory
+from practice_bench.runner import make_run_config
+from practice_bench.suites import Suite
+from practice_bench.threads import set_torch_threads
+from practice_bench.training import Session
+keep_freed_memory()
+set_torch_threads()
+request = json.loads(sys.stdin.read())
+suite = Suite.from_json(request["suite"])
+config = make_run_config(suite.entry(request["game"]), request["method"], request["seed"])
+started = time.process_time()
+session = Session(config)
+session.play_block(0)
+first = time.process_time() - started
+for block in range(1, request["blocks"]):
+    session.play_block(block)
+rest = time.process_time() - started - first
+print(json.dumps({"first": first, "rest": rest, "blocks": session.blocks}))
+"""
+
+
+def released_v6() -> Any:
+    from practice_bench.suites import Suite
+
+    text = resources.files("practice_bench.released").joinpath("quick-v6.json").read_text()
+    return Suite.from_json(text).validate()
+
+
+def prefix_blocks(blocks: int, percent: float) -> int:
+    """The blocks of a run's prefix: ``percent`` of its ``blocks``, at least two (the first,
+    which pays for building the run, is counted once; the others are scaled)."""
+    return min(blocks, max(2, math.ceil(blocks * min(percent, 100.0) / 100.0)))
+
+
+def run_prefix(suite: Any, game: str, method: str, percent: float) -> dict[str, float]:
+    """A prefix of the run in a fresh process: CPU seconds of its first block (with the run's
+    construction) and of the rest, and the run's blocks."""
+    request = {"suite": suite.to_json(), "game": game, "method": method, "seed": SEED}
+    entry = suite.entry(game)
+    copies = int(getattr(make_config(entry).learner_config(), "num_envs", 1))
+    request["blocks"] = prefix_blocks(math.ceil(entry.schedule.matches / copies), percent)
+    done = subprocess.run(
+        [sys.executable, "-c", _RUN],
+        input=json.dumps(request),
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"{game}/{method}: {done.stderr.strip()[-400:]}")
+    measured = json.loads(done.stdout.strip().splitlines()[-1])
+    return {**measured, "played": request["blocks"]}
+
+
+def make_config(entry: Any) -> Any:
+    from practice_bench.runner import make_run_config
+
+    return make_run_config(entry, "match_only", SEED)
+
+
+def estimate(suite: Any, game: str, method: str, percent: float) -> float:
+    """The CPU seconds of one full run of ``method`` on ``game``, from its prefix: the first
+    block once, the mean of the others for every block after it."""
+    measured = run_prefix(suite, game, method, percent)
+    if measured["played"] >= measured["blocks"]:
+        return measured["first"] + measured["rest"]
+    per_block = measured["rest"] / (measured["played"] - 1)
+    return measured["first"] + per_block * (measured["blocks"] - 1)
+
+
+def measure(percent: float, current: Any = None) -> dict[str, Any]:
+    """The sample of both suites; ``current``, a Suite, in place of the shipped quick suite (a
+    candidate being designed)."""
+    from practice_bench.suites import get_suite
+
+    suites = {"v6": released_v6(), "current": current or get_suite("quick")}
+    runs: dict[str, dict[tuple[str, str], float]] = {name: {} for name in suites}
+    pairs = sorted(
+        {
+            (game, method)
+            for suite in suites.values()
+            for game in suite.games
+            for method in suite.methods
+        }
+    )
+    for game, method in pairs:
+        for name, suite in suites.items():
+            if game in suite.games and method in suite.methods:
+                runs[name][(game, method)] = estimate(suite, game, method, percent)
+    totals = {name: sum(runs[name].values()) * len(suites[name].seeds) for name in suites}
+    return {"runs": runs, "totals": totals, "versions": {n: s.version for n, s in suites.items()}}
+
+
+@benchmark("suite-cost", by_name_only=True)
+def suite_cost(seconds: float) -> list[Figure]:
+    measured = measure(seconds)
+    totals, runs = measured["totals"], measured["runs"]
+    longest_key, longest = max(runs["current"].items(), key=lambda item: item[1])
+    wall = totals["current"] / WORKERS
+    current = f"quick v{measured['versions']['current']}"
+    note = f"{seconds:g} % of every run's matches on seed {SEED}, scaled to the whole suite"
+    return [
+        Figure("suite_cost_v6_cpu_s", totals["v6"], "CPU s", note=f"quick v6 (the anchor); {note}"),
+        Figure("suite_cost_current_cpu_s", totals["current"], "CPU s", note=current),
+        at_most(
+            "suite_cost_ratio",
+            totals["current"] / totals["v6"],
+            1 / 8,
+            "ratio",
+            "of v6's CPU seconds",
+        ),
+        at_most(
+            "suite_cost_longest_share",
+            longest / wall,
+            1 / 4,
+            "ratio",
+            f"of the suite's wall time on {WORKERS} workers",
+        ),
+    ] + [
+        Figure(
+            f"suite_cost_{name}_{game}_{method}_cpu_s",
+            value,
+            "CPU s",
+            note="the longest run" if (game, method) == longest_key and name == "current" else "",
+        )
+        for name in runs
+        for (game, method), value in sorted(runs[name].items())
+    ]
