@@ -142,7 +142,9 @@ def test_verify_names_each_kind_of_change(root: Path, tiny_suite: Path) -> None:
     with pytest.raises(EntryError, match=r"entry\.json differs from its manifest"):
         verify([entry], say=lambda _: None)
     restore()
-    method.write_bytes(original.replace(b"scale / math.sqrt", b"2 * scale / math.sqrt"))
+    changed = original.replace(b"self.options.scale / np.sqrt", b"2 * self.options.scale / np.sqrt")
+    assert changed != original
+    method.write_bytes(changed)
     with pytest.raises(EntryError, match=r"method\.py is not the file scored"):
         verify([entry], say=lambda _: None)
     restore()
