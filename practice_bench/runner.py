@@ -204,6 +204,11 @@ def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
     return [] if old == new else [f"{prefix.rstrip('.')}: {old!r} -> {new!r}"]
 
 
+def _short_hashes(text: str) -> str:
+    """``text`` with every hexadecimal digest in it cut to its first 12 digits."""
+    return re.sub(r"\b([0-9a-f]{12})[0-9a-f]{12,}\b", r"\1…", text)
+
+
 # --- planning ------------------------------------------------------------------------------------
 
 
@@ -355,13 +360,16 @@ def plan_sweep(
                 matches = config.schedule.matches
                 jobs.append(Job(run_id, config.to_dict(), recorded, matches, code[variant.method]))
     if changed and not rerun_changed:
-        # Every changed run is named, so that a user sees which ones would run again; a
-        # bounded number of them, so that the message stays a line.
-        named = "; ".join(f"{run_id} ({what[:200]})" for run_id, what in changed[:SHOWN_RUNS])
-        more = f"; and {len(changed) - SHOWN_RUNS} more" if len(changed) > SHOWN_RUNS else ""
+        # The fix first; then what changed, each change once (runs usually share one) with its
+        # hashes cut short; then the runs by name, a bounded number of them.
+        kinds = list(dict.fromkeys(_short_hashes(what)[:300] for _, what in changed))
+        more_kinds = f" (and {len(kinds) - 3} other changes)" if len(kinds) > 3 else ""
+        named = ", ".join(run_id for run_id, _ in changed[:SHOWN_RUNS])
+        more = f" and {len(changed) - SHOWN_RUNS} more" if len(changed) > SHOWN_RUNS else ""
         raise ResultsError(
             f"{len(changed)} complete runs under {out} were made with other code or data than "
-            f"this sweep's: {named}{more}; rerun them with --rerun-changed, or use another --out"
+            f"this sweep's; rerun them with --rerun-changed, or use another --out. What "
+            f"changed: {'; '.join(kinds[:3])}{more_kinds}. The runs: {named}{more}"
         )
     # Longest first, so that no worker is left with a long run while the others sit idle.
     jobs.sort(key=lambda job: -expected_steps(job.config))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -78,9 +79,11 @@ def test_changed_method_code_is_refused_or_run_again(tmp_path: Path) -> None:
     assert again.returncode == 2
     assert "2 complete runs under" in said(again)
     assert "were made with other code or data than this sweep's" in said(again)
-    assert "corridor/count_novelty/seed_0 (" in said(again)  # every changed run is named
-    assert "corridor/count_novelty/seed_1 (" in said(again)
-    assert "--rerun-changed" in said(again)
+    assert "corridor/count_novelty/seed_0" in said(again)  # every changed run is named
+    assert "corridor/count_novelty/seed_1" in said(again)
+    # The fix comes first; the change is said once, its hashes cut short.
+    assert said(again).index("--rerun-changed") < said(again).index("What changed: ")
+    assert re.search(r"[0-9a-f]{12}…", said(again)) and not re.search(r"[0-9a-f]{20}", said(again))
     pd.testing.assert_frame_equal(metrics(out), before)  # refused: nothing was run over
     rerun = practice_bench(*run, "--rerun-changed")
     assert rerun.returncode == 0, said(rerun)
