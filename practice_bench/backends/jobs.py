@@ -102,7 +102,9 @@ class Backend(Protocol):
 
     name: str
 
-    def describe(self) -> str: ...
+    def describe(self, per_run: bool = False) -> str:
+        """Where and how runs run; ``per_run``: without the limits, where each run has its own."""
+        ...
 
     def prepare(self) -> None:
         """Connect to whatever runs the jobs; raise BackendError when it cannot be reached."""

@@ -91,13 +91,13 @@ class LocalBackend:
         self.starts_failed = 0  # slots that died before a run ended in them, in a row
         self._started: list[_Slot] = []  # slots started by prepare(), for the next execute()
 
-    def describe(self) -> str:
+    def describe(self, per_run: bool = False) -> str:
         where = "sandboxed" if self.sandbox is not None else "a process per run"
         if self.reuse_process:
             where = "runs reusing their slot's process (perf only)"
-        return (
-            f"local, {self.workers} workers x {self.threads} torch threads, {where} "
-            f"(limits {self.limits.timeout_s:g} s, {self.limits.memory_gib:g} GiB)"
+        limits = f" (limits {self.limits.timeout_s:g} s, {self.limits.memory_gib:g} GiB)"
+        return f"local, {self.workers} workers x {self.threads} torch threads, {where}" + (
+            "" if per_run else limits
         )
 
     def prepare(self) -> None:

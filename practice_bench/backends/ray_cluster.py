@@ -121,11 +121,11 @@ class RayBackend:
         if self.resolved not in (None, "auto"):
             _check_reachable(self.resolved)
 
-    def describe(self) -> str:
+    def describe(self, per_run: bool = False) -> str:
         where = "a local instance" if self.address is None else f"the cluster at {self.resolved}"
-        return (
-            f"ray on {where}, {self.threads} torch threads per task, a process per run "
-            f"(limits {self.limits.timeout_s:g} s, {self.limits.memory_gib:g} GiB)"
+        limits = f" (limits {self.limits.timeout_s:g} s, {self.limits.memory_gib:g} GiB)"
+        return f"ray on {where}, {self.threads} torch threads per task, a process per run" + (
+            "" if per_run else limits
         )
 
     def prepare(self) -> None:

@@ -240,6 +240,16 @@ def reference_times(board: Path, here: dict[str, Any]) -> dict[tuple[str, int], 
     }
 
 
+def _limits_said(jobs: list[Job]) -> str:
+    """The runs' own limits in words: a range of times where they differ by run."""
+    times = sorted({job.limits.timeout_s for job in jobs if job.limits is not None})
+    memory = sorted({job.limits.memory_gib for job in jobs if job.limits is not None})
+    if not times:
+        return "the backend's limits for every run"
+    spread = f"{times[0]:,.0f} s" if len(times) == 1 else f"{times[0]:,.0f}–{times[-1]:,.0f} s"
+    return f"each run's time limit {spread}, memory {'/'.join(f'{m:g}' for m in memory)} GiB"
+
+
 def make_jobs(
     submission: Submission,
     suite: Suite,
@@ -493,7 +503,7 @@ def _score(
     resumed = f" ({len(done)} finished before, kept from {out})" if done else ""
     say(
         f"scoring {submission.name} on {suite.describe()}: {len(jobs)} runs{extra}{resumed} on "
-        f"{backend.describe()}"
+        f"{backend.describe(per_run=True)}; {_limits_said(jobs + hidden_jobs)}"
     )
     started = time.perf_counter()
     run_sweep(

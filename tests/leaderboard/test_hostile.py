@@ -270,9 +270,13 @@ def test_a_flood_of_output_stays_out_of_the_drivers_memory(root: Path) -> None:
 
 def test_a_forged_answer_printed_at_exit_is_not_the_inspections(root: Path) -> None:
     submit(root, "atexit_answer")
-    record, _ = scored(root, "atexit_answer")
+    record, said = scored(root, "atexit_answer")
     assert all(run["outcome"] == "complete" for run in record["runs"])
     assert "forged" not in json.dumps(record["options"])
+    # The heading gives the runs' own limits (from match_only's times), not the backend's.
+    (heading,) = [line for line in said if line.startswith("scoring atexit_answer on")]
+    limit = record["runs"][0]["timeout_s"]
+    assert f"each run's time limit {limit:,.0f} s" in heading and "(limits" not in heading
 
 
 def test_compiled_code_and_links_in_a_submission_are_refused(root: Path) -> None:
