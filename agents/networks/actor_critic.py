@@ -205,6 +205,24 @@ class FlaggedNetwork(_Functional):
         return self.functional(self.own_parameters(), obs, practice)
 
 
+def _acting_trunk(network: ActorCritic, kind: type, view: str) -> Any:
+    """``network``'s trunk, if it is of ``kind`` and every parameter is float32."""
+    trunk = network.body.trunk
+    if not isinstance(trunk, kind):
+        raise TypeError(f"only {'an MLP' if kind is MLPTrunk else 'a grid'} trunk has {view}")
+    if any(p.dtype != torch.float32 for p in network.parameters()):
+        raise TypeError(f"{view} reads float32 parameters")
+    return trunk
+
+
+def _heads(network: ActorCritic, view: Any) -> tuple[Any, Any, Any]:
+    """The policy, value and practice-value heads through ``view`` (the value head where there
+    is no practice head of its own)."""
+    value = view(network.value_head)
+    practice = network.practice_value_head
+    return view(network.policy_head), value, value if practice is None else view(practice)
+
+
 class NumpyActorCritic:
     """A numpy view of an :class:`ActorCritic` with an MLP trunk (float32), for acting.
 
@@ -214,11 +232,7 @@ class NumpyActorCritic:
     """
 
     def __init__(self, network: ActorCritic) -> None:
-        trunk = network.body.trunk
-        if not isinstance(trunk, MLPTrunk):
-            raise TypeError("only an MLP trunk has a numpy view")
-        if any(p.dtype != torch.float32 for p in network.parameters()):
-            raise TypeError("the numpy view reads float32 parameters")
+        trunk = _acting_trunk(network, MLPTrunk, "a numpy view")
 
         def view(layer: Any) -> tuple[np.ndarray, np.ndarray]:
             return layer.weight.detach().numpy().T, layer.bias.detach().numpy()
@@ -227,9 +241,7 @@ class NumpyActorCritic:
         self.centre = trunk.obs_centre.numpy()
         self.half_range = trunk.obs_half_range.numpy()
         self.embedding = network.body.embedding.detach().numpy()
-        self.policy, self.value = view(network.policy_head), view(network.value_head)
-        practice_head = network.practice_value_head
-        self.practice_value = self.value if practice_head is None else view(practice_head)
+        self.policy, self.value, self.practice_value = _heads(network, view)
 
     def __call__(self, obs: np.ndarray, practice: bool) -> tuple[np.ndarray, np.ndarray]:
         """``obs`` [B, ...] -> (logits [B, A], values [B]), float32."""
@@ -252,11 +264,7 @@ class GridActing:
     """
 
     def __init__(self, network: ActorCritic) -> None:
-        trunk = network.body.trunk
-        if not isinstance(trunk, GridTrunk):
-            raise TypeError("only a grid trunk has this acting view")
-        if any(p.dtype != torch.float32 for p in network.parameters()):
-            raise TypeError("the acting view reads float32 parameters")
+        trunk = _acting_trunk(network, GridTrunk, "this acting view")
 
         def view(layer: Any) -> tuple[torch.Tensor, torch.Tensor]:
             return layer.weight.detach(), layer.bias.detach()
@@ -264,9 +272,7 @@ class GridActing:
         self.convs = [view(conv) for conv in trunk.convs]
         self.layers = [view(layer) for layer in trunk.layers]
         self.embedding = network.body.embedding.detach()
-        self.policy, self.value = view(network.policy_head), view(network.value_head)
-        practice_head = network.practice_value_head
-        self.practice_value = self.value if practice_head is None else view(practice_head)
+        self.policy, self.value, self.practice_value = _heads(network, view)
         self.obs_shape = trunk.obs_shape
         self.centre, self.centred = trunk.centre, trunk.prepared_shape != trunk.obs_shape
         if self.centred:
