@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import signal
 import sys
@@ -25,7 +26,7 @@ app = typer.Typer(
 )
 # Piped output (make bench, CI logs) gets a wide table instead of rich's default 80 columns.
 console = Console(width=None if sys.stdout.isatty() else 160)
-DEFAULT_SUITE = "paper"  # what `practice-bench run` runs without --suite
+DEFAULT_SUITE = "quick"  # what `practice-bench run` runs without --suite (a CPU is enough)
 LOG_EVERY_S = 60.0  # in a log, a run's progress lines come at most this often
 # The shipped suites, spelled out so that --help needs no import of the suites (a test holds it
 # to practice_bench.suites.known_suites()).
@@ -310,6 +311,11 @@ class SweepDisplay:
         self._update_overall()
 
 
+def _workers_of(backend: Any) -> int:
+    """How many runs ``backend`` runs at once (a Ray cluster's CPUs where it decides)."""
+    return int(getattr(backend, "workers", None) or os.cpu_count() or 1)
+
+
 @app.command("run")
 def run_command(
     out_text: Annotated[str, typer.Option("--out", help="Results directory (one folder per run).")],
@@ -380,10 +386,11 @@ def run_command(
 ) -> None:
     """Run a suite's games x methods x seeds; resume what is missing; store each run's results.
 
-    Without --suite it runs the paper suite. --matches and --learner-option make a variant of the
-    suite, recorded as such: its results never mix with the plain suite's. --method-option makes
-    a variant of a method, which shares the results directory with the plain method under its
-    own label.
+    Without --suite it runs the quick suite. Before it starts it says what the sweep is
+    expected to cost on its workers, from the suite's measured runs, and at its end what it
+    took. --matches and --learner-option make a variant of the suite, recorded as such: its
+    results never mix with the plain suite's. --method-option makes a variant of a method, which
+    shares the results directory with the plain method under its own label.
     """
 
     def interrupt(signum: int, frame: object) -> None:
@@ -401,6 +408,7 @@ def run_command(
         )
     from practice_bench.agents.methods import load_methods_from
     from practice_bench.backends import RunLimits, make_backend
+    from practice_bench.costs import duration, estimate
     from practice_bench.runner import Variant, plan_sweep, run_sweep
     from practice_bench.suites import get_suite
 
@@ -459,6 +467,13 @@ def run_command(
                 + (" ..." if len(plan.rerun) > 5 else ""),
                 highlight=False,
             )
+        expected = estimate(spec, plan.jobs, _workers_of(runner_backend))
+        console.print(
+            expected.describe()
+            if expected is not None
+            else f"no measured costs for {spec.name} v{spec.version} to say what it will take",
+            highlight=False,
+        )
         display = SweepDisplay(plan)
         try:
             with display:
@@ -480,9 +495,15 @@ def run_command(
         raise typer.Exit(code=130) from None
     finally:
         signal.signal(signal.SIGTERM, previous)
+    took = f"{summary.seconds:.1f} s, {duration(summary.cpu_seconds)} of CPU"
+    if expected is not None:
+        took += (
+            f"; expected {duration(expected.wall_seconds)} and "
+            f"{duration(expected.cpu_seconds)} of CPU"
+        )
     console.print(
         f"{len(summary.completed)} runs written, {summary.skipped} already complete, "
-        f"{len(summary.failed)} failed, under {out} ({summary.seconds:.1f} s)",
+        f"{len(summary.failed)} failed, under {out} ({took})",
         highlight=False,
     )
     if summary.failed:

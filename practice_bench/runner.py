@@ -388,6 +388,7 @@ class SweepSummary:
     completed: list[str] = field(default_factory=list)
     failed: list[tuple[str, str]] = field(default_factory=list)  # (run_id, error)
     seconds: float = 0.0
+    cpu_seconds: float = 0.0  # the runs' own, as their workers measured them
 
 
 def _now() -> str:
@@ -465,6 +466,7 @@ def _run_locked(
             "worker": dict(outcome.worker),
         }
         error = outcome.error
+        summary.cpu_seconds += float(outcome.worker.get("cpu_seconds") or 0.0)
         if not outcome.failed and (outcome.records is None or len(outcome.records) != job.matches):
             error = f"the run returned {outcome.matches_done} of {job.matches} matches"
         if error is None and check is not None:

@@ -120,7 +120,9 @@ def test_rerunning_skips_complete_runs_and_refuses_overrides(results_dir: Path) 
     assert (results_dir / "corridor/match_only/seed_0/metrics.parquet").read_bytes() == before
 
 
-def test_the_default_suite_is_the_papers_and_overrides_reach_the_run(tmp_path: Path) -> None:
+def test_the_default_suite_is_quick_its_cost_is_said_and_overrides_reach_the_run(
+    tmp_path: Path,
+) -> None:
     result = invoke(
         "run",
         "--games",
@@ -141,8 +143,15 @@ def test_the_default_suite_is_the_papers_and_overrides_reach_the_run(tmp_path: P
     assert result.exit_code == 0, result.output
     label = "meta_gradient[learning_rate=0.05,match_samples=previous]"
     config = json.loads((tmp_path / f"corridor/{label}/seed_3/config.json").read_text())
-    assert config["suite"]["name"] == "paper"
+    assert config["suite"]["name"] == "quick"
     assert config["suite"]["overrides"] == {"matches": 2}
+    # Its cost before it starts (a variant counts as its method, scaled to 2 of 200 matches),
+    # and at the end what it took against that.
+    said_ = said(result)
+    assert (
+        "expected under 1 s of CPU, under 1 s of wall time (quick v6's runs as measured on" in said_
+    )
+    assert "of CPU; expected under 1 s and under 1 s of CPU)" in said_
     assert config["label"] == label and config["method"] == "meta_gradient"
     assert config["schedule"]["matches"] == 2
     assert config["method_options"]["match_samples"] == "previous"

@@ -58,6 +58,7 @@ import pandas as pd
 from practice_bench.backends import Job, LocalBackend, Outcome, RunLimits, make_backend
 from practice_bench.backends.messages import clean_text
 from practice_bench.backends.sandbox import Sandbox, find_sandbox
+from practice_bench.costs import duration, estimate
 from practice_bench.match_replay import COMPARED, ReplayMismatch, actions_frame, check_run
 from practice_bench.provenance import library_versions
 from practice_bench.results import load_status, read_actions, read_config, read_metrics
@@ -505,6 +506,9 @@ def _score(
         f"scoring {submission.name} on {suite.describe()}: {len(jobs)} runs{extra}{resumed} on "
         f"{backend.describe(per_run=True)}; {_limits_said(jobs + hidden_jobs)}"
     )
+    expected = estimate(suite, todo, workers)
+    if expected is not None:
+        say(expected.describe())
     started = time.perf_counter()
     run_sweep(
         Plan(suite, out, tuple(todo), tuple(done), ()), backend, check=replay_check(inspected)
@@ -570,10 +574,11 @@ def _score(
     folder_written = write_entry(target, entry, metrics, replace, action_table)
     shutil.rmtree(out, ignore_errors=True)  # the entry holds it all now
     replay_seconds = sum(run.get("replay_seconds") or 0.0 for run in runs + hidden_runs)
+    against = "" if expected is None else f", expected {duration(expected.wall_seconds)}"
     say(
         f"{len(runs) - len(failed)} of {len(runs)} runs complete, {len(failed)} failed "
-        f"({seconds:.0f} s; every match replayed in {replay_seconds:.1f} s); entry written to "
-        f"{folder_written}"
+        f"({seconds:.0f} s{against}; every match replayed in {replay_seconds:.1f} s); entry "
+        f"written to {folder_written}"
     )
     for run in failed:
         say(f"failed {run['game']} seed {run['seed']}: {run['error']}")

@@ -1,0 +1,60 @@
+"""A sweep's expected cost (practice_bench/costs.py), from the suites' measured runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from practice_bench import costs
+from practice_bench.runner import Variant, plan_sweep
+from practice_bench.suites import get_suite
+
+
+def test_the_stored_costs_are_what_the_committed_runs_give() -> None:
+    assert costs.main(["--check"]) == 0
+    quick = costs.stored()["quick"]
+    assert (quick["version"], quick["digest"]) == (6, get_suite("quick").digest)
+    assert quick["machine"] == "AMD EPYC, AVX2"
+    assert set(quick["runs"]["pacman"]) == set(get_suite("quick").methods)
+
+
+def test_runs_go_longest_first_to_the_first_free_worker() -> None:
+    assert costs.makespan([3, 5, 3, 4, 3], 2) == 10  # 5+3+..., 4+3+3
+    assert costs.makespan([3, 5, 3, 4, 3], 1) == 18
+    assert costs.makespan([3, 5, 3, 4, 3], 8) == 5
+
+
+def test_a_sweep_is_estimated_from_its_runs(tmp_path: Path) -> None:
+    quick = get_suite("quick")
+    runs = costs.stored()["quick"]["runs"]
+    plan = plan_sweep(quick, tmp_path / "a", ["pacman"], [Variant("match_only")], [0, 1, 2])
+    found = costs.estimate(quick, plan.jobs, 2)
+    assert found is not None and found.guessed == ()
+    assert found.cpu_seconds == pytest.approx(3 * runs["pacman"]["match_only"])
+    assert found.wall_seconds == pytest.approx(2 * runs["pacman"]["match_only"])
+    assert "quick v6's runs as measured on AMD EPYC, AVX2" in found.describe()
+    assert found.describe().startswith("expected 21 min of CPU, 14 min of wall time")
+    # Fewer matches, fewer seconds; a method without measured costs counts as the costliest.
+    shorter = quick.with_overrides(matches=50)
+    plan = plan_sweep(shorter, tmp_path / "b", ["pacman"], [Variant("match_only")], [0])
+    assert costs.estimate(shorter, plan.jobs, 2).cpu_seconds == pytest.approx(  # type: ignore[union-attr]
+        runs["pacman"]["match_only"] / 100
+    )
+    job = plan.jobs[0]
+    stranger = type(job)(job.run_id, {**job.config, "method": "somebody_elses"}, {}, 1)
+    guessed = costs.estimate(shorter, [stranger], 1)
+    assert guessed is not None and guessed.guessed == ("somebody_elses",)
+    assert guessed.cpu_seconds == pytest.approx(max(runs["pacman"].values()) / 100)
+    assert "somebody_elses counted as the costliest measured method" in guessed.describe()
+    # No measured costs for the suite (or its version): no estimate.
+    assert costs.estimate(get_suite("smoke"), plan.jobs, 2) is None
+
+
+def test_durations_read_as_planned() -> None:
+    assert [costs.duration(s) for s in (0.4, 12, 600, 33675)] == [
+        "under 1 s",
+        "12 s",
+        "10 min",
+        "9.4 h",
+    ]
