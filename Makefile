@@ -13,7 +13,7 @@ BENCH_WORKERS ?= 2
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: bench test test-slow test-examples lint format install install-dev clean
+.PHONY: bench notebooks test test-slow test-examples lint format install install-dev clean
 
 # The quick suite (CPU, about 4 h 40 min on 2 cores); rerunning resumes. The report and figures are
 # made even when some runs failed, and then make fails with the run's exit code.
@@ -38,6 +38,10 @@ test-slow: $(VENV)/.installed-dev
 test-examples: $(VENV)/.installed-examples
 	$(BIN)/python -m pytest -m examples
 
+# JupyterLab on the notebooks (analysis.ipynb reads PRACTICE_BENCH_RESULTS, default bench_out/quick).
+notebooks: $(VENV)/.installed-notebooks
+	$(BIN)/jupyter lab notebooks/
+
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
@@ -61,6 +65,11 @@ $(VENV)/.installed-bench: $(BIN)/python pyproject.toml constraints.txt
 $(VENV)/.installed-dev: $(BIN)/python pyproject.toml constraints.txt
 	$(PIP) torch==2.13.0
 	$(PIP) -e ".[dev,compare]"
+	touch $@
+
+$(VENV)/.installed-notebooks: $(BIN)/python pyproject.toml constraints.txt
+	$(PIP) torch==2.13.0
+	$(PIP) -e ".[compare,notebooks]"
 	touch $@
 
 $(VENV)/.installed-examples: $(BIN)/python pyproject.toml constraints.txt
