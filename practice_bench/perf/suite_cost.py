@@ -12,7 +12,8 @@ method by method, so that both see the same machine.
 * suite_cost_v6_cpu_s, suite_cost_current_cpu_s: the two suites' estimated CPU seconds;
 * suite_cost_ratio: the current suite's over version 6's (target <= 1/8, issue 34);
 * suite_cost_longest_share: the longest run's CPU seconds over the current suite's wall time on
-  2 workers (its CPU seconds / 2), target <= 1/4, so that both cores stay busy to the end.
+  2 workers (runs sent longest first to the first free worker, practice_bench/costs.py), target
+  <= 1/4, so that both cores stay busy to the end.
 
 An early prefix holds PacMan's shortest matches (a learner that has not learned to survive), so
 the scaled figures are below what full runs cost; the ratio compares like with like. From a
@@ -27,6 +28,8 @@ import subprocess
 import sys
 from importlib import resources
 from typing import Any
+
+from practice_bench.costs import makespan
 
 from . import Figure, at_most, benchmark
 
@@ -126,7 +129,12 @@ def measure(percent: float, current: Any = None) -> dict[str, Any]:
             if game in suite.games and method in suite.methods:
                 runs[name][(game, method)] = estimate(suite, game, method, percent)
     totals = {name: sum(runs[name].values()) * len(suites[name].seeds) for name in suites}
-    return {"runs": runs, "totals": totals, "versions": {n: s.version for n, s in suites.items()}}
+    return {
+        "runs": runs,
+        "totals": totals,
+        "versions": {name: suite.version for name, suite in suites.items()},
+        "seeds": {name: len(suite.seeds) for name, suite in suites.items()},
+    }
 
 
 @benchmark("suite-cost", by_name_only=True)
@@ -134,9 +142,10 @@ def suite_cost(seconds: float) -> list[Figure]:
     measured = measure(seconds)
     totals, runs = measured["totals"], measured["runs"]
     longest_key, longest = max(runs["current"].items(), key=lambda item: item[1])
-    wall = totals["current"] / WORKERS
+    seeds = measured["seeds"]["current"]
+    wall = makespan([cost for cost in runs["current"].values() for _ in range(seeds)], WORKERS)
     current = f"quick v{measured['versions']['current']}"
-    note = f"{seconds:g} % of every run's matches on seed {SEED}, scaled to the whole suite"
+    note = f"{seconds:g} % of every run's blocks on seed {SEED}, scaled to the whole suite"
     return [
         Figure("suite_cost_v6_cpu_s", totals["v6"], "CPU s", note=f"quick v6 (the anchor); {note}"),
         Figure("suite_cost_current_cpu_s", totals["current"], "CPU s", note=current),

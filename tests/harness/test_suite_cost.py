@@ -35,3 +35,29 @@ def test_a_prefix_is_scaled_to_its_whole_run(monkeypatch: pytest.MonkeyPatch) ->
     whole = {"first": 5.0, "rest": 3.0, "played": 100, "blocks": 100}
     monkeypatch.setattr(suite_cost, "run_prefix", lambda *args: whole)
     assert suite_cost.estimate(smoke, "pong", "match_only", 100) == 8.0
+
+
+def test_the_figures_are_the_ratio_and_the_longest_runs_share(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def fake(percent: float) -> dict:
+        assert percent == 3
+        return {
+            "runs": {
+                "v6": {("pacman", "match_only"): 80.0, ("pong", "match_only"): 20.0},
+                "current": {("pacman", "match_only"): 8.0, ("pong", "match_only"): 2.0},
+            },
+            "totals": {"v6": 500.0, "current": 50.0},
+            "versions": {"v6": 6, "current": 7},
+            "seeds": {"v6": 5, "current": 5},
+        }
+
+    monkeypatch.setattr(suite_cost, "measure", fake)
+    figures = {figure.key: figure for figure in suite_cost.suite_cost(3)}
+    assert figures["suite_cost_ratio"].value == pytest.approx(0.1)
+    assert figures["suite_cost_ratio"].met is True
+    # 5 runs of 8 s and 5 of 2 s on 2 workers: 8+8+2+2+... the makespan is 26 s.
+    assert figures["suite_cost_longest_share"].value == pytest.approx(8 / 26)
+    assert figures["suite_cost_longest_share"].met is False
+    assert figures["suite_cost_current_pacman_match_only_cpu_s"].note == "the longest run"
+    assert "3 % of every run's blocks" in figures["suite_cost_v6_cpu_s"].note
