@@ -34,13 +34,20 @@ def test_the_notebook_fails_without_results(tmp_path: Path) -> None:
     assert "does not exist" in result.stdout
 
 
-def test_the_own_method_notebook_runs_its_method_beside_the_baselines(tmp_path: Path) -> None:
-    result = run_notebook("own_method.ipynb", PRACTICE_BENCH_OWN_OUT=str(tmp_path / "own"))
+def test_the_own_method_notebook_runs_the_readers_method_beside_the_baselines(
+    tmp_path: Path,
+) -> None:
+    mine = Path(__file__).parent / "methods" / "novelty.py"  # a reader's file, not the template
+    result = run_notebook(
+        "own_method.ipynb",
+        PRACTICE_BENCH_OWN_OUT=str(tmp_path / "own"),
+        PRACTICE_BENCH_METHOD_FILE=str(mine),
+    )
     assert result.returncode == 0, result.stdout + result.stderr
     from practice_bench import load_results
 
     results = load_results(tmp_path / "own" / "results")
-    assert set(results["method"]) == {"visit_counts", "match_only", "meta_gradient"}
+    assert set(results["method"]) == {"count_novelty", "match_only", "meta_gradient"}
     assert (tmp_path / "own" / "corridor.png").stat().st_size > 10_000
 
 
