@@ -41,6 +41,9 @@ FORMATS = ("md", "csv", "json")
 SCORES = ("final", "auc", "auc_env_steps")
 SHOWN = ("final", "auc")  # the scores the Markdown report shows unless told
 SCORE_LABELS = {"final": "final", "auc": "AUC", "auc_env_steps": "AUC by env steps"}
+# Below this many seeds in a game the report gives no verdict: a bootstrap's intervals over so few
+# seeds are too narrow to read as evidence.
+MIN_SEEDS = 5
 
 
 def final_window(matches: int) -> int:
@@ -157,8 +160,31 @@ def report_table(
     for score in SCORES:
         for name in statistics:
             columns += [f"{score}_{name}", f"{score}_{name}_low", f"{score}_{name}_high"]
-    columns += ["poi", "poi_low", "poi_high"]
-    return pd.DataFrame(rows).reindex(columns=columns)
+    columns += ["poi", "poi_low", "poi_high", "verdict"]
+    table = pd.DataFrame(rows)
+    fewest = table[table["game"] != "all"].groupby("method")["seeds"].min()
+    table["verdict"] = [
+        verdict(row, baseline, int(fewest.get(row["method"], row["seeds"])))
+        for _, row in table.iterrows()
+    ]
+    return table.reindex(columns=columns)
+
+
+def verdict(row: pd.Series, baseline: str, seeds: int) -> str:
+    """What a row's P(improvement) says in words: better or worse than the baseline where its
+    whole interval is on one side of 0.5, and nothing where a game has fewer than MIN_SEEDS
+    seeds (a bootstrap over two seeds that agree gives the interval [x, x])."""
+    if row["method"] == baseline:
+        return "the baseline"
+    if pd.isna(row["poi"]):
+        return "—"
+    if seeds < MIN_SEEDS:
+        return f"too few seeds ({seeds}) to tell"
+    if row["poi_low"] > 0.5:
+        return f"better than {baseline}"
+    if row["poi_high"] < 0.5:
+        return f"worse than {baseline}"
+    return f"not told apart from {baseline}"
 
 
 def _improvement(
@@ -232,8 +258,20 @@ def format_report(
         + "; ".join(meaning[score] for score in shown)
         + f"; P(> {baseline}): probability of improvement on {on}.",
     ]
+    few = table[(table["game"] != "all") & (table["seeds"] < MIN_SEEDS)]
+    if not few.empty:
+        lines.append(
+            f"Warning: {len(few)} rows rest on fewer than {MIN_SEEDS} seeds (as few as "
+            f"{int(few['seeds'].min())}); intervals over so few seeds are too narrow to trust "
+            "(seeds that agree give [x, x]), so those rows give no verdict."
+        )
+    lines.append(
+        f"Verdict: better or worse than {baseline} where the whole interval of P(> {baseline}) "
+        f"is above or below 0.5, with at least {MIN_SEEDS} seeds a game."
+    )
     columns = [f"{SCORE_LABELS[score]} ({name})" for score in shown for name in ("mean", "IQM")] + [
-        f"P(> {baseline})"
+        f"P(> {baseline})",
+        "verdict",
     ]
     header = "| method | seeds | " + " | ".join(columns) + " |"
     for game, rows in table.groupby("game", sort=False):
@@ -246,6 +284,7 @@ def format_report(
                 str(int(row["seeds"])),
                 *(_interval(row, f"{s}_{n}") for s in shown for n in ("mean", "iqm")),
                 _interval(row, "poi"),
+                row["verdict"],
             ]
             lines.append("| " + " | ".join(cells) + " |")
     pooled = table[table["game"] == "all"]
@@ -254,9 +293,12 @@ def format_report(
             "",
             f"### all games: P(> {baseline}) on {on}, games as strata",
             "",
-            f"| method | runs | P(> {baseline}) |",
-            "| --- | --- | --- |",
+            f"| method | runs | P(> {baseline}) | verdict |",
+            "| --- | --- | --- | --- |",
         ]
         for _, row in pooled.iterrows():
-            lines.append(f"| {row['method']} | {int(row['seeds'])} | {_interval(row, 'poi')} |")
+            lines.append(
+                f"| {row['method']} | {int(row['seeds'])} | {_interval(row, 'poi')} | "
+                f"{row['verdict']} |"
+            )
     return "\n".join(lines) + "\n"

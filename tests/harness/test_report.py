@@ -245,7 +245,10 @@ def test_the_report_shows_the_scores_it_is_asked_for(smoke_results: Path) -> Non
     assert "probability of improvement on the AUC by env steps" in every.stdout
     expected = report_table(load_results(smoke_results), improvement_on="auc_env_steps")
     row = next(line for line in every.stdout.splitlines() if line.startswith("| meta_gradient"))
-    assert row.split("|")[-2].strip().startswith(f"{expected.loc[2, 'poi']:.3g}")
+    assert row.split("|")[-3].strip().startswith(f"{expected.loc[2, 'poi']:.3g}")
+    # Three seeds a game: no verdict, and the report says why.
+    assert row.split("|")[-2].strip() == "too few seeds (3) to tell"
+    assert "rest on fewer than 5 seeds (as few as 3)" in every.stdout
     only = runner.invoke(app, ["report", str(smoke_results), "--scores", "auc_env_steps"])
     assert "| method | seeds | AUC by env steps (mean) | AUC by env steps (IQM) |" in only.stdout
     wrong = runner.invoke(app, ["report", str(smoke_results), "--scores", "final,steps"])
@@ -420,3 +423,20 @@ def test_load_results_without_suite_json_takes_runs_of_one_suite(
     shutil.copytree(smoke_results, copy)
     (copy / "suite.json").unlink()
     pd.testing.assert_frame_equal(load_results(copy), load_results(smoke_results))
+
+
+def test_a_verdict_needs_the_whole_interval_on_one_side_and_enough_seeds() -> None:
+    from practice_bench.report import MIN_SEEDS, verdict
+
+    def row(method: str, poi: float, low: float, high: float) -> pd.Series:
+        return pd.Series({"method": method, "poi": poi, "poi_low": low, "poi_high": high})
+
+    enough = MIN_SEEDS
+    assert verdict(row("match_only", np.nan, np.nan, np.nan), "match_only", 5) == "the baseline"
+    assert verdict(row("m", 0.9, 0.6, 1.0), "match_only", enough) == "better than match_only"
+    assert verdict(row("m", 0.1, 0.0, 0.4), "match_only", enough) == "worse than match_only"
+    assert verdict(row("m", 0.7, 0.5, 0.9), "match_only", enough) == (
+        "not told apart from match_only"
+    )
+    assert verdict(row("m", 1.0, 1.0, 1.0), "match_only", 2) == "too few seeds (2) to tell"
+    assert verdict(row("m", np.nan, np.nan, np.nan), "match_only", enough) == "—"
