@@ -537,13 +537,15 @@ def report(
     ] = "match_only",
     improvement_on: Annotated[
         str,
-        typer.Option(help="The score P(improvement) is on: final, auc or auc_env_steps."),
+        typer.Option(
+            help="The score P(improvement) is on: final, auc, auc_env_steps or auc_env_steps_own."
+        ),
     ] = "final",
     scores: Annotated[
         str,
         typer.Option(
-            help="Markdown: the comma-separated scores shown (final, auc, auc_env_steps; CSV "
-            "and JSON hold every one)."
+            help="Markdown: the comma-separated scores shown (final, auc, auc_env_steps, "
+            "auc_env_steps_own; CSV and JSON hold every one)."
         ),
     ] = "final,auc",
     seeds: Annotated[

@@ -7,9 +7,13 @@ Each run (one seed) gets two scores from its match returns:
   the mean match return over the whole run, so that it reads on the return's scale and rewards
   learning early as well as well;
 * **AUC by env steps** (``auc_env_steps``): the area under the match return against total env
-  steps (practice + match), divided by the run's env steps: each match's return counts for the
-  env steps spent since the previous match, its practice included (the paper's Question 4; the
-  leaderboard's score of that name is this one).
+  steps (practice + match), each match's return counting for the env steps spent since the
+  previous match, its practice included (the paper's Question 4), over the first H env steps of
+  every run, H the env steps of the game's shortest run in the results: methods whose runs take
+  more steps (practice adds steps) are compared over the same span;
+* **AUC by own env steps** (``auc_env_steps_own``): the same over each run's own env steps, the
+  report's AUC by env steps before 2026-12-24 and the leaderboard's score of that name (a
+  leaderboard compares entries on one suite's runs, whose horizons it reports).
 
 Over seeds, each score is summarised by its mean and its interquartile mean (IQM), each with a
 95 % stratified-bootstrap confidence interval, and each method by its probability of improvement
@@ -38,9 +42,14 @@ from practice_bench.plots import method_order
 BASELINE = "match_only"
 FINAL_FRACTION = 0.1
 FORMATS = ("md", "csv", "json")
-SCORES = ("final", "auc", "auc_env_steps")
+SCORES = ("final", "auc", "auc_env_steps", "auc_env_steps_own")
 SHOWN = ("final", "auc")  # the scores the Markdown report shows unless told
-SCORE_LABELS = {"final": "final", "auc": "AUC", "auc_env_steps": "AUC by env steps"}
+SCORE_LABELS = {
+    "final": "final",
+    "auc": "AUC",
+    "auc_env_steps": "AUC by env steps",
+    "auc_env_steps_own": "AUC by own env steps",
+}
 # Below this many seeds in a game the report gives no verdict: a bootstrap's intervals over so few
 # seeds are too narrow to read as evidence.
 MIN_SEEDS = 5
@@ -59,15 +68,35 @@ def auc_by_env_steps(returns: np.ndarray, env_steps: np.ndarray) -> float:
     return float((np.asarray(returns, dtype=np.float64) * spent).sum() / steps[-1])
 
 
+def auc_by_env_steps_until(returns: np.ndarray, env_steps: np.ndarray, horizon: float) -> float:
+    """:func:`auc_by_env_steps` over the first ``horizon`` env steps only (a run shorter than
+    that counts its last return for the rest): methods whose runs take different numbers of
+    steps are compared over the same span."""
+    steps = np.minimum(np.asarray(env_steps, dtype=np.float64), horizon)
+    spent = np.diff(steps, prepend=0.0)
+    weighted = (np.asarray(returns, dtype=np.float64) * spent).sum()
+    rest = horizon - steps[-1]
+    return float((weighted + float(returns[-1]) * rest) / horizon)
+
+
 def run_scores(results: pd.DataFrame) -> pd.DataFrame:
-    """One row per run: game, method, seed, matches, final (score), auc and auc_env_steps."""
+    """One row per run: game, method, seed, matches, final (score), auc, auc_env_steps (over the
+    game's common horizon: the env steps of its shortest run) and auc_env_steps_own (over the
+    run's own env steps, which differ between methods)."""
     missing = {"game", "method", "seed", "match", "match_return", "env_steps"} - set(results)
     if missing:
         raise ValueError(f"results lack the columns {sorted(missing)}; pass load_results(DIR)")
+    runs = {
+        key: run.sort_values("match")
+        for key, run in results.groupby(["game", "method", "seed"], sort=True)
+    }
+    horizon: dict[str, float] = {}
+    for (game, _, _), run in runs.items():
+        horizon[game] = min(horizon.get(game, math.inf), float(run["env_steps"].max()))
     rows = []
-    for (game, method, seed), run in results.groupby(["game", "method", "seed"], sort=True):
-        run = run.sort_values("match")
+    for (game, method, seed), run in runs.items():
         returns = run["match_return"].to_numpy(dtype=float)
+        steps = run["env_steps"].to_numpy()
         rows.append(
             {
                 "game": game,
@@ -76,7 +105,8 @@ def run_scores(results: pd.DataFrame) -> pd.DataFrame:
                 "matches": len(returns),
                 "final": float(returns[-final_window(len(returns)) :].mean()),
                 "auc": float(returns.mean()),
-                "auc_env_steps": auc_by_env_steps(returns, run["env_steps"].to_numpy()),
+                "auc_env_steps": auc_by_env_steps_until(returns, steps, horizon[game]),
+                "auc_env_steps_own": auc_by_env_steps(returns, steps),
             }
         )
     return pd.DataFrame(rows)
@@ -237,9 +267,12 @@ def format_report(
     """The table as Markdown (one table per game, the columns of ``scores``), CSV or JSON (a
     list of row objects, every score); ``improvement_on`` names the score the table's
     P(improvement) is on."""
-    on = {"final": "the final score", "auc": "the AUC", "auc_env_steps": "the AUC by env steps"}[
-        improvement_on
-    ]
+    on = {
+        "final": "the final score",
+        "auc": "the AUC",
+        "auc_env_steps": "the AUC by env steps",
+        "auc_env_steps_own": "the AUC by each run's own env steps",
+    }[improvement_on]
     shown = check_scores(scores)
     if form not in FORMATS:
         raise ValueError(f"format {form!r} is not allowed; choose one of {', '.join(FORMATS)}")
@@ -251,7 +284,15 @@ def format_report(
     meaning = {
         "final": f"Final: mean match return over the last {FINAL_FRACTION:.0%} of matches",
         "auc": "AUC: mean match return over all matches",
-        "auc_env_steps": "AUC by env steps: mean match return per env step, practice included",
+        "auc_env_steps": (
+            "AUC by env steps: mean match return per env step, practice included, over the "
+            "env steps of the game's shortest run (so every method over the same span)"
+        ),
+        "auc_env_steps_own": (
+            "AUC by own env steps: the same over each run's own env steps (before 2026-12-24 "
+            "the report's AUC by env steps; methods whose runs take more steps are averaged "
+            "over a longer span)"
+        ),
     }
     lines = [
         "Scores over seeds: point estimate [95 % stratified-bootstrap CI]. "

@@ -68,6 +68,7 @@ def test_run_scores_by_hand() -> None:
             "final": 18.5,
             "auc": 9.5,
             "auc_env_steps": 9.5,
+            "auc_env_steps_own": 9.5,
         }
     ]
 
@@ -83,6 +84,22 @@ def test_the_auc_by_env_steps_weights_each_return_by_the_steps_it_took() -> None
     assert table.loc[0, "auc_env_steps_mean"] == pytest.approx(3.0)
     with pytest.raises(ValueError, match=r"lack the columns \['env_steps'\]"):
         run_scores(frame.drop(columns="env_steps"))
+
+
+def test_the_auc_by_env_steps_compares_methods_over_the_same_span() -> None:
+    """A method whose runs take more steps (practice) is scored over the shortest run's steps,
+    not averaged over a span of its own; the old figure stays beside it."""
+    frame = results_of({("g", "match_only", 0): [1.0, 1.0], ("g", "practising", 0): [0.0, 9.0]})
+    frame["env_steps"] = [10, 20, 10, 100]  # match_only's run: 20 steps; practising's: 100
+    scores = run_scores(frame).set_index("method")
+    assert scores.loc["match_only", "auc_env_steps"] == pytest.approx(1.0)
+    # Over the first 20 steps: 0 for 10 of them, then 9 for the 10 after (the 90 of the match).
+    assert scores.loc["practising", "auc_env_steps"] == pytest.approx((0 * 10 + 9 * 10) / 20)
+    assert scores.loc["practising", "auc_env_steps_own"] == pytest.approx((0 * 10 + 9 * 90) / 100)
+    # A run shorter than the horizon (never, within one results set) counts its last return on.
+    from practice_bench.report import auc_by_env_steps_until
+
+    assert auc_by_env_steps_until(np.array([2.0]), np.array([10]), 20.0) == pytest.approx(2.0)
 
 
 def test_report_table_by_hand() -> None:
