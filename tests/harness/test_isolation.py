@@ -168,14 +168,22 @@ def test_a_sandboxed_runs_processes_are_held_together_to_its_limits() -> None:
 def test_the_run_monitor_adds_up_the_processes_of_nested_pid_namespaces() -> None:
     from practice_bench.backends.isolation import RunMonitor
 
-    burner = "import time\nend = time.time() + 1.5\nwhile time.time() < end: pass\n"
-    process = subprocess.Popen(["unshare", "-Urpf", sys.executable, "-c", burner])
-    time.sleep(1.0)
+    # The burner spins until it has used 0.6 s of CPU itself, however loaded the machine is.
+    burner = "import time\nwhile time.process_time() < 0.6: pass\ntime.sleep(30)\n"
+    _, before = RunMonitor().usage()  # other tests' sandboxes, running meanwhile
+    process = subprocess.Popen(["unshare", "-Urpf", "--kill-child", sys.executable, "-c", burner])
+    deadline, resident, cpu = time.monotonic() + 30, 0, 0.0
     try:
-        resident, cpu = RunMonitor().usage()
+        while time.monotonic() < deadline and process.poll() is None:
+            resident, cpu = RunMonitor().usage()
+            cpu -= before
+            if cpu > 0.5:
+                break
+            time.sleep(0.1)
     finally:
+        process.kill()
         process.wait()
-    if process.returncode != 0:
+    if process.returncode not in (0, -9):
         pytest.skip("user and PID namespaces cannot be made here (unshare -Urpf failed)")
     # At least the burner's (a sandbox of another test running meanwhile would add its own).
     assert resident > 5 * 1024**2 and cpu > 0.5, (resident, cpu)
