@@ -116,7 +116,7 @@ def estimate(suite: Any, jobs: Iterable[Any], workers: int) -> Estimate | None:
     """The cost of ``jobs`` of ``suite`` on ``workers``; None where the suite has no measured
     costs for its version."""
     known = stored().get(suite.name)
-    if known is None or known["version"] != suite.version:
+    if known is None or known["version"] != suite.version or not _measured_suite(suite, known):
         return None
     per_run, guessed = [], set()
     for job in jobs:
@@ -137,6 +137,24 @@ def estimate(suite: Any, jobs: Iterable[Any], workers: int) -> Estimate | None:
         f"{known['measured']}, one torch thread a run"
     )
     return Estimate(sum(per_run), makespan(per_run, workers), basis, tuple(sorted(guessed)))
+
+
+def _measured_suite(suite: Any, known: Mapping[str, Any]) -> bool:
+    """Whether ``suite`` is the one the costs were measured on, or it with fewer or more matches
+    (which the estimate scales by); a suite file under the same name and version, or other
+    learner options, is another benchmark."""
+    from practice_bench.suites import Suite, SuiteError, get_suite
+
+    overrides = dict(suite.overrides)
+    if set(overrides) - {"matches"}:
+        return False
+    try:
+        shipped: Suite = get_suite(suite.name)
+    except SuiteError:
+        return False
+    if shipped.digest != known["digest"]:
+        return False
+    return shipped.with_overrides(overrides.get("matches")).digest == suite.digest
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -47,8 +48,13 @@ def test_a_sweep_is_estimated_from_its_runs(tmp_path: Path) -> None:
     assert guessed is not None and guessed.guessed == ("somebody_elses",)
     assert guessed.cpu_seconds == pytest.approx(max(runs["pacman"].values()) / 100)
     assert "somebody_elses counted as the costliest measured method" in guessed.describe()
-    # No measured costs for the suite (or its version): no estimate.
+    # No measured costs for the suite (or its version): no estimate; nor for a suite under the
+    # same name whose content differs, or whose learner options were changed.
     assert costs.estimate(get_suite("smoke"), plan.jobs, 2) is None
+    other = quick.with_overrides(learner_options={"learning_rate": 0.1})
+    assert costs.estimate(other, plan.jobs, 2) is None
+    renamed = dataclasses.replace(get_suite("smoke"), name="quick", version=6)
+    assert costs.estimate(renamed, plan.jobs, 2) is None
 
 
 def test_durations_read_as_planned() -> None:

@@ -52,6 +52,8 @@ CANDIDATES = {
     "mlp_b250_e2": candidate({"grid_conv": [], "match_epochs": 2}, SMALLER_REPLAY),
     "small_mlp": candidate({"grid_conv": []}, SMALLER_REPLAY, layout="small", window=[3, 6]),
     "small_conv": candidate({}, SMALLER_REPLAY, layout="small", window=[3, 6]),
+    "mlp128": candidate({"grid_conv": [], "hidden_sizes": [128]}),
+    "mlp_lr4e3": candidate({"grid_conv": [], "learning_rate": 0.004}),
 }
 
 
