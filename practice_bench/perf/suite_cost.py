@@ -109,12 +109,11 @@ def estimate(suite: Any, game: str, method: str, percent: float) -> float:
     return measured["first"] + per_block * (measured["blocks"] - 1)
 
 
-def measure(percent: float, current: Any = None) -> dict[str, Any]:
-    """The sample of both suites; ``current``, a Suite, in place of the shipped quick suite (a
-    candidate being designed)."""
+def measure(percent: float) -> dict[str, Any]:
+    """The sample of both suites, version 6 and the shipped quick suite."""
     from practice_bench.suites import get_suite
 
-    suites = {"v6": released_v6(), "current": current or get_suite("quick")}
+    suites = {"v6": released_v6(), "current": get_suite("quick")}
     runs: dict[str, dict[tuple[str, str], float]] = {name: {} for name in suites}
     pairs = sorted(
         {
