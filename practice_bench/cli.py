@@ -981,7 +981,8 @@ def leaderboard_build(
 ) -> None:
     """Write leaderboard.json, leaderboard.csv, README.md and index.html (with its figures)
     into the suite's current leaderboard, from its entries once every one passes verify's file
-    checks."""
+    checks, then make the pages of the suite's closed boards again (their scores as they were),
+    so that every version links the others. A smoke board gets the shipped baselines first."""
     from practice_bench.leaderboard.build import build
 
     try:
@@ -990,6 +991,23 @@ def leaderboard_build(
             _leaderboards_root(root),
             screenshot,
             say=lambda line: console.print(line, highlight=False),
+        )
+    except ValueError as error:
+        raise fail(str(error)) from None
+
+
+@leaderboard.command("baselines")
+def leaderboard_baselines() -> None:
+    """Re-score the built-in methods' submissions on the smoke suite (sandboxed, a minute or
+    two) and ship their entries in leaderboards/baselines/smoke-v<version>/, from where build
+    adds them to a local smoke board, so that a trial is compared with match_only at once."""
+    import os
+
+    from practice_bench.leaderboard.baselines import make_baselines
+
+    try:
+        make_baselines(
+            workers=os.cpu_count() or 1, say=lambda line: console.print(line, highlight=False)
         )
     except ValueError as error:
         raise fail(str(error)) from None

@@ -3,9 +3,12 @@
 * ``aggregate.svg``: interval plots of the aggregate scores as rliable draws them (Agarwal et
   al. 2021, its plot_interval_estimates): a panel per score, a row per entry, a bar spanning the
   95 % interval and a tick at the point estimate;
-* ``improvement.svg``: the heat map of pairwise probabilities of improvement, P(row > column);
+* ``improvement.svg``: the heat map of pairwise probabilities of improvement, P(row > column),
+  on a board of two entries or more;
 * ``curves-<game>.svg``: each game's learning curves by matches and by env steps, every entry
-  (mean over seeds ± standard error, practice_bench.plots' tables and colours).
+  (mean over seeds ± standard error, practice_bench.plots' tables and colours), its legend
+  saying each entry's seeds and failed runs ("3 of 5 seeds; 2 failed"), an entry whose every run
+  of the game failed listed without a curve.
 
 SVG, so that the page stays sharp and the files carry no date (a rebuild of the same entries
 writes the same bytes): matplotlib's metadata date is left out and its ids are salted with a
@@ -24,6 +27,7 @@ import pandas as pd
 from practice_bench.plots import METHOD_COLOURS, OTHER_COLOURS, default_window, learning_curves
 from practice_bench.results import atomic_write
 
+from .build import curve_failures, seeds_note
 from .scores import SCORE_NAMES, SCORES
 
 X_LABELS = {"match": "matches", "env_steps": "env steps (practice + match)"}
@@ -134,9 +138,14 @@ def draw_improvement(path: Path, data: Mapping[str, Any]) -> None:
 
 
 def draw_curves(
-    path: Path, game: str, results: pd.DataFrame, order: Sequence[str], colours: Mapping[str, str]
+    path: Path,
+    game: str,
+    results: pd.DataFrame,
+    counts: Mapping[str, Mapping[str, Any]],
+    colours: Mapping[str, str],
 ) -> None:
-    """One game's learning curves, by matches (left) and by env steps (right), every entry."""
+    """One game's learning curves, by matches (left) and by env steps (right), every entry of
+    ``counts`` (name -> its runs and failed runs on the game, in rank order)."""
     from matplotlib import pyplot as plt
 
     mine = results[results["game"] == game]
@@ -144,12 +153,14 @@ def draw_curves(
     figure, axes = plt.subplots(1, 2, figsize=(12.8, 4.4), squeeze=False)
     for axis, x in zip(axes[0], X_LABELS, strict=True):
         curves = learning_curves(mine, x=x, window=window)
-        for name in order:
+        for name, count in counts.items():
             curve = curves[curves["method"] == name]
+            label = f"{name} ({seeds_note(count)})"
             if curve.empty:
-                continue  # every run of the entry on this game failed
-            seeds = int(curve["seeds"].iloc[0])
-            axis.plot(curve[x], curve["mean"], color=colours[name], label=f"{name} ({seeds})")
+                # Listed all the same, so that no entry leaves the figure unsaid.
+                axis.plot([], [], color=colours[name], linestyle=":", label=f"{label}: no curve")
+                continue
+            axis.plot(curve[x], curve["mean"], color=colours[name], label=label)
             low, high = curve["mean"] - curve["sem"], curve["mean"] + curve["sem"]
             axis.fill_between(curve[x], low, high, color=colours[name], alpha=0.2, linewidth=0)
         axis.set_xlabel(X_LABELS[x])
@@ -182,25 +193,34 @@ def draw_figures(
             "file": f"{folder.name}/aggregate.svg",
             "title": "Aggregate scores",
             "alt": "interval plots of each entry's normalised IQM with its 95 % interval",
-        },
-        {
-            "file": f"{folder.name}/improvement.svg",
-            "title": "Pairwise probability of improvement",
-            "alt": "heat map of P(row entry > column entry) on the normalised final score",
-        },
+        }
     ]
+    pairs = len(order) >= 2  # one entry has no other to be compared with
+    if pairs:
+        figures.append(
+            {
+                "file": f"{folder.name}/improvement.svg",
+                "title": "Pairwise probability of improvement",
+                "alt": "heat map of P(row entry > column entry) on the normalised final score",
+            }
+        )
     with plt.rc_context({"svg.hashsalt": "practice-bench leaderboard", "svg.fonttype": "path"}):
         draw_aggregate(folder / "aggregate.svg", data, colours)
-        draw_improvement(folder / "improvement.svg", data)
+        if pairs:
+            draw_improvement(folder / "improvement.svg", data)
         for game in data["games"]:
             if results.empty or game not in set(results["game"]):
                 continue  # no complete run of any entry
-            draw_curves(folder / f"curves-{game}.svg", game, results, order, colours)
+            counts = {row["entry"]: row["games"][game] for row in data["entries"]}
+            draw_curves(folder / f"curves-{game}.svg", game, results, counts, colours)
+            failures = curve_failures(data, game)
             figures.append(
                 {
                     "file": f"{folder.name}/curves-{game}.svg",
                     "title": f"Learning curves: {game}",
-                    "alt": f"{game}: match return by matches and by env steps, every entry",
+                    "alt": f"{game}: match return by matches and by env steps, every entry"
+                    + (f". {failures}" if failures else ""),
+                    "game": game,
                 }
             )
     keep = {Path(figure["file"]).name for figure in figures}

@@ -8,6 +8,14 @@ clicked (numbers by the ``data-value`` each cell carries, text alphabetically, c
 value last). Each entry's provenance and write-up follow the figures; a write-up is Markdown
 rendered without raw HTML or images, so a submission cannot put a script or a remote fetch on
 the page.
+
+At the top: the board's date (its newest entry's scoring), the suite's boards of every version,
+linked, and a banner on a closed board or on one still being scored (build.standing). Each
+division's table holds the scores, the failed runs and what differs between entries, narrow
+enough for a 1,280 px window; the per-game scores, env steps and digests are in a table a click
+away (a ``details`` element), and a column that tells no entry from another is said in a
+sentence instead (build.shown_columns). The failed runs have a section of their own, and each
+game's curves say whose runs failed.
 """
 
 from __future__ import annotations
@@ -15,13 +23,25 @@ from __future__ import annotations
 import base64
 import hashlib
 import html
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from practice_bench.results import atomic_write
 
-from .build import Column, cell_text, columns
+from .build import (
+    PAGE_FILE,
+    SINGLE_POINT,
+    Column,
+    Shown,
+    as_of,
+    banner,
+    cell_text,
+    columns,
+    curve_failures,
+    shown_columns,
+    versions_said,
+)
 from .scores import format_estimate
 
 STYLE = """
@@ -29,19 +49,30 @@ body { font-family: system-ui, sans-serif; margin: 2rem auto; max-width: 92rem; 
   color: #1b1b1b; line-height: 1.45; }
 h1 { margin-bottom: 0.2rem; }
 .note { color: #444; max-width: 60rem; }
+.as-of { color: #444; margin-top: 0; }
+nav.versions { font-size: 0.95rem; margin: 0.4rem 0; }
+.banner { background: #fff4d6; border: 1px solid #e0b84c; border-radius: 4px; max-width: 60rem;
+  padding: 0.6rem 0.9rem; margin: 0.8rem 0; }
 .scroll { overflow-x: auto; }
-table.board { border-collapse: collapse; font-size: 0.86rem; margin: 0.5rem 0 1.5rem; }
-table.board th, table.board td { border-bottom: 1px solid #ddd; padding: 0.3rem 0.5rem;
-  text-align: right; white-space: nowrap; }
-table.board th { background: #f3f3f3; cursor: pointer; user-select: none;
-  vertical-align: bottom; white-space: normal; min-width: 4rem; }
+table.board { border-collapse: collapse; font-size: 0.86rem; margin: 0.5rem 0 1rem; }
+table.board th, table.board td { border-bottom: 1px solid #ddd; padding: 0.3rem 0.4rem;
+  text-align: right; white-space: nowrap; vertical-align: top; }
+table.board th { background: #f3f3f3; cursor: pointer; user-select: none; font-size: 0.94em;
+  vertical-align: bottom; white-space: normal; min-width: 3rem; max-width: 9rem; }
 table.board th[aria-sort="ascending"]::after { content: " \\25B2"; }
 table.board th[aria-sort="descending"]::after { content: " \\25BC"; }
 table.board td.text, table.board th.text { text-align: left; }
+table.board td.text:not([data-key="entry"]) { white-space: normal; min-width: 7rem; }
 table.board tbody tr:hover { background: #f7f7ff; }
 table.board tbody tr:nth-child(even) { background: #fbfbfb; }
-table.board .ci { color: #777; font-size: 0.92em; }
+table.board .ci { color: #777; font-size: 0.88em; display: block; }
 table.board td[data-key="entry"] { font-weight: 600; }
+details.games { margin: 0 0 1.5rem; }
+details.games summary { cursor: pointer; color: #224; }
+ul.left-out { color: #444; font-size: 0.9rem; max-width: 60rem; }
+table.failures { border-collapse: collapse; font-size: 0.86rem; }
+table.failures th, table.failures td { border-bottom: 1px solid #ddd; padding: 0.25rem 0.5rem;
+  text-align: left; vertical-align: top; }
 figure { margin: 1rem 0 2rem; }
 figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { color: #444; font-size: 0.9rem; }
@@ -116,25 +147,25 @@ def sort_value(column: Column, row: Mapping[str, Any]) -> str:
     return "" if value is None else (value if isinstance(value, str) else repr(value))
 
 
-def _table(data: Mapping[str, Any], division: str) -> list[str]:
-    table_columns = columns(data)
+def _table(
+    data: Mapping[str, Any], division: str, shown: Shown, identifier: str, table_class: str
+) -> list[str]:
+    """A division's rows in the columns ``shown`` keeps."""
     rows = [row for row in data["entries"] if row["division"] == division]
-    lines = [
-        f'<div class="scroll"><table class="board" id="board-{division}" '
-        f'data-division="{division}">',
-        "<thead><tr>",
-    ]
-    for column in table_columns:
+    opening = f'<table class="{table_class}" id="{identifier}" data-division="{division}">'
+    lines = [f'<div class="scroll">{opening}', "<thead><tr>"]
+    for column in shown.columns:
         kind = "text" if column.kind == "text" else "number"
-        klass = ' class="text"' if kind == "text" else ""
+        align = ' class="text"' if kind == "text" else ""
+        mark = '<span class="mark"> *</span>' if column.key in shown.single_point else ""
         lines.append(
-            f'<th scope="col" data-key="{column.key}" data-type="{kind}"{klass} '
-            f'aria-sort="none">{_e(column.title)}</th>'
+            f'<th scope="col" data-key="{column.key}" data-type="{kind}"{align} '
+            f'aria-sort="none">{_e(column.title)}{mark}</th>'
         )
     lines += ["</tr></thead>", "<tbody>"]
     for row in rows:
         cells = []
-        for column in table_columns:
+        for column in shown.columns:
             text = _e(cell_text(column, row))
             if column.kind == "estimate" and " [" in text:
                 # The interval in a lighter grey, so the column reads by its point estimates.
@@ -142,14 +173,51 @@ def _table(data: Mapping[str, Any], division: str) -> list[str]:
                 text = f'{point} <span class="ci">[{interval}</span>'
             if column.key == "entry":
                 text = f'<a href="#entry-{_e(row["entry"])}">{text}</a>'
-            klass = ' class="text"' if column.kind == "text" else ""
+            if column.key == "failed_runs" and row["runs"]["failed"]:
+                text = f'<a href="#failed-runs">{text}</a>'
+            align = ' class="text"' if column.kind == "text" else ""
             cells.append(
                 f'<td data-key="{column.key}" data-value="{_e(sort_value(column, row))}"'
-                f"{klass}>{text}</td>"
+                f"{align}>{text}</td>"
             )
         lines.append(f'<tr data-entry="{_e(row["entry"])}">' + "".join(cells) + "</tr>")
     lines += ["</tbody></table></div>"]
     return lines
+
+
+def _said(pieces: Sequence[tuple[str, str]], where: Mapping[str, Any]) -> str:
+    """Banner pieces as HTML: each board's name a link to its page, where it has one."""
+    built = {version["board"]: version["built"] for version in where["versions"]}
+    found = []
+    for kind, text in pieces:
+        if kind != "board":
+            found.append(_e(text))
+        elif text == where["this"]:
+            found.append(f"<strong>{_e(text)}</strong>")
+        elif built.get(text):
+            found.append(f'<a href="../{_e(text)}/{PAGE_FILE}">{_e(text)}</a>')
+        else:
+            found.append(_e(text))
+    return "".join(found)
+
+
+def _failures(data: Mapping[str, Any]) -> list[str]:
+    failures = [(row["entry"], f) for row in data["entries"] for f in row["runs"]["failures"]]
+    lines = ['<h2 id="failed-runs">Failed runs</h2>']
+    if not failures:
+        return [*lines, '<p class="note">None: every run of every entry completed.</p>']
+    lines += [
+        '<p class="note">A failed run scores as the random player; none is dropped or retried.</p>',
+        '<table class="failures"><thead><tr><th>entry</th><th>game</th><th>seed</th>'
+        "<th>outcome</th><th>error</th></tr></thead><tbody>",
+    ]
+    for name, failure in failures:
+        lines.append(
+            f'<tr data-entry="{_e(name)}"><td>{_e(name)}</td><td>{_e(failure["game"])}</td>'
+            f"<td>{_e(failure['seed'])}</td><td>{_e(failure['outcome'])}</td>"
+            f"<td>{_e(failure['error'])}</td></tr>"
+        )
+    return [*lines, "</tbody></table>"]
 
 
 def _link(url: Any) -> str:
@@ -160,7 +228,7 @@ def _link(url: Any) -> str:
     return text
 
 
-def _entry(row: Mapping[str, Any], writeup: str) -> list[str]:
+def _entry(row: Mapping[str, Any], writeup: str | None) -> list[str]:
     provenance, submission = row["provenance"], row["submission"]
     machine = provenance["machine"]
     commit = f"{provenance['commit']}" + (" (uncommitted changes)" if provenance["dirty"] else "")
@@ -209,18 +277,27 @@ def _entry(row: Mapping[str, Any], writeup: str) -> list[str]:
         '<dl class="provenance">',
     ]
     lines += [f"<dt>{_e(key)}</dt><dd>{_e(value)}</dd>" for key, value in facts]
-    lines += [
-        "</dl>",
-        "<details open><summary>Write-up (the submission's README.md)</summary>",
-        f'<div class="writeup">{render_markdown(writeup)}</div>',
-        "</details>",
-        "</section>",
-    ]
+    lines.append("</dl>")
+    if writeup is None:
+        lines.append(
+            '<p class="note">The submission\'s write-up has changed since this entry was '
+            "scored, so it is not shown here.</p>"
+        )
+    else:
+        lines += [
+            "<details open><summary>Write-up (the submission's README.md)</summary>",
+            f'<div class="writeup">{render_markdown(writeup)}</div>',
+            "</details>",
+        ]
+    lines.append("</section>")
     return lines
 
 
-def render_page(data: Mapping[str, Any], writeups: Mapping[str, str]) -> str:
-    """The page's HTML (module docstring)."""
+def render_page(
+    data: Mapping[str, Any], writeups: Mapping[str, str | None], where: Mapping[str, Any]
+) -> str:
+    """The page's HTML (module docstring); ``where``: build.standing's answer for the board,
+    ``writeups``: each entry's write-up (None where it is not the one scored)."""
     suite = data["suite"]
     title = f"Leaderboard {data['leaderboard']}"
     games = ", ".join(
@@ -240,6 +317,18 @@ def render_page(data: Mapping[str, Any], writeups: Mapping[str, str]) -> str:
         "</head>",
         "<body>",
         f"<h1>{_e(title)}</h1>",
+        f'<p class="as-of" id="as-of">{_e(as_of(data))}</p>',
+        f'<nav class="versions" id="versions">Boards of suite <code>{_e(suite["name"])}</code>: '
+        f"{_said(versions_said(where), where)}.</nav>",
+    ]
+    pieces = banner(data, where)
+    if pieces is not None:
+        state = "closed" if where["closed"] else "scoring"
+        lines.append(
+            f'<p class="banner" id="banner" role="status" data-state="{state}">'
+            f"{_said(pieces, where)}</p>"
+        )
+    lines += [
         f'<p class="note">Suite <code>{_e(suite["name"])}</code> version {suite["version"]} '
         f"(digest <code>{_e(suite['digest'])}</code>), scoring seeds "
         f"{_e(', '.join(map(str, data['seeds'])))}; games and anchors: {games}. Generated by "
@@ -261,27 +350,56 @@ def render_page(data: Mapping[str, Any], writeups: Mapping[str, str]) -> str:
             f"{data['held_out']['seeds']} held-out seeds ({state}; committed SHA-256 "
             f"<code>{_e(data['held_out']['sha256'])}</code>).</p>"
         )
+    main, per_game = shown_columns(data, "main"), shown_columns(data, "games")
+    entry_column = next(column for column in columns(data) if column.key == "entry")
+    per_game = Shown([entry_column, *per_game.columns], per_game.left_out, per_game.single_point)
     for division, names in data["divisions"].items():
         if names:
             lines.append(f"<h2>{_e(division.capitalize())} division</h2>")
-            lines += _table(data, division)
+            lines += _table(data, division, main, f"board-{division}", "board")
+            lines.append(
+                f'<details class="games" id="games-{_e(division)}"><summary>Per-game final '
+                "scores, env steps and digests</summary>"
+            )
+            lines += _table(data, division, per_game, f"games-{division}-table", "board per-game")
+            lines.append("</details>")
+    if main.single_point or per_game.single_point:
+        lines.append(f'<p class="note" id="single-point">* {_e(SINGLE_POINT.capitalize())}.</p>')
+    left_out = main.left_out + per_game.left_out
+    if left_out:
+        lines.append(
+            '<p class="note">Left out of the tables, as they tell no entry from another:</p>'
+        )
+        lines.append('<ul class="left-out" id="left-out">')
+        lines += [f"<li>{_e(sentence)}</li>" for sentence in left_out]
+        lines.append("</ul>")
+    lines += _failures(data)
     lines.append("<h2>Figures</h2>")
     for figure in data["figures"]:
         identifier = Path(figure["file"]).stem
+        note = curve_failures(data, figure["game"]) if figure.get("game") else ""
+        caption = _e(figure["title"]) + (
+            f'. <span class="failed-note">{_e(note)}</span>' if note else ""
+        )
         lines += [
             f'<figure id="figure-{_e(identifier)}">',
             f'<img src="{_e(figure["file"])}" alt="{_e(figure["alt"])}">',
-            f"<figcaption>{_e(figure['title'])}</figcaption>",
+            f"<figcaption>{caption}</figcaption>",
             "</figure>",
         ]
     lines.append("<h2>Entries</h2>")
     for row in data["entries"]:
-        lines += _entry(row, writeups.get(row["entry"], ""))
+        lines += _entry(row, writeups.get(row["entry"]))
     lines += [f"<script>{SCRIPT}</script>", "</body>", "</html>"]
     return "\n".join(lines) + "\n"
 
 
-def write_page(path: Path, data: Mapping[str, Any], writeups: Mapping[str, str]) -> Path:
-    text = render_page(data, writeups)
+def write_page(
+    path: Path,
+    data: Mapping[str, Any],
+    writeups: Mapping[str, str | None],
+    where: Mapping[str, Any],
+) -> Path:
+    text = render_page(data, writeups, where)
     atomic_write(Path(path), lambda temporary: temporary.write_text(text))
     return Path(path)

@@ -2,9 +2,11 @@
 
 A suite's version goes up whenever its content does (practice_bench.suites), and results of two
 versions never mix, so every version has a leaderboard of its own, ``<root>/<suite>-v<N>/``.
-Once a newer version's folder exists the older one is closed: nothing writes into it again (no
-entry scored, no table built, no held-out list committed), and ``practice-bench leaderboard
-rescore --all`` re-scores every submission on the current version instead.
+Once a newer version's folder exists the older one is closed: no entry is scored into it, no
+score of it computed again and no held-out list committed (its ``leaderboard.json`` stays as it
+was; building the current version only makes the closed one's page, tables and figures again
+from it, so that it links the newer versions), and ``practice-bench leaderboard rescore --all``
+re-scores every submission on the current version instead.
 """
 
 from __future__ import annotations

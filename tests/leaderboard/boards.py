@@ -47,6 +47,8 @@ class Made:
     level: float = 0.5
     failed: frozenset[tuple[str, int]] = field(default_factory=frozenset)
     practice_steps: int = 40  # env steps spent practising before each match
+    scored: str = "2026-01-02T03:04:05+00:00"  # when its entry says it was scored
+    machine: str = "a test CPU"  # the CPU its entry says it was scored on
 
 
 def suite_file(folder: Path, name: str = "made", version: int = 1, seeds: int = 5) -> Path:
@@ -65,9 +67,10 @@ def suite_file(folder: Path, name: str = "made", version: int = 1, seeds: int = 
 def _submission(root: Path, name: str, division: str) -> dict[str, str]:
     folder = root / "submissions" / name
     if name in BUILTIN:
-        shutil.copytree(LEADERBOARDS / "submissions" / name, folder)
+        # Another version's board of the same root may have copied it already.
+        shutil.copytree(LEADERBOARDS / "submissions" / name, folder, dirs_exist_ok=True)
     else:
-        folder.mkdir(parents=True)
+        folder.mkdir(parents=True, exist_ok=True)
         (folder / "submission.toml").write_text(
             TOML.format(name=name, method=name, division=division)
         )
@@ -146,7 +149,7 @@ def make_entry(
             frames.append(frame.assign(**{HELD_OUT_COLUMN: True}))
     record = {
         "entry": name,
-        "scored": "2026-01-02T03:04:05+00:00",
+        "scored": made.scored,
         "division": made.division,
         "submission": {
             "name": name,
@@ -173,7 +176,7 @@ def make_entry(
             "source_digest": "00000000deadbeef",
         },
         "machine": {
-            "cpu_model": "a test CPU",
+            "cpu_model": made.machine,
             "cores": 2,
             "architecture": "x86_64",
             "torch": "2.13.0+cpu",
@@ -197,11 +200,14 @@ def make_entry(
     return write_entry(folder, record, pd.concat(frames, ignore_index=True))
 
 
-# The tests' board: two clear bands in the general division, one open entry, a failed run.
+# The tests' board: two clear bands in the general division, one open entry, a failed run, and
+# the newest entry (the board's date) other than the last by name.
 MADE = {
     "match_only": Made(level=0.3, practice_steps=0),
     "extra_matches": Made(level=0.35),
-    "strong_test": Made(level=0.9, failed=frozenset({("pong", 4)})),
+    "strong_test": Made(
+        level=0.9, failed=frozenset({("pong", 4)}), scored="2026-01-05T06:07:08+00:00"
+    ),
     "weak_test": Made(level=0.05),
     "open_test": Made(division="open", level=0.6),
 }

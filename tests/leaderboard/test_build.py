@@ -4,6 +4,7 @@ writes, that it writes the same bytes again, how it ranks, and what it refuses."
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import shutil
@@ -13,6 +14,7 @@ import pandas as pd
 import pytest
 
 from practice_bench.leaderboard import scores
+from practice_bench.leaderboard.baselines import TRIAL_SUITE
 from practice_bench.leaderboard.build import (
     CSV_FILE,
     JSON_FILE,
@@ -21,8 +23,11 @@ from practice_bench.leaderboard.build import (
     SCREENSHOT_FILE,
     BuildError,
     build,
+    shown_columns,
+    standing,
 )
-from practice_bench.leaderboard.entry import ENTRY_FILE, METRICS_FILE
+from practice_bench.leaderboard.entry import ENTRY_FILE, MANIFEST_FILE, METRICS_FILE
+from practice_bench.leaderboard.page import render_page
 from practice_bench.leaderboard.submission import LEADERBOARDS
 from practice_bench.leaderboard.versions import ClosedLeaderboard
 from practice_bench.suites import get_suite
@@ -76,28 +81,49 @@ def test_a_rebuild_writes_the_same_bytes(built: tuple[Path, Path], tmp_path: Pat
 
 
 def test_committed_leaderboards_are_what_build_makes(tmp_path: Path) -> None:
-    """Every leaderboard.json of a shipped suite version in the repository is generated: rebuilt
-    from its entries, it is the same file (edited by hand, it is not). A board of an older
-    version is history: its suite is no longer shipped and nothing writes into it again."""
-    committed = sorted(LEADERBOARDS.glob(f"*-v*/{JSON_FILE}"))
-    current = [
+    """Every committed file of every board of a shipped suite (the current version's and the
+    closed ones', whose pages build makes again) is what build writes from a copy of the
+    repository's leaderboards, byte for byte: the JSON, the tables, the page and its figures
+    (edited by hand, or left unbuilt after a change, it is not). The screenshot is Chromium's
+    and is left out."""
+    committed = [
         path
+        for path in sorted(LEADERBOARDS.glob(f"*-v*/{JSON_FILE}"))
+        if not path.parent.name.startswith(f"{TRIAL_SUITE}-v")  # local trials, never published
+    ]
+    current = {
+        suite["name"]
         for path in committed
         if (suite := json.loads(path.read_text())["suite"])["version"]
         == get_suite(suite["name"]).version
-    ]
+    }
     if not current:
         older = ", ".join(path.parent.name for path in committed) or "none"
         pytest.skip(f"no leaderboard of a shipped suite version is committed (older: {older})")
-    for path in current:
-        data = json.loads(path.read_text())
-        copy = tmp_path / path.parent.name / "leaderboards"
-        copy.mkdir(parents=True)
-        shutil.copytree(LEADERBOARDS / "submissions", copy / "submissions")
-        shutil.copytree(path.parent, copy / path.parent.name)
-        build(data["suite"]["name"], copy, screenshot=False, say=quiet)
-        rebuilt = copy / path.parent.name / JSON_FILE
-        assert rebuilt.read_text() == path.read_text(), f"{path} is not what build writes"
+    copy = tmp_path / "leaderboards"
+    shutil.copytree(LEADERBOARDS, copy, ignore=shutil.ignore_patterns(SCREENSHOT_FILE))
+    checked = []
+    for name in sorted(current):
+        build(name, copy, screenshot=False, say=quiet)
+        for path in committed:
+            if json.loads(path.read_text())["suite"]["name"] != name:
+                continue
+            made = copy / path.parent.name
+            theirs = sorted(p.relative_to(made) for p in made.rglob("*") if p.is_file())
+            ours = sorted(
+                p.relative_to(path.parent)
+                for p in path.parent.rglob("*")
+                if p.is_file() and p.name != SCREENSHOT_FILE
+            )
+            assert theirs == ours, f"{path.parent} holds other files than build writes"
+            for relative in ours:
+                if relative.parts[0] == "entries":
+                    continue
+                assert (made / relative).read_bytes() == (path.parent / relative).read_bytes(), (
+                    f"{path.parent / relative} is not what build writes"
+                )
+                checked.append(relative)
+    assert checked
 
 
 def test_entries_are_ranked_in_bands_within_their_division(built: tuple[Path, Path]) -> None:
@@ -177,8 +203,13 @@ def test_the_csv_and_the_markdown_hold_every_entry(built: tuple[Path, Path]) -> 
     readme = (board / README_FILE).read_text()
     assert "## General division" in readme and "## Open division" in readme
     for entry in data["entries"]:
-        assert f"| {entry['entry']} | {entry['division']} |" in readme
+        assert f"| {entry['rank_band']} | {entry['entry']} |" in readme
         assert scores.format_estimate(entry["aggregate"]["final"]) in readme
+    assert "* verification: the same for every entry, files verified; sandboxed." in readme
+    assert readme.splitlines()[2] == (
+        "Scores as of 2026-01-05: the newest entry, strong_test, was scored "
+        "2026-01-05T06:07:08+00:00."
+    )
     assert "![interval plots" in readme and "(figures/curves-pong.svg)" in readme
 
 
@@ -294,3 +325,102 @@ def test_the_pairwise_matrix_is_every_entry_against_every_other(built: tuple[Pat
         for j in range(len(names)):
             if i != j:  # P(X > Y) + P(Y > X) = 1, ties counting half
                 assert matrix.iloc[i, j] + matrix.iloc[j, i] == pytest.approx(1.0)
+
+
+def test_a_column_that_tells_no_entry_apart_is_said_instead(built: tuple[Path, Path]) -> None:
+    data = data_of(built[1])
+    for row in data["entries"]:  # every entry but extra_matches itself loses every run to it
+        if row["entry"] != "extra_matches":
+            row["improvement"]["extra_matches"] = {"value": 0.0, "low": 0.0, "high": 0.0}
+        row["aggregate"]["auc_matches"]["low"] = row["aggregate"]["auc_matches"]["value"]
+        row["aggregate"]["auc_matches"]["high"] = row["aggregate"]["auc_matches"]["value"]
+    main = shown_columns(data, "main")
+    keys = [column.key for column in main.columns]
+    assert "p_over_extra_matches" not in keys and "verification" not in keys
+    assert main.left_out == [
+        "P(>\u00a0extra_matches), equal env steps: the same for every entry, 0 [0, 0] (none for "
+        "extra_matches).",
+        "verification: the same for every entry, files verified; sandboxed.",
+    ]
+    # Points that differ between entries are kept, marked as intervals of no spread.
+    assert "auc_matches_iqm" in keys and main.single_point == ["auc_matches_iqm"]
+    page = render_page(data, {}, standing(built[1], data))
+    assert 'data-key="auc_matches_iqm" data-type="number" aria-sort="none">AUC by matches, ' in page
+    assert 'normalised IQM<span class="mark"> *</span></th>' in page
+    assert '<p class="note" id="single-point">* Every interval in this column is a single' in page
+    assert "<li>verification: the same for every entry, files verified; sandboxed.</li>" in page
+    assert "corridor_final" in [column.key for column in shown_columns(data, "games").columns]
+    # One entry alone: its values are kept however they read, a column without any is said.
+    data["entries"] = [row for row in data["entries"] if row["entry"] == "match_only"]
+    alone = shown_columns(data, "main")
+    assert "verification" in [column.key for column in alone.columns]
+    assert alone.left_out == [
+        "P(>\u00a0match_only): no entry but match_only itself is on this board to compare with it."
+    ]
+
+
+def test_time_per_env_step_compares_runs_of_one_machine(tmp_path: Path) -> None:
+    suite = suite_file(tmp_path)
+    entries = {
+        "match_only": MADE["match_only"],
+        "elsewhere_test": Made(level=0.5, machine="another CPU"),
+        "here_test": Made(level=0.5),
+    }
+    board = make_board(tmp_path / "leaderboards", suite, entries)
+    build(str(suite), tmp_path / "leaderboards", screenshot=False, say=quiet)
+    rows = {row["entry"]: row for row in data_of(board)["entries"]}
+    assert rows["elsewhere_test"]["time_per_env_step_vs_match_only"] is None
+    assert rows["here_test"]["time_per_env_step_vs_match_only"] == pytest.approx(1.5 / 1.3)
+
+
+def test_a_suite_s_boards_link_each_other_and_a_closed_one_is_remade_from_its_json(
+    tmp_path: Path,
+) -> None:
+    root = tmp_path / "leaderboards"
+    first = make_board(root, suite_file(tmp_path, version=1))
+    build(str(suite_file(tmp_path, version=1)), root, screenshot=False, say=quiet)
+    scores_then = (first / JSON_FILE).read_bytes()
+    assert standing(first, data_of(first))["closed"] is False
+    (root / "submissions" / "weak_test" / "README.md").write_text("# weak_test, rewritten\n")
+    second = make_board(root, suite_file(tmp_path, version=2), {"match_only": MADE["match_only"]})
+    said: list[str] = []
+    build(str(suite_file(tmp_path, version=2)), root, screenshot=False, say=said.append)
+    assert said[-1] == (
+        "made closed board made-v1's leaderboard.csv, README.md, index.html, figures/ (4) "
+        "again, from its leaderboard.json as it was"
+    )
+    assert (first / JSON_FILE).read_bytes() == scores_then  # its scores stay as they were
+    new = (second / README_FILE).read_text()
+    assert "Boards of suite `made`: [made-v1](../made-v1/README.md) (closed) · **made-v2** " in new
+    assert (
+        "> **Still being scored: this board holds 1 entry on suite version 2, and 4 of the 5 "
+        "entries of [made-v1](../made-v1/README.md) await re-scoring here (extra_matches, "
+        "open_test, strong_test, weak_test)"
+    ) in new
+    assert [Path(f["file"]).name for f in data_of(second)["figures"]] == [
+        "aggregate.svg",
+        "curves-corridor.svg",
+        "curves-pong.svg",
+    ]  # one entry: no pairwise figure
+    old = (first / README_FILE).read_text()
+    assert "> **Closed: scores on suite made version 1" in old
+    assert "The current board is [made-v2](../made-v2/README.md).**" in old
+    page = (first / PAGE_FILE).read_text()
+    assert page.count("write-up has changed since this entry was scored") == 1  # weak_test's
+    # A withdrawn submission awaits nothing: its entry stays on the closed board alone.
+    shutil.rmtree(root / "submissions" / "open_test")
+    assert standing(second, data_of(second))["awaiting"] == [
+        "extra_matches",
+        "strong_test",
+        "weak_test",
+    ]
+    # The closed board's page is made from the entries its leaderboard.json was built from.
+    entry = first / "entries" / "strong_test"
+    record = json.loads((entry / ENTRY_FILE).read_text())
+    record["seconds"] = 2.0
+    (entry / ENTRY_FILE).write_text(json.dumps(record))
+    manifest = json.loads((entry / MANIFEST_FILE).read_text())
+    manifest["files"][ENTRY_FILE] = hashlib.sha256((entry / ENTRY_FILE).read_bytes()).hexdigest()
+    (entry / MANIFEST_FILE).write_text(json.dumps(manifest))
+    with pytest.raises(BuildError, match="closed board made-v1: entry strong_test is not the one"):
+        build(str(suite_file(tmp_path, version=2)), root, screenshot=False, say=quiet)
