@@ -12,8 +12,9 @@ Each run (one seed) gets two scores from its match returns:
   every run, H the env steps of the game's shortest run in the results: methods whose runs take
   more steps (practice adds steps) are compared over the same span;
 * **AUC by own env steps** (``auc_env_steps_own``): the same over each run's own env steps, the
-  report's AUC by env steps before 2026-12-24 and the leaderboard's score of that name (a
-  leaderboard compares entries on one suite's runs, whose horizons it reports).
+  report's AUC by env steps before 2026-12-24 and the leaderboard's score of that name on boards
+  of score definitions version 1 (quick-v3); boards of version 2 take the common horizon too,
+  over every entry's runs on the board (practice_bench.leaderboard.scores).
 
 Over seeds, each score is summarised by its mean and its interquartile mean (IQM), each with a
 95 % stratified-bootstrap confidence interval, and each method by its probability of improvement
@@ -79,6 +80,14 @@ def auc_by_env_steps_until(returns: np.ndarray, env_steps: np.ndarray, horizon: 
     return float((weighted + float(returns[-1]) * rest) / horizon)
 
 
+def common_horizons(results: pd.DataFrame) -> dict[str, float]:
+    """Each game's common horizon: the env steps of its shortest run in ``results`` (rows with
+    game, method, seed and cumulative env_steps), the span over which the AUC by env steps
+    compares that game's runs."""
+    totals = results.groupby(["game", "method", "seed"], sort=True)["env_steps"].max()
+    return {str(game): float(steps) for game, steps in totals.groupby(level="game").min().items()}
+
+
 def run_scores(results: pd.DataFrame) -> pd.DataFrame:
     """One row per run: game, method, seed, matches, final (score), auc, auc_env_steps (over the
     game's common horizon: the env steps of its shortest run) and auc_env_steps_own (over the
@@ -90,9 +99,7 @@ def run_scores(results: pd.DataFrame) -> pd.DataFrame:
         key: run.sort_values("match")
         for key, run in results.groupby(["game", "method", "seed"], sort=True)
     }
-    horizon: dict[str, float] = {}
-    for (game, _, _), run in runs.items():
-        horizon[game] = min(horizon.get(game, math.inf), float(run["env_steps"].max()))
+    horizon = common_horizons(results)
     rows = []
     for (game, method, seed), run in runs.items():
         returns = run["match_return"].to_numpy(dtype=float)

@@ -21,6 +21,13 @@ from its own ``leaderboard.json``, which stays as it was (its scores are of a su
 longer shipped), so that every version links the others. Their date is the newest entry's
 scoring time, taken from the entries: never the clock, so a fresh clone builds the same bytes.
 
+leaderboard.json records under ``scoring`` the version of the score definitions it was built
+with (scores.SCORING_VERSION) and each game's common horizon, and the page and README.md say
+which definitions the board's figures follow (``scoring_said``). The current board is scored
+with the current version at every build; a closed board keeps its JSON's figures under the
+version they were computed with (version 1 where its JSON records none, as before the versions
+were recorded).
+
 A suite with baselines shipped under ``leaderboards/baselines/`` (leaderboard/baselines.py: the
 built-in methods on the smoke suite) gets them added to its board first, each where no entry of
 its name is there, and only where it passes verify's file checks there like any entry.
@@ -50,7 +57,9 @@ from .submission import LEADERBOARDS
 from .verify import check_board, check_files
 from .versions import board_versions, check_writable
 
-FORMAT = 1  # leaderboard.json's layout; bumped when a key changes meaning
+# leaderboard.json's layout, bumped when a key changes meaning; what the scores mean is versioned
+# apart, under "scoring", so a closed board of an older definition is still read.
+FORMAT = 1
 JSON_FILE, CSV_FILE, README_FILE = "leaderboard.json", "leaderboard.csv", "README.md"
 PAGE_FILE, SCREENSHOT_FILE, FIGURES = "index.html", "screenshot.png", "figures"
 
@@ -150,12 +159,22 @@ def leaderboard_data(
     shipped = shipped or {}
     games = list(suite.games)
     bounds = scores.anchors(suite)
-    tables, hidden = {}, {}
-    for name, (_, record, metrics) in entries.items():
-        tables[name] = scores.run_table(record["runs"], scoring_rows(metrics), suite)
-        if "held_out" in record:
-            runs = record["held_out"]["runs"]
-            hidden[name] = scores.run_table(runs, held_out_rows(metrics), suite, "index")
+    scored = {name: (record["runs"], scoring_rows(m)) for name, (_, record, m) in entries.items()}
+    held = {
+        name: (record["held_out"]["runs"], held_out_rows(m))
+        for name, (_, record, m) in entries.items()
+        if "held_out" in record
+    }
+    # The runs compared are every entry's on the board: one span per game for all of them.
+    horizon, hidden_horizon = scores.horizons(scored), scores.horizons(held, "index")
+    tables = {
+        name: scores.run_table(runs, metrics, suite, horizon)
+        for name, (runs, metrics) in scored.items()
+    }
+    hidden = {
+        name: scores.run_table(runs, metrics, suite, hidden_horizon, "index")
+        for name, (runs, metrics) in held.items()
+    }
     reference = tables.get(scores.REFERENCE)
     reference_machine = (
         entries[scores.REFERENCE][1].get("machine") if scores.REFERENCE in entries else None
@@ -240,6 +259,13 @@ def leaderboard_data(
         "format": FORMAT,
         "leaderboard": board.name,
         "suite": suite.identity(),
+        "scoring": {
+            "version": scores.SCORING_VERSION,
+            "definition": scores.SCORING_DEFINITIONS[scores.SCORING_VERSION],
+            "horizon_env_steps": {
+                game: int(horizon[game]) if game in horizon else None for game in games
+            },
+        },
         "statistics": {
             "scores": dict(scores.SCORE_NAMES),
             "final_fraction": 0.1,
@@ -283,6 +309,42 @@ def leaderboard_data(
         },
     }
     return _json_safe(data)
+
+
+def scoring_of(data: Mapping[str, Any]) -> dict[str, Any]:
+    """The score definitions a board's figures follow: as its leaderboard.json records them, or
+    version 1 where it records none (built before the versions were recorded)."""
+    recorded = data.get("scoring")
+    if recorded is None:
+        return {
+            "version": 1,
+            "definition": scores.SCORING_DEFINITIONS[1],
+            "horizon_env_steps": None,
+        }
+    return dict(recorded)
+
+
+def scoring_said(data: Mapping[str, Any]) -> str:
+    """Which score definitions the board's figures follow, in a sentence or two for the page and
+    README.md: the version, what it says, each game's horizon, and the current version where the
+    board's is older."""
+    scoring = scoring_of(data)
+    text = f"Score definitions version {scoring['version']}: {scoring['definition']}"
+    steps = scoring.get("horizon_env_steps")
+    if steps:
+        spans = ", ".join(
+            f"{game} none, every run failed" if n is None else f"{game} {n:,}"
+            for game, n in steps.items()
+        )
+        text += f" (here, in env steps: {spans})"
+    text += "."
+    if scoring["version"] != scores.SCORING_VERSION:
+        current = scores.SCORING_VERSION
+        text += (
+            f" They are the definitions this board was built with, kept with its figures; boards "
+            f"built now use version {current}: {scores.SCORING_DEFINITIONS[current]}."
+        )
+    return text
 
 
 def _compared_with(data: Mapping[str, Any], other: str) -> str:
@@ -655,6 +717,8 @@ def to_markdown(
         "match_only on a random game (normalised final score); *P(> extra_matches)*: the same "
         "against extra_matches on the AUC by env steps, at equal env steps. Entries whose "
         "normalised-IQM intervals overlap share a rank band; the divisions are ranked apart.",
+        "",
+        scoring_said(data),
     ]
     if data["held_out"] is not None:
         state = "published" if data["held_out"]["published"] else "secret until the version closes"
@@ -767,6 +831,13 @@ def remake_closed(board: Path, chromium: str | None) -> list[str]:
         raise BuildError(
             f"{board / JSON_FILE} is of format {data.get('format')}, not {FORMAT}: this "
             "version of practice-bench cannot make its page again"
+        )
+    version = scoring_of(data)["version"]
+    if version not in scores.SCORING_DEFINITIONS:
+        raise BuildError(
+            f"update practice-bench to make closed board {board.name}'s page again: its "
+            f"{JSON_FILE} was scored with score definitions version {version}, and this one "
+            f"knows versions 1 to {scores.SCORING_VERSION}"
         )
     entries = {}
     for row in data["entries"]:

@@ -10,12 +10,13 @@ rendered without raw HTML or images, so a submission cannot put a script or a re
 the page.
 
 At the top: the board's date (its newest entry's scoring), the suite's boards of every version,
-linked, and a banner on a closed board or on one still being scored (build.standing). Each
-division's table holds the scores, the failed runs and what differs between entries, narrow
-enough for a 1,280 px window; the per-game scores, env steps and digests are in a table a click
-away (a ``details`` element), and a column that tells no entry from another is said in a
-sentence instead (build.shown_columns). The failed runs have a section of their own, and each
-game's curves say whose runs failed.
+linked, and a banner on a closed board or on one still being scored (build.standing). Below
+the notes, the version of the score definitions the figures follow (build.scoring_said; the
+paragraph's ``data-version`` holds it). Each division's table holds the scores, the failed runs
+and what differs between entries, narrow enough for a 1,280 px window; the per-game scores, env
+steps and digests are in a table a click away (a ``details`` element), and a column that tells
+no entry from another is said in a sentence instead (build.shown_columns). The failed runs have
+a section of their own, and each game's curves say whose runs failed.
 """
 
 from __future__ import annotations
@@ -39,6 +40,8 @@ from .build import (
     cell_text,
     columns,
     curve_failures,
+    scoring_of,
+    scoring_said,
     shown_columns,
     versions_said,
 )
@@ -342,6 +345,8 @@ def render_page(
         "the same against extra_matches on the AUC by env steps, at equal env steps. Entries "
         "whose intervals overlap share a rank band; the two divisions are ranked apart. Click a "
         "column's heading to sort by it.</p>",
+        f'<p class="note" id="scoring" data-version="{scoring_of(data)["version"]}">'
+        f"{_e(scoring_said(data))}</p>",
     ]
     if data["held_out"] is not None:
         state = "published" if data["held_out"]["published"] else "secret until the version closes"

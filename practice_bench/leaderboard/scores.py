@@ -5,11 +5,15 @@ Each run (one game, one seed) gets three scores from its match returns:
 * ``final``: the mean match return over the last 10 % of its matches (report.final_window);
 * ``auc_matches``: the area under the learning curve by matches divided by the matches, i.e. the
   mean match return over the run (the paper's claim is *faster* learning);
-* ``auc_env_steps``: the area under the match return against total env steps (practice + match),
-  divided by the run's env steps: each match's return counts for the env steps spent since the
-  previous match, its practice included (the paper's Question 4: practice against spending the
-  same steps on extra matches). Entries that spend the schedule's whole practice budget, every
-  practice method and extra_matches, are compared here at equal env steps.
+* ``auc_env_steps``: the area under the match return against total env steps (practice + match)
+  over the game's **common horizon** H, divided by H: each match's return counts for the env
+  steps spent since the previous match, its practice included (the paper's Question 4: practice
+  against spending the same steps on extra matches). The runs compared are every entry's complete
+  scoring runs on the board: H is, per game, the env steps of the shortest of them
+  (``horizons``, practice_bench.report's common horizon), so every entry is taken over the same
+  span, however many steps its practice adds. Adding an entry with a shorter run lowers H, and
+  the next build takes every entry's AUC by env steps over the new span. Held-out runs are
+  compared among themselves the same way.
 
 A run that failed scores as the random player on every score: its game's ``random_score``, 0
 normalised. Every run counts; none is dropped.
@@ -22,6 +26,11 @@ stratified-bootstrap interval; per entry, the **aggregate** is the IQM of the no
 over all games x seeds, the games as strata (practice_bench.stats, Agarwal et al. 2021). The
 probability of improvement P(X > Y) pools the games as strata: over match_only on the
 normalised final score, over extra_matches on the normalised AUC by env steps (equal env steps).
+
+**Versions**: the definitions above are version ``SCORING_VERSION`` of ``SCORING_DEFINITIONS``;
+leaderboard.json records the version it was built with (a board built before the versions were
+recorded has none and is version 1: the AUC by env steps over each run's own env steps), and a
+closed board keeps the figures of its version.
 
 **Rank bands**: within a division, entries are grouped by their aggregate final score's
 intervals: two entries whose intervals overlap share a band, and so does a chain of such
@@ -38,7 +47,7 @@ import numpy as np
 import pandas as pd
 
 from practice_bench import stats
-from practice_bench.report import auc_by_env_steps, final_window
+from practice_bench.report import auc_by_env_steps_until, common_horizons, final_window
 from practice_bench.suites import Suite
 
 SCORES = ("final", "auc_matches", "auc_env_steps")
@@ -54,17 +63,47 @@ REFERENCE, EQUAL_STEPS = "match_only", "extra_matches"
 # What P(X > Y) compares, for each Y: the score (normalised) on which the entries meet.
 IMPROVEMENT = {REFERENCE: "final", EQUAL_STEPS: "auc_env_steps"}
 DIVISIONS = ("general", "open")
+# Each version of the score definitions, said by the score that tells it from the others: a
+# version is added, never edited, whenever a published score would change meaning.
+SCORING_DEFINITIONS = {
+    1: "the AUC by env steps takes every run over its own env steps",
+    2: (
+        "the AUC by env steps takes every run over its game's common horizon, the env steps of "
+        "the shortest complete run of that game among all entries on the board"
+    ),
+}
+SCORING_VERSION = max(SCORING_DEFINITIONS)
 
 
-def run_score(returns: np.ndarray, env_steps: np.ndarray) -> dict[str, float]:
-    """The three scores of one run from its match returns and cumulative env steps (module
-    docstring)."""
+def run_score(returns: np.ndarray, env_steps: np.ndarray, horizon: float) -> dict[str, float]:
+    """The three scores of one run from its match returns and cumulative env steps, the AUC by
+    env steps over its game's common ``horizon`` (module docstring)."""
     returns = np.asarray(returns, dtype=np.float64)
     return {
         "final": float(returns[-final_window(len(returns)) :].mean()),
         "auc_matches": float(returns.mean()),
-        "auc_env_steps": auc_by_env_steps(returns, env_steps),
+        "auc_env_steps": auc_by_env_steps_until(returns, env_steps, horizon),
     }
+
+
+def horizons(
+    entries: Mapping[str, tuple[Sequence[Mapping[str, Any]], pd.DataFrame]],
+    seed_key: str = "seed",
+) -> dict[str, float]:
+    """Each game's common horizon over the complete runs of every entry (name -> runs and
+    metrics, as run_table takes them): the env steps of the game's shortest one. A game whose
+    every run failed has none (its runs all score as the random player)."""
+    frames = []
+    for name, (runs, metrics) in entries.items():
+        complete = {
+            (run["game"], int(run[seed_key])) for run in runs if run["outcome"] == "complete"
+        }
+        # A failed run's metrics, where any were kept, end early and must not shorten the span.
+        pairs = zip(metrics["game"], metrics["seed"], strict=True)
+        kept = np.array([(game, int(seed)) in complete for game, seed in pairs], dtype=bool)
+        frames.append(metrics.loc[kept, ["game", "seed", "env_steps"]].assign(method=name))
+    found = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    return common_horizons(found) if len(found) else {}
 
 
 def anchors(suite: Suite) -> dict[str, tuple[float, float]]:
@@ -90,10 +129,12 @@ def run_table(
     runs: Sequence[Mapping[str, Any]],
     metrics: pd.DataFrame,
     suite: Suite,
+    horizon: Mapping[str, float],
     seed_key: str = "seed",
 ) -> pd.DataFrame:
     """One row per run: game, seed, outcome, the scores raw and normalised, env steps, seconds
-    and peak memory. ``seed_key`` names what identifies a run within its game ("index" for
+    and peak memory; the AUC by env steps over each game's ``horizon`` (``horizons`` of the
+    runs compared). ``seed_key`` names what identifies a run within its game ("index" for
     held-out runs, recorded by their position in the list)."""
     bounds = anchors(suite)
     rows = []
@@ -104,7 +145,8 @@ def run_table(
         if run["outcome"] == "complete":
             mine = metrics[(metrics["game"] == game) & (metrics["seed"] == seed)]
             mine = mine.sort_values("match")
-            row.update(run_score(mine["match_return"].to_numpy(), mine["env_steps"].to_numpy()))
+            returns, steps = mine["match_return"].to_numpy(), mine["env_steps"].to_numpy()
+            row.update(run_score(returns, steps, horizon[game]))
             row["env_steps"] = int(mine["env_steps"].iloc[-1])
         else:
             row.update(dict.fromkeys(SCORES, low))

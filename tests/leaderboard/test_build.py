@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import html
 import io
 import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -23,6 +25,7 @@ from practice_bench.leaderboard.build import (
     SCREENSHOT_FILE,
     BuildError,
     build,
+    scoring_said,
     shown_columns,
     standing,
 )
@@ -183,8 +186,110 @@ def strong_runs(built: tuple[Path, Path], game: str) -> list[dict]:
 
     suite, board = built
     record, metrics = read_entry(board / "entries" / "strong_test")
-    table = scores.run_table(record["runs"], metrics, get_suite(str(suite)))
+    horizon = data_of(board)["scoring"]["horizon_env_steps"]
+    table = scores.run_table(record["runs"], metrics, get_suite(str(suite)), horizon)
     return table[table["game"] == game].to_dict("records")
+
+
+def _iqm(values: list[float]) -> float:
+    return scores.stats.iqm([values])
+
+
+def test_the_auc_by_env_steps_spans_the_board_s_shortest_run(tmp_path: Path) -> None:
+    """Two entries whose runs take different env steps (one practises 40 steps before each
+    match): every run's AUC by env steps is taken over the first H env steps of its game, H the
+    shortest run of either entry, not over its own."""
+    from practice_bench.leaderboard.entry import read_entry
+
+    suite = suite_file(tmp_path)
+    entries = {"match_only": MADE["match_only"], "practising_test": Made(level=0.5)}
+    board = make_board(tmp_path / "leaderboards", suite, entries)
+    build(str(suite), tmp_path / "leaderboards", screenshot=False, say=quiet)
+    data = data_of(board)
+    rows = {row["entry"]: row for row in data["entries"]}
+    runs = {name: read_entry(board / "entries" / name)[1] for name in entries}
+    for game in ("corridor", "pong"):
+        totals = {
+            name: metrics[metrics["game"] == game].groupby("seed")["env_steps"].max()
+            for name, metrics in runs.items()
+        }
+        span = int(min(total.min() for total in totals.values()))
+        assert span == int(totals["match_only"].min()) < int(totals["practising_test"].min())
+        assert data["scoring"]["horizon_env_steps"][game] == span
+        for name, metrics in runs.items():
+            mine, own = [], []
+            for _, run in metrics[metrics["game"] == game].groupby("seed"):
+                steps = run.sort_values("match")["env_steps"].to_numpy(dtype=float)
+                returns = run.sort_values("match")["match_return"].to_numpy(dtype=float)
+                until = np.diff(np.minimum(steps, span), prepend=0.0)
+                mine.append(float((returns * until).sum() / span))
+                own.append(float((returns * np.diff(steps, prepend=0.0)).sum() / steps[-1]))
+            found = rows[name]["games"][game]["auc_env_steps"]["value"]
+            assert found == pytest.approx(_iqm(mine))
+            if name == "practising_test":  # its own span is longer: a figure of another span
+                assert found != pytest.approx(_iqm(own), rel=1e-3)
+
+
+def test_the_scoring_version_is_recorded_and_said(built: tuple[Path, Path]) -> None:
+    board = built[1]
+    scoring = data_of(board)["scoring"]
+    assert scoring["version"] == scores.SCORING_VERSION == 2
+    assert scoring["definition"] == scores.SCORING_DEFINITIONS[2]
+    assert set(scoring["horizon_env_steps"]) == {"corridor", "pong"}
+    said = (
+        "Score definitions version 2: the AUC by env steps takes every run over its game's "
+        "common horizon, the env steps of the shortest complete run of that game among all "
+        "entries on the board (here, in env steps: corridor "
+    )
+    assert said in (board / README_FILE).read_text()
+    page = (board / PAGE_FILE).read_text()
+    assert f'<p class="note" id="scoring" data-version="2">{html.escape(said)}' in page
+    assert "boards built now use version" not in page  # this board's version is the current
+    # A game whose every run failed has no horizon: said, not printed as a number.
+    data = data_of(board)
+    data["scoring"]["horizon_env_steps"] = {"corridor": 1234, "pong": None}
+    assert scoring_said(data).endswith(
+        "(here, in env steps: corridor 1,234, pong none, every run failed)."
+    )
+
+
+def test_a_closed_board_keeps_its_figures_under_its_own_definitions(tmp_path: Path) -> None:
+    """A board built before the versions were recorded (no "scoring" in its JSON) is version 1:
+    once closed, its page and README.md show the figures its JSON holds and say so, while the
+    current board is scored with the current version."""
+    root = tmp_path / "leaderboards"
+    first = make_board(root, suite_file(tmp_path, version=1), {"match_only": MADE["match_only"]})
+    build(str(suite_file(tmp_path, version=1)), root, screenshot=False, say=quiet)
+    data = data_of(first)
+    del data["scoring"]
+    # A figure no definition of today gives: the page must show the JSON's, not recompute it.
+    old = {"value": 0.123, "low": 0.111, "high": 0.135}
+    data["entries"][0]["aggregate"]["auc_env_steps"] = old
+    (first / JSON_FILE).write_text(json.dumps(data, indent=2) + "\n")
+    then = (first / JSON_FILE).read_bytes()
+    second = make_board(root, suite_file(tmp_path, version=2), {"match_only": MADE["match_only"]})
+    build(str(suite_file(tmp_path, version=2)), root, screenshot=False, say=quiet)
+    assert (first / JSON_FILE).read_bytes() == then
+    readme = (first / README_FILE).read_text()
+    assert (
+        "Score definitions version 1: the AUC by env steps takes every run over its own env "
+        "steps. They are the definitions this board was built with, kept with its figures; "
+        "boards built now use version 2: the AUC by env steps takes every run over its game's "
+        "common horizon"
+    ) in readme
+    assert "| 0.123 [0.111, 0.135] |" in readme
+    assert 'id="scoring" data-version="1">' in (first / PAGE_FILE).read_text()
+    assert 'id="scoring" data-version="2">' in (second / PAGE_FILE).read_text()
+    assert data_of(second)["scoring"]["version"] == 2
+    data["scoring"] = {"version": 99, "definition": "of a later practice-bench"}
+    (first / JSON_FILE).write_text(json.dumps(data))
+    with pytest.raises(
+        BuildError,
+        match=r"update practice-bench to make closed board made-v1's page again: its "
+        r"leaderboard\.json was scored with score definitions version 99, and this one knows "
+        r"versions 1 to 2",
+    ):
+        build(str(suite_file(tmp_path, version=2)), root, screenshot=False, say=quiet)
 
 
 def test_the_csv_and_the_markdown_hold_every_entry(built: tuple[Path, Path]) -> None:

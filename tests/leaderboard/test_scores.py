@@ -18,11 +18,55 @@ from practice_bench.suites import get_suite
 def test_a_run_s_three_scores() -> None:
     returns = np.array([0.0, 1.0, 1.0, 2.0, 2.0, 2.0, 3.0, 3.0, 3.0, 4.0, 5.0])
     steps = np.cumsum([10, 10, 10, 10, 10, 10, 10, 10, 10, 10, 60])  # the last match cost 60
-    found = scores.run_score(returns, steps)
+    found = scores.run_score(returns, steps, 160)
     assert found["final"] == pytest.approx((4.0 + 5.0) / 2)  # the last 10 %: 2 of 11 matches
     assert found["auc_matches"] == pytest.approx(returns.mean())
     # Each return weighted by the env steps spent since the previous match.
     assert found["auc_env_steps"] == pytest.approx((returns[:-1].sum() * 10 + 5.0 * 60) / 160)
+    # Over a shorter common horizon only its first 50 env steps count: the first five matches.
+    shorter = scores.run_score(returns, steps, 50)
+    assert shorter["auc_env_steps"] == pytest.approx((0 + 1 + 1 + 2 + 2) / 5)
+    assert {k: v for k, v in shorter.items() if k != "auc_env_steps"} == {
+        k: v for k, v in found.items() if k != "auc_env_steps"
+    }
+
+
+def _runs(game: str, totals: dict[int, int | None]) -> tuple[list[dict], pd.DataFrame]:
+    """Runs of ``game`` by seed, each with two matches ending at its total env steps (None: a
+    failed run, whose metrics stop at 30 env steps)."""
+    runs, frames = [], []
+    for seed, total in totals.items():
+        runs.append(
+            {"game": game, "seed": seed, "outcome": "failed" if total is None else "complete"}
+        )
+        end = 30 if total is None else total
+        frames.append(
+            pd.DataFrame(
+                {"game": game, "seed": seed, "match": [0, 1], "env_steps": [end // 2, end]}
+                | {"match_return": [0.0, 1.0]}
+            )
+        )
+    return runs, pd.concat(frames, ignore_index=True)
+
+
+def test_the_common_horizon_is_each_game_s_shortest_complete_run_of_any_entry() -> None:
+    short_runs, short_metrics = _runs("corridor", {0: 100, 1: 120, 2: None})
+    long_runs, long_metrics = _runs("corridor", {0: 300, 1: 280})
+    pong_runs, pong_metrics = _runs("pong", {0: 900, 1: 700})
+    entries = {
+        "short": (short_runs + pong_runs, pd.concat([short_metrics, pong_metrics])),
+        "long": (long_runs, long_metrics),
+        "failing": _runs("pacman", {0: None}),
+    }
+    # corridor: short's seed 0, not its failed run's 30 steps; pacman: no complete run, none.
+    assert scores.horizons(entries) == {"corridor": 100.0, "pong": 700.0}
+    assert scores.horizons({"long": entries["long"]}) == {"corridor": 280.0}
+    # Held-out runs name their run by its position in the list, and their metrics' seed is it.
+    by_index = [
+        {"index": run["seed"], "game": run["game"], "outcome": run["outcome"]} for run in long_runs
+    ]
+    held_out = {"long": (by_index, long_metrics)}
+    assert scores.horizons(held_out, "index") == {"corridor": 280.0}
 
 
 @pytest.fixture
@@ -47,7 +91,7 @@ def test_a_failed_run_scores_as_the_random_player(suite_path: Path) -> None:
         {"game": "corridor", "seed": 0, "outcome": "complete", "seconds": 1.0},
         {"game": "corridor", "seed": 1, "outcome": "failed", "seconds": 2.0},
     ]
-    table = scores.run_table(runs, metrics, suite)
+    table = scores.run_table(runs, metrics, suite, {"corridor": 100})
     complete, failed = table.iloc[0], table.iloc[1]
     assert complete["final"] == 3.0
     assert complete["final_normalised"] == pytest.approx((3.0 - low) / (high - low))
