@@ -1,0 +1,100 @@
+"""A whole tuning-seed run of quick v6 with some settings changed, on any game.
+
+    python notebooks/study/v7_screen/trial.py NAME METHOD SEED GAME '{"learner": {...}}'
+
+The JSON may hold ``learner`` (learner options), ``method`` (the method's options), ``matches``,
+``practice_after`` ([amount, unit]) and ``practice_env`` (practice env kwargs). Appends one JSON
+line to trials.jsonl beside this file: CPU seconds, env steps, the final (the mean of the last
+10 % of matches), its normalised value against anchors measured on seeds 100-102 in the same
+match env, and the curve at 10 / 30 / 50 / 75 / 100 % of the run. Tuning seeds only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from practice_bench.anchors import measure_entry
+from practice_bench.backends.allocator import keep_freed_memory
+from practice_bench.leaderboard.machine import machine
+from practice_bench.perf.suite_cost import released_v6
+from practice_bench.runner import make_run_config
+from practice_bench.schedule import Budget, EnvConfig
+from practice_bench.threads import set_torch_threads
+from practice_bench.training import run
+
+HERE = Path(__file__).parent
+ANCHOR_SEEDS = [100, 101, 102]
+
+
+def changed_entry(game: str, changes: dict[str, Any]) -> Any:
+    """Quick v6's entry for ``game`` with ``changes`` applied."""
+    entry = released_v6().entry(game)
+    schedule = entry.schedule
+    if "matches" in changes:
+        schedule = schedule.replace(matches=changes["matches"])
+    if "practice_after" in changes:
+        amount, unit = changes["practice_after"]
+        schedule = schedule.replace(practice_after=Budget(amount, unit))
+    if "practice_env" in changes:
+        env = schedule.practice_env
+        schedule = schedule.replace(
+            practice_env=EnvConfig(env.game, {**env.kwargs, **changes["practice_env"]})
+        )
+    methods = {name: dict(values) for name, values in entry.method_options.items()}
+    for name, values in changes.get("methods", {}).items():
+        methods[name] = {**methods.get(name, {}), **values}
+    return dataclasses.replace(
+        entry,
+        schedule=schedule,
+        learner_options={**entry.learner_options, **changes.get("learner", {})},
+        method_options=methods,
+    )
+
+
+def main() -> None:
+    keep_freed_memory()
+    set_torch_threads()
+    name, method, seed, game = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
+    changes = json.loads(sys.argv[5]) if len(sys.argv) > 5 else {}
+    entry = changed_entry(game, changes)
+    anchors = measure_entry(entry, ANCHOR_SEEDS)
+    started = time.process_time()
+    records = list(run(make_run_config(entry, method, seed)))
+    spent = time.process_time() - started
+    returns = np.array([r.match_return for r in records])
+    n = len(returns)
+    curve = {
+        f"{p}%": round(float(returns[max(0, n * p // 100 - n // 10) : n * p // 100].mean()), 2)
+        for p in (10, 30, 50, 75, 100)
+    }
+    final = float(returns[-max(1, n // 10) :].mean())
+    low, high = anchors.random_score, anchors.reference_score
+    host = machine()
+    line = {
+        "name": name,
+        "game": game,
+        "method": method,
+        "seed": seed,
+        "changes": changes,
+        "cpu_s": round(spent, 1),
+        "env_steps": int(sum(r.match_env_steps + r.practice_env_steps for r in records)),
+        "final": round(final, 2),
+        "normalised": round((final - low) / (high - low), 3),
+        "anchors": [low, high],
+        "curve": curve,
+        "cpu": f"{host['cpu_model']} ({host['torch_capability']})",
+    }
+    with open(HERE / "trials.jsonl", "a") as out:
+        out.write(json.dumps(line) + "\n")
+    print(json.dumps(line), flush=True)
+
+
+if __name__ == "__main__":
+    main()
