@@ -406,6 +406,7 @@ def run_command(
         raise fail(
             f"{out} is in use by another sweep ({holder}); wait for it to end, or use another --out"
         )
+    from practice_bench import calibration
     from practice_bench.agents.methods import load_methods_from
     from practice_bench.backends import RunLimits, make_backend
     from practice_bench.costs import duration, estimate
@@ -468,6 +469,8 @@ def run_command(
                 highlight=False,
             )
         expected = estimate(spec, plan.jobs, _workers_of(runner_backend))
+        if expected is not None and plan.jobs:
+            expected = calibration.scale(expected)
         console.print(
             expected.describe()
             if expected is not None

@@ -8,7 +8,8 @@ its runs' costs (scaled by matches where the sweep overrides them), and its wall
 longest of its workers' queues when runs go to the first free worker longest first, as the
 harness sends them. Costs are of the machine and the code of their date: the same code ran
 2.2-3.1x faster on an AVX-512 host than on the AVX2 one these were measured on, so the estimate
-names its machine, and the sweep's end says what it actually took.
+names its machine, is scaled to this one by a calibration of a few seconds (calibration.py), and
+the sweep's end says what it actually took.
 """
 
 from __future__ import annotations
@@ -80,6 +81,16 @@ class Estimate:
     wall_seconds: float
     basis: str  # the measured runs the figures come from, in words
     guessed: tuple[str, ...] = ()  # methods without measured costs, counted as the costliest
+
+    def scaled(self, speed: Any) -> Estimate:
+        """The estimate on a machine ``speed`` (a calibration.Speed) times as slow as the one the
+        costs were measured on."""
+        return Estimate(
+            self.cpu_seconds * speed.factor,
+            self.wall_seconds * speed.factor,
+            f"{self.basis}; {speed.describe()}",
+            self.guessed,
+        )
 
     def describe(self) -> str:
         said = (

@@ -152,6 +152,8 @@ def test_the_default_suite_is_quick_its_cost_is_said_and_overrides_reach_the_run
         "expected under 1 s of CPU, under 1 s of wall time (quick v6's runs as measured on" in said_
     )
     assert "of CPU; expected under 1 s and under 1 s of CPU)" in said_
+    # ... scaled to this machine by its calibration (tests/harness/test_calibration.py).
+    assert "to this machine, whose calibration took" in said_
     assert config["label"] == label and config["method"] == "meta_gradient"
     assert config["schedule"]["matches"] == 2
     assert config["method_options"]["match_samples"] == "previous"

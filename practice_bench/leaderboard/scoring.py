@@ -55,6 +55,7 @@ from typing import Any
 
 import pandas as pd
 
+from practice_bench import calibration
 from practice_bench.backends import Job, LocalBackend, Outcome, RunLimits, make_backend
 from practice_bench.backends.messages import clean_text
 from practice_bench.backends.sandbox import Sandbox, find_sandbox
@@ -507,7 +508,8 @@ def _score(
         f"{backend.describe(per_run=True)}; {_limits_said(jobs + hidden_jobs)}"
     )
     expected = estimate(suite, todo, workers)
-    if expected is not None:
+    if expected is not None and todo:
+        expected = calibration.scale(expected)
         say(expected.describe())
     started = time.perf_counter()
     run_sweep(
