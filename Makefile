@@ -8,12 +8,16 @@ PIP := $(BIN)/python -m pip install --disable-pip-version-check --quiet -c const
 BENCH_OUT ?= bench_out
 BENCH_SUITE ?= quick
 BENCH_WORKERS ?= 2
+DOCS_OUT ?= docs/_build/html
+# Every warning an error, every cross-reference resolved, a fresh environment so that no warning
+# hides in a page left unbuilt.
+SPHINX := $(BIN)/sphinx-build -W --keep-going -n -E -q -b html docs $(DOCS_OUT)
 
 # No display is needed: pygame draws to memory in tests and in the bench.
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: bench notebooks test test-slow test-examples lint format install install-dev clean
+.PHONY: bench docs notebooks test test-slow test-examples lint format install install-dev clean
 
 # The quick suite (CPU, about 4 h 40 min on 2 cores); rerunning resumes. The report and figures are
 # made even when some runs failed, and then make fails with the run's exit code.
@@ -28,6 +32,11 @@ test: $(VENV)/.installed-dev
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -m "not slow" -n 2
+	$(SPHINX)
+
+# The documentation site (docs/): MyST pages, autodoc, the CLI and results tables generated.
+docs: $(VENV)/.installed-docs
+	$(SPHINX)
 
 test-slow: $(VENV)/.installed-dev
 	$(BIN)/python -m pytest -m "slow and not examples"
@@ -67,6 +76,11 @@ $(VENV)/.installed-dev: $(BIN)/python pyproject.toml constraints.txt
 	$(PIP) -e ".[dev,compare]"
 	touch $@
 
+$(VENV)/.installed-docs: $(BIN)/python pyproject.toml constraints.txt
+	$(PIP) torch==2.13.0
+	$(PIP) -e ".[compare,docs]"
+	touch $@
+
 $(VENV)/.installed-notebooks: $(BIN)/python pyproject.toml constraints.txt
 	$(PIP) torch==2.13.0
 	$(PIP) -e ".[compare,notebooks]"
@@ -78,4 +92,4 @@ $(VENV)/.installed-examples: $(BIN)/python pyproject.toml constraints.txt
 	touch $@
 
 clean:
-	rm -rf $(VENV) $(BENCH_OUT) build *.egg-info
+	rm -rf $(VENV) $(BENCH_OUT) build *.egg-info docs/_build docs/_generated

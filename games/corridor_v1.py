@@ -69,6 +69,7 @@ Version history:
     v1: PettingZoo's ``<descriptor>_<number>`` agent name: "cleaner" is now "cleaner_0". The
         rules, rewards and spaces are unchanged. ``corridor_v0`` is retired, not aliased: its
         constructors raise ``DeprecatedEnv`` naming corridor_v1.
+
     v0: first version.
 """
 

@@ -127,7 +127,7 @@ class LearnerEnv(gymnasium.Env[np.ndarray, int]):
 
     @property
     def max_cycles(self) -> int:
-        """The episode's step limit: the AEC env's ``max_cycles`` (one learner step a cycle)."""
+        """The episode's step limit, the AEC env's ``max_cycles`` (one learner step a cycle)."""
         return int(self.aec.max_cycles)
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]

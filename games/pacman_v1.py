@@ -18,8 +18,8 @@ Agents and spaces
 ==============  ===============  ==========================================  =====================
 agent           variant          action space                                observation space
 ==============  ===============  ==========================================  =====================
-``pacman_0``    match, practice  Discrete(5): 0 up, 1 right, 2 down, 3 left, pixels or features
-                                 4 stop
+``pacman_0``    match, practice  Discrete(5): 0 up, 1 right, 2 down,         pixels or features
+                                 3 left, 4 stop
 ``ghost_i``     match only,      Discrete(4): 0 up, 1 right, 2 down, 3 left  the same as pacman's
                 i < num_ghosts   (ghosts cannot stop)
 ==============  ===============  ==========================================  =====================

@@ -4,7 +4,7 @@ The Pong of "How Should an Agent Practice?" (Rajendran et al., AAAI 2020) as a P
 env. In a **match** the agent "player_0" (the right paddle) plays to ``points_to_win`` against the
 left paddle; where the ball meets a paddle sets its return angle and speed, which is what a match
 teaches. In **practice** the left paddle is replaced by a wall that reflects the ball like a
-mirror at unchanged speed, and there is no extrinsic reward.
+mirror at unchanged speed, and there is no extrinsic reward. ::
 
     from practice_bench.games import pong_v1, learner_env
     env = pong_v1.env(variant="match", obs_type="pixels")          # PettingZoo AEC
@@ -98,14 +98,20 @@ points); in practice also ``wall_bounces``.
 Arguments
 ---------
 variant : "match" (default) or "practice".
+
 opponent : "cpu" or "agent", match only; None (default) means "cpu". Refused with
     variant="practice", where no opponent exists (a silently ignored argument would be worse).
+
 obs_type : "pixels" (default) or "features".
+
 frame_skip : physics frames per decision, an integer >= 1 (default 4).
+
 points_to_win : an integer >= 1, match only (None means 21, as in Atari Pong). Refused with
     variant="practice", which keeps no score.
+
 max_cycles : decisions before truncation, an integer >= 1; None (default) means 27,000 for a
     match and 3,000 for practice.
+
 render_mode : None, "rgb_array" (a 512 x 640 x 3 colour frame: the brown court, walls, the
     green player and orange CPU, or the practice wall, the ball, and the score or, in practice,
     hits and misses) or "human" (the same frame in a pygame window, 15 frames a second: real

@@ -38,9 +38,10 @@ from practice_bench.games.base import ScriptedPolicy, UniformRandomPlayer
 from practice_bench.games.registry import get_game
 from practice_bench.suites import GameEntry, Suite
 
-# Episodes per seed: enough that the mean moves little, few enough to re-measure in seconds (a
-# Pong match to 21 takes 0.03 s random, 0.15 s for the reference player; PacMan 0.01 s).
+#: Episodes per seed, enough that the mean moves little and few enough to re-measure in seconds
+#: (a Pong match to 21 takes 0.03 s random, 0.15 s for the reference player; PacMan 0.01 s).
 EPISODES: Mapping[str, int] = {"corridor": 200, "pong": 10, "pacman": 200}
+#: The decimals an anchor is rounded to.
 DECIMALS = 2
 PLAYERS = ("random", "reference")
 

@@ -144,7 +144,8 @@ class MatchRecord:
     diagnostics: Mapping[str, float] = field(default_factory=dict)
 
     def row(self) -> dict[str, Any]:
-        """The record as one row of the metrics: its fields, the diagnostics as diag_ columns."""
+        """The record as one row of the metrics: its fields, and its diagnostics as ``diag_``
+        columns."""
         row = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "diagnostics"}
         row.update({f"{DIAGNOSTIC_PREFIX}{name}": float(v) for name, v in self.diagnostics.items()})
         return row

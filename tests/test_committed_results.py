@@ -1,7 +1,8 @@
 """The committed reports and figures are what `practice-bench report` makes from the committed runs.
 
-The README quotes notebooks/figures/quick/ (a copy of the current quick suite's study folder), so
-a report edited by hand, or runs changed without re-making the report, fail here.
+The docs include notebooks/figures/quick/ (a copy of the current quick suite's study folder) and the
+study folders' report.md files, so a report edited by hand, or runs changed without re-making the
+report, fail here.
 """
 
 from __future__ import annotations

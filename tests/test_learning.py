@@ -93,8 +93,9 @@ def test_a2c_match_only_learns_with_features(game: str) -> None:
 
 # -- The quick suite's PacMan (issue 15's settings) -----------------------------------------------
 # Evaluation seed 0 of the quick suite v6 (a conv trunk over the grid) ends at +194 over 88-step
-# matches on an AMD EPYC (README, "PacMan: what we tried"), and every one of the 15 seeds run
-# with v6's settings (tuning 100-109, evaluation 0-4) ends at +99 or more (evaluation: 77-88 steps).
+# matches on an AMD EPYC (docs/study/log/2026-12-23-pacman-conv-trunk.md), and every one of the
+# 15 seeds run with v6's settings (tuning 100-109, evaluation 0-4) ends at +99 or more
+# (evaluation: 77-88 steps).
 # The bounds leave room for another CPU's rounding yet fail on the plateau version 5's learner
 # could stay on (v4's seed 1: -290 in 27-step matches) and on version 3's A2C (-436, 16 steps).
 QUICK_PACMAN_FINAL_AT_LEAST = 0.0

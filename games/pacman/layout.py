@@ -2,16 +2,16 @@
 
 A layout is a text file, one line per maze row, in the legend of the Berkeley (CS188) PacMan:
 
-====  ==============================================
-char  cell
-====  ==============================================
-``%``   wall
-``.``   pellet
-``o``   power pellet
-``P``   pacman's start (exactly one)
-``G``   a ghost start (ghost_0 is the first in reading order, ghost_1 the next, ...)
-space   empty floor
-====  ==============================================
+=====  ============================================================================
+char   cell
+=====  ============================================================================
+``%``  wall
+``.``  pellet
+``o``  power pellet
+``P``  pacman's start (exactly one)
+``G``  a ghost start (ghost_0 is the first in reading order, ghost_1 the next, ...)
+space  empty floor
+=====  ============================================================================
 
 Every row has the same width; the grid's edge counts as wall, so no border is required. Every
 pellet, power pellet and ghost start must be reachable from pacman's start. :func:`load_layout`

@@ -1,7 +1,7 @@
 """How a `repro` PacMan run's policy acts part-way: its entropy, moves and pellets, per flag.
 
-The README's reading of oracle_reward's and reward_prediction's collapse in PacMan ("Does practice
-help?") comes from this probe: it plays a run of the suite (the run's matches overridden, so its
+The reading of oracle_reward's and reward_prediction's collapse in PacMan (docs/study/evaluation.md)
+comes from this probe: it plays a run of the suite (the run's matches overridden, so its
 learning rate anneals over them) and then, with the policy as it is, five episodes of the match
 and five of the practice env, each action drawn from the policy::
 

@@ -1,7 +1,7 @@
 """The corridor's table: each method's mean match return over a range of matches, per seed.
 
-The README's corridor table reports matches 160-199 of the 200 (the last fifth, where the paper's
-figure has levelled off)::
+The corridor notes' table (docs/study/log/2026-12-13-corridor.md) reports matches 160-199 of the
+200 (the last fifth, where the paper's figure has levelled off)::
 
     practice-bench experiment corridor-finals DIR --first 160 --last 199 --out curves.png
 """

@@ -1,4 +1,4 @@
-"""The reproduction study's options, controls and diagnostics (README, "Does practice help?"):
+"""The reproduction study's options, controls and diagnostics (docs/study/index.md):
 every option moves what it says and nothing else, the controls reward what they say, and the
 diagnostics reach the metrics without changing a run's learning."""
 
@@ -288,7 +288,7 @@ def test_zero_reward_practises_with_no_reward() -> None:
 
 
 def test_the_pacman_policy_probe_reads_the_policy() -> None:
-    """The README's probe (notebooks/study/probe_pacman_policy.py) on a run of 2 matches: a
+    """The evaluation's probe (notebooks/study/probe_pacman_policy.py) on a run of 2 matches: a
     policy that has barely learned is near uniform, and the lines say so per env."""
     import importlib.util
     import re

@@ -74,7 +74,7 @@ def test_what_each_suite_is() -> None:
 def test_the_repro_suite_is_the_quick_games_with_the_papers_practice_and_the_tuned_settings() -> (
     None
 ):
-    """The study's frozen suite: what the README's protocol says it is."""
+    """The study's frozen suite: what the study's protocol (docs/study/index.md) says it is."""
     repro, quick, paper = (get_suite(name) for name in ("repro", "quick", "paper"))
     assert repro.seeds == tuple(range(10))
     assert repro.methods == (*ALL_METHODS, "zero_reward", "oracle_reward")

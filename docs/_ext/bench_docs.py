@@ -1,0 +1,497 @@
+"""The documentation's generated parts: made from the committed results and the code, never typed.
+
+When a build starts, this Sphinx extension writes into ``docs/_generated/``:
+
+* ``reports/<name>.md``: ``practice-bench report`` of a committed study folder, for each entry
+  of :data:`REPORTS` (the command line is the file's first line);
+* ``tables/<name>.md``: per-method means of chosen metrics over a study folder's runs, for each
+  entry of :data:`TABLES` (diagnostics and windows of matches that the report does not show);
+* ``costs.md``: each shipped suite's measured CPU seconds a run (``practice_bench/released/
+  costs.json``) and what a whole sweep of it takes;
+* ``anchors.md``: every shipped suite's random and reference scores;
+* ``headline.md``: the current quick suite's final scores, the README's table;
+* ``board.md``: the quick suite's newest leaderboard, as its README.md shows it;
+* ``cli.md``: every ``practice-bench`` command with its options, read from the typer app.
+
+Pages take them in with MyST's ``include`` directive, so no page can disagree with the data.
+``python docs/_ext/bench_docs.py --readme`` writes the headline table into README.md (between
+its ``headline`` markers), which tests/test_readme.py holds to what this module makes.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shlex
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[2]
+DOCS = ROOT / "docs"
+GENERATED = DOCS / "_generated"
+STUDY = "notebooks/study"
+
+# name -> the arguments of `practice-bench report`: a committed results directory, then options.
+REPORTS: Mapping[str, str] = {
+    "repro-auc": f"{STUDY}/repro --improvement-on auc --scores final,auc,auc_env_steps",
+    "repro-final": f"{STUDY}/repro --improvement-on final --scores final",
+    "repro-zero": f"{STUDY}/repro --improvement-on auc --baseline zero_reward --scores auc",
+    "repro-random": f"{STUDY}/repro --improvement-on auc --baseline random_reward --scores auc",
+    "repro-prediction": (
+        f"{STUDY}/repro --improvement-on auc --baseline reward_prediction --scores auc"
+    ),
+    "repro-env-steps": (
+        f"{STUDY}/repro --improvement-on auc_env_steps --scores auc_env_steps,auc_env_steps_own"
+    ),
+    "repro-extra": (
+        f"{STUDY}/repro "
+        f"--improvement-on auc_env_steps --baseline extra_matches "
+        f"--scores auc_env_steps,auc_env_steps_own"
+    ),
+    "repro-screen": f"{STUDY}/repro_screen --improvement-on auc",
+    "quick-v6-random": f"{STUDY}/quick_v6 --baseline random_reward --scores final",
+    "corridor-tuned": f"{STUDY}/corridor_tuned",
+    "corridor-literal": f"{STUDY}/corridor_literal",
+    "pong-tune": f"{STUDY}/pong_tune --improvement-on auc",
+    "pong-tune-zero": f"{STUDY}/pong_tune --improvement-on auc --baseline zero_reward --scores auc",
+    "pong-tune-final": f"{STUDY}/pong_tune --scores final",
+    "pong-tune-100-104": f"{STUDY}/pong_tune --seeds 100-104",
+    "pong-tune-lr2x": f"{STUDY}/pong_tune_lr2x --improvement-on auc",
+    "pong-tune-lr2x-final": f"{STUDY}/pong_tune_lr2x --scores final",
+    "pong-tune-lr2x-100-104": f"{STUDY}/pong_tune_lr2x --seeds 100-104",
+    "pong-tune-lr2x-zero": (
+        f"{STUDY}/pong_tune_lr2x --improvement-on auc --baseline zero_reward --scores auc"
+    ),
+    "pong-tune-lrhalf": f"{STUDY}/pong_tune_lrhalf",
+    "pong-tune-ent2x": f"{STUDY}/pong_tune_ent2x",
+    "pacman-oracle-scale": f"{STUDY}/pacman_oracle_scale --baseline oracle_reward",
+}
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a study table, over a window of each run's matches.
+
+    ``kind`` "mean": each run's mean of ``metric`` in the window, then the mean over seeds (with
+    its standard error when ``error`` is set); "per_seed": each seed's mean, in seed order;
+    "first": the first match at which the mean over seeds, averaged over the last ``rolling``
+    matches, reaches ``threshold``.
+    """
+
+    title: str
+    metric: str  # a column of load_results: match_return, diag_reward_saturated, ...
+    first: int | None = None  # the window's first match (0-based); None: the run's first
+    last: int | None = None  # its last match, inclusive; None: the run's last
+    error: bool = False
+    percent: bool = False
+    kind: str = "mean"
+    threshold: float = 0.0
+    rolling: int = 10
+
+
+_DIAGNOSTICS = (
+    Column("η-gradient norm", "diag_eta_grad_norm"),
+    Column("policy term's share of the η-gradient", "diag_eta_policy_share"),
+    Column("cosine of η-gradients on independent match batches", "diag_eta_grad_cosine"),
+    Column("importance weights' effective sample fraction", "diag_importance_ess"),
+    Column("value term's share of the practice update's gradient", "diag_practice_value_share"),
+    Column("practice updates clipped at the 0.5 norm", "diag_practice_clip_rate", percent=True),
+    Column("practice rewards beyond abs 0.99", "diag_reward_saturated", percent=True),
+)
+_CORRIDOR = (
+    Column("early: matches 40–79, mean ± s.e.", "match_return", 40, 79, error=True),
+    Column("practice rewards beyond abs 0.99", "diag_reward_saturated"),
+)
+_CORRIDOR_BENCH = (
+    Column("matches 160–199, mean ± s.e.", "match_return", 160, 199, error=True),
+    Column("per seed", "match_return", 160, 199, kind="per_seed"),
+    Column("AUC (matches 0–199), mean ± s.e.", "match_return", error=True),
+    Column("10-match mean first ≥ +1", "match_return", kind="first", threshold=1.0),
+    Column("first ≥ +2", "match_return", kind="first", threshold=2.0),
+)
+# name -> (study folder, the game whose runs it shows, the table's columns).
+TABLES: Mapping[str, tuple[str, str, tuple[Column, ...]]] = {
+    "pong-160-diagnostics": (f"{STUDY}/pong_160", "pong", _DIAGNOSTICS),
+    "corridor-tuned-early": (f"{STUDY}/corridor_tuned", "corridor", _CORRIDOR),
+    "corridor-literal-early": (f"{STUDY}/corridor_literal", "corridor", _CORRIDOR),
+    "quick-v5-corridor": (f"{STUDY}/quick_v5", "corridor", _CORRIDOR_BENCH),
+    "quick-v6-pong-seeds": (
+        f"{STUDY}/quick_v6",
+        "pong",
+        (Column("final, per seed (matches 576–639)", "match_return", 576, kind="per_seed"),),
+    ),
+    "quick-v6-pacman-seeds": (
+        f"{STUDY}/quick_v6",
+        "pacman",
+        (
+            Column("final, per seed (matches 4,500–4,999)", "match_return", 4500, kind="per_seed"),
+            Column("those matches' mean length, per seed", "match_length", 4500, kind="per_seed"),
+        ),
+    ),
+}
+
+
+def write(path: Path, text: str) -> None:
+    """Write ``text`` unless the file already holds it, so that unchanged pages stay built."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+
+
+def report(*arguments: str) -> str:
+    """What ``practice-bench report ARGUMENTS`` prints, headed by that command line."""
+    from typer.testing import CliRunner
+
+    from practice_bench.cli import app
+
+    here = Path.cwd()
+    os.chdir(ROOT)  # the folders are named relative to the repository, as a reader types them
+    try:
+        result = CliRunner().invoke(app, ["report", *arguments])
+    finally:
+        os.chdir(here)
+    if result.exit_code != 0:
+        raise RuntimeError(f"practice-bench report {shlex.join(arguments)}: {result.output}")
+    return f"`practice-bench report {shlex.join(arguments)}`:\n\n{result.stdout}"
+
+
+def _number(value: float, percent: bool = False) -> str:
+    if math.isnan(value):
+        return ""
+    if percent:
+        return f"{value:.0%}".replace("%", " %")
+    return f"{value:.3g}"
+
+
+def _cell(runs: Any, column: Column) -> str:
+    window = runs
+    if column.first is not None:
+        window = window[window["match"] >= column.first]
+    if column.last is not None:
+        window = window[window["match"] <= column.last]
+    if column.kind == "first":
+        curve = window.groupby("match")[column.metric].mean().rolling(column.rolling).mean()
+        reached = curve[curve >= column.threshold]
+        return "never" if reached.empty else f"match {int(reached.index[0])}"
+    per_seed = window.groupby("seed")[column.metric].mean().dropna()
+    if per_seed.empty:
+        return ""
+    if column.kind == "per_seed":
+        return " ".join(f"{value:.3g}" for value in per_seed)
+    text = _number(float(per_seed.mean()), column.percent)
+    if column.error and len(per_seed) > 1:
+        error = float(per_seed.std(ddof=1)) / math.sqrt(len(per_seed))
+        text += f" ± {_number(error)}"
+    return text
+
+
+def study_table(folder: str, game: str, columns: Sequence[Column]) -> str:
+    """A Markdown table, one row per method of the folder's runs of ``game``, of ``columns``."""
+    import practice_bench
+
+    results = practice_bench.load_results(ROOT / folder)
+    results = results[results["game"] == game]
+    lines = [
+        f"Made from `{folder}`'s {game} runs when these pages were built (one row per method or "
+        "variant; an empty cell: not measured for that method):",
+        "",
+        "| method | seeds | " + " | ".join(column.title for column in columns) + " |",
+        "|" + " --- |" * (len(columns) + 2),
+    ]
+    for method, runs in results.groupby("method", sort=True):
+        cells = [str(method), str(runs["seed"].nunique())]
+        cells += [_cell(runs, column) for column in columns]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def costs() -> str:
+    """Each shipped suite's measured costs: CPU seconds a run per game x method, and a sweep's."""
+    from practice_bench.costs import duration, makespan, stored
+    from practice_bench.suites import get_suite
+
+    lines = []
+    for name, known in sorted(stored().items()):
+        suite = get_suite(name)
+        seeds = len(suite.seeds)
+        methods = sorted({method for runs in known["runs"].values() for method in runs})
+        lines += [
+            f"**{name} v{known['version']}** (digest `{known['digest']}`; {seeds} seeds; "
+            f"measured on {known['machine']}, {known['measured']}; CPU seconds a run, the mean "
+            "over its seeds):",
+            "",
+            "| game | matches | " + " | ".join(methods) + " | all runs, CPU |",
+            "|" + " --- |" * (len(methods) + 3),
+        ]
+        every = []
+        for game, runs in sorted(known["runs"].items()):
+            cells = [f"{runs[m]:,.1f}" if m in runs else "" for m in methods]
+            total = sum(runs.values()) * seeds
+            every += [cost for cost in runs.values() for _ in range(seeds)]
+            lines.append(
+                f"| {game} | {known['matches'][game]:,} | "
+                + " | ".join(cells)
+                + f" | {total:,.0f} s ({duration(total)}) |"
+            )
+        lines += [
+            "",
+            f"The whole sweep ({len(every)} runs): {sum(every):,.0f} s of CPU, "
+            f"{duration(makespan(every, 2))} of wall time on 2 workers, "
+            f"{duration(makespan(every, 4))} on 4 (its runs sent longest first to the first free "
+            "worker, as the harness sends them).",
+            "",
+        ]
+    return "\n".join(lines)
+
+
+def bench_cost() -> str:
+    """What ``make bench`` (the quick suite, two workers) costs, from its measured runs."""
+    from practice_bench.costs import duration, makespan, stored
+    from practice_bench.suites import get_suite
+
+    suite = get_suite("quick")
+    known = stored()["quick"]
+    if known["version"] != suite.version:
+        return f"The quick suite v{suite.version} has no measured costs yet.\n"
+    runs = [cost for costs in known["runs"].values() for cost in costs.values()]
+    every = [cost for cost in runs for _ in suite.seeds]
+    return (
+        f"The quick suite v{suite.version}'s {len(every)} runs took {sum(every):,.0f} s of CPU, "
+        f"about {duration(makespan(every, 2))} of wall time with two runs at a time (measured on "
+        f"{known['machine']}, {known['measured']}).\n"
+    )
+
+
+def anchors() -> str:
+    """Every shipped suite's anchors: the random and the reference player's mean match return."""
+    from practice_bench.suites import get_suite, known_suites
+
+    suites = [get_suite(name) for name in known_suites()]
+    games = list(dict.fromkeys(game for suite in suites for game in suite.games))
+    lines = [
+        "| suite | seeds | " + " | ".join(f"{g} random / reference" for g in games) + " |",
+        "|" + " --- |" * (len(games) + 2),
+    ]
+    for suite in suites:
+        cells = []
+        for game in games:
+            entry = suite.games.get(game)
+            if entry is None or entry.random_score is None:
+                cells.append("")
+            else:
+                cells.append(f"{_signed(entry.random_score)} / {_signed(entry.reference_score)}")
+        seeds = f"{min(suite.seeds)}–{max(suite.seeds)}"
+        lines.append(f"| {suite.name} | {seeds} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _signed(value: float) -> str:
+    """Two decimals with a true minus sign, as the prose writes scores."""
+    return f"{value:.2f}".replace("-", "−")
+
+
+def headline() -> str:
+    """The current quick suite's final scores per game and method, and P(> match_only)."""
+    import practice_bench
+    from practice_bench.report import report_table
+    from practice_bench.suites import get_suite
+
+    suite = get_suite("quick")
+    folder = f"{STUDY}/quick_v{suite.version}"
+    table = report_table(practice_bench.load_results(ROOT / folder))
+    games = [game for game in table["game"].unique() if game != "all"]
+
+    def interval(row: Any, key: str) -> str:
+        if math.isnan(row[key]):
+            return "—"
+        low, high = row[f"{key}_low"], row[f"{key}_high"]
+        return f"{row[key]:.3g} [{low:.3g}, {high:.3g}]".replace("-", "−")
+
+    lines = [
+        "| method | "
+        + " | ".join(f"{game}, final" for game in games)
+        + " | all games, P(> match_only) |",
+        "|" + " --- |" * (len(games) + 2),
+    ]
+    for method in table[table["game"] == games[0]]["method"]:
+        rows = table[table["method"] == method].set_index("game")
+        cells = [interval(rows.loc[game], "final_mean") for game in games]
+        cells.append(interval(rows.loc["all"], "poi") if "all" in rows.index else "—")
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    seeds = sorted(table[table["game"] == games[0]]["seeds"].unique())
+    return (
+        f"The quick suite v{suite.version} (`{folder}`, seeds "
+        f"{min(suite.seeds)}–{max(suite.seeds)}): the final score, the mean match return over a "
+        "run's last 10 % of matches, mean over seeds [95 % stratified-bootstrap interval]; "
+        "P(> match_only): the probability that a run of the method beats one of match_only on "
+        "the final score, the three games as strata"
+        + ("" if seeds == [len(suite.seeds)] else f" ({seeds} seeds a method)")
+        + ".\n\n"
+        + "\n".join(lines)
+        + "\n"
+    )
+
+
+def board() -> str:
+    """The quick suite's newest published board, its README.md as ``practice-bench leaderboard
+    build`` made it, with its links to other boards' files made plain text and its figures'
+    paths made relative to the page that includes it; headings one level down."""
+    boards = sorted(
+        (int(path.parent.name.rpartition("-v")[2]), path)
+        for path in (ROOT / "leaderboards").glob("quick-v*/README.md")
+    )
+    if not boards:
+        return "No board of the quick suite has been published yet.\n"
+    _, path = boards[-1]
+    folder = Path("..", "..", path.parent.relative_to(ROOT)).as_posix()
+
+    def relink(found: re.Match[str]) -> str:
+        bang, text, target = found.groups()
+        if re.match(r"[a-z]+:|#|/", target):
+            return found.group(0)
+        if bang:  # a figure: the same file, seen from docs/leaderboard/
+            return f"![{text}]({folder}/{target})"
+        return text  # a link to another board's files, which are not pages of this site
+
+    text = path.read_text().split("\n", 1)[1]  # its own title: the page has one
+    text = re.sub(r"(!?)\[([^\]]*)\]\(([^)\s]+)\)", relink, text)
+    return re.sub(r"^(#+) ", r"#\1 ", text, flags=re.MULTILINE)
+
+
+def cli_reference() -> str:
+    """Every command of the typer app: its help, its usage line, its arguments and options."""
+    import typer
+    import typer.main
+
+    from practice_bench.cli import app
+
+    root = typer.main.get_command(app)
+    lines: list[str] = []
+
+    def escape(text: str) -> str:
+        return text.replace("|", "\\|").replace("\n", " ")
+
+    def describe(command: Any, path: list[str], parent: Any) -> None:
+        context = typer.Context(command, info_name=path[-1], parent=parent)
+        name = " ".join(path)
+        depth = min(len(path), 4)
+        label = "cli-" + "-".join(path[1:]) if len(path) > 1 else "cli"
+        lines.extend([f"({label})=", "", "#" * depth + f" `{name}`", ""])
+        if command.help:
+            lines.extend([command.help.strip(), ""])
+        pieces = command.collect_usage_pieces(context)
+        lines.extend(["```text", f"{name} {' '.join(pieces)}", "```", ""])
+        records = [
+            (param.param_type_name, param.get_help_record(context))
+            for param in command.get_params(context)
+        ]
+        shown = [(kind, record) for kind, record in records if record is not None]
+        if shown:
+            lines.extend(["| argument or option | what it is |", "| --- | --- |"])
+            for _, (names, help_text) in shown:
+                lines.append(f"| `{escape(names)}` | {escape(help_text)} |")
+            lines.append("")
+        if hasattr(command, "list_commands"):
+            for sub in command.list_commands(context):
+                describe(command.get_command(context, sub), [*path, sub], context)
+
+    describe(root, ["practice-bench"], None)
+    return "\n".join(lines)
+
+
+GENERATORS: Mapping[str, Callable[[], str]] = {
+    "costs.md": costs,
+    "bench-cost.md": bench_cost,
+    "anchors.md": anchors,
+    "headline.md": headline,
+    "board.md": board,
+    "cli.md": cli_reference,
+}
+
+
+def generate(target: Path = GENERATED) -> list[Path]:
+    """Write every generated file under ``target``; returns their paths."""
+    written = []
+    for name, arguments in REPORTS.items():
+        path = target / "reports" / f"{name}.md"
+        write(path, report(*shlex.split(arguments)))
+        written.append(path)
+    for name, (folder, game, columns) in TABLES.items():
+        path = target / "tables" / f"{name}.md"
+        write(path, study_table(folder, game, columns))
+        written.append(path)
+    for name, make in GENERATORS.items():
+        write(target / name, make())
+        written.append(target / name)
+    return written
+
+
+HEADLINE_START = "<!-- headline: made by `python docs/_ext/bench_docs.py --readme`; do not edit -->"
+HEADLINE_END = "<!-- /headline -->"
+
+
+def readme_with_headline(text: str) -> str:
+    """README.md's text with what ``make bench`` costs and the headline table, between the
+    markers, made afresh."""
+    before, start, rest = text.partition(HEADLINE_START)
+    _, end, after = rest.partition(HEADLINE_END)
+    if not start or not end:
+        raise ValueError(f"README.md lacks the markers {HEADLINE_START!r} ... {HEADLINE_END!r}")
+    return f"{before}{HEADLINE_START}\n{bench_cost()}\n{headline()}{HEADLINE_END}{after}"
+
+
+def _on_builder_inited(app: Any) -> None:
+    generate()
+
+
+def _docstring_sections_are_local(document: Any) -> None:
+    """Make the section titles of docstrings implicit targets again.
+
+    MyST's ``eval-rst`` registers every name of the nodes it parses as an explicit target, so
+    the games' manuals, which share section titles ("Version history"), would clash as global
+    labels; a docstring's sections are only ever linked from within their page.
+    """
+    from docutils import nodes
+
+    for section in document.findall(nodes.section):
+        if "docstring of" in str(section.source or ""):
+            for name in section["names"]:
+                if document.nametypes.get(name):
+                    document.nametypes[name] = False
+
+
+def setup(app: Any) -> dict[str, Any]:
+    """The Sphinx extension: generate everything before the sources are read."""
+    from docutils import transforms
+
+    class DocstringSections(transforms.Transform):
+        default_priority = 100  # before Sphinx's StandardDomain collects explicit labels
+
+        def apply(self, **kwargs: Any) -> None:
+            _docstring_sections_are_local(self.document)
+
+    app.connect("builder-inited", _on_builder_inited)
+    app.add_transform(DocstringSections)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}
+
+
+def main(argv: Sequence[str]) -> int:
+    if list(argv) == ["--readme"]:
+        readme = ROOT / "README.md"
+        readme.write_text(readme_with_headline(readme.read_text()))
+        print(f"wrote the headline table into {readme}")
+        return 0
+    if not argv:
+        for path in generate():
+            print(path.relative_to(ROOT))
+        return 0
+    print("usage: python docs/_ext/bench_docs.py [--readme]", file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
