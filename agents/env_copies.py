@@ -123,7 +123,7 @@ class EnvCopies:
             self._obs[i] = 0
             self._obs[i, -1] = frame[..., 0]
         elif self.channels_first:
-            self._obs[i] = np.tile(np.moveaxis(frame, -1, 0), (self.grid_stack, 1, 1))
+            self._obs[i] = np.tile(_channels_first(frame), (self.grid_stack, 1, 1))
         else:
             self._push(i, frame)
 
@@ -135,12 +135,18 @@ class EnvCopies:
             if self.grid_stack > 1:
                 depth = frame.shape[-1]
                 self._obs[i, depth:] = self._obs[i, :-depth]  # the older grids move one back
-                self._obs[i, :depth] = np.moveaxis(frame, -1, 0)
+                self._obs[i, :depth] = _channels_first(frame)
             else:
-                self._obs[i] = np.moveaxis(frame, -1, 0)
+                self._obs[i] = _channels_first(frame)
         else:
             self._obs[i] = frame
 
     def close(self) -> None:
         for env in self.envs:
             env.close()
+
+
+def _channels_first(frame: np.ndarray) -> np.ndarray:
+    """``frame`` [..., C] as a view [C, ...]: np.moveaxis's view, without its checks of the axes,
+    which were 7 % of a PacMan run on features."""
+    return frame.transpose(frame.ndim - 1, *range(frame.ndim - 1))
