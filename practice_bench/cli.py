@@ -1003,7 +1003,8 @@ def leaderboard_build(
 def leaderboard_baselines() -> None:
     """Re-score the built-in methods' submissions on the smoke suite (sandboxed, a minute or
     two) and ship their entries in leaderboards/baselines/smoke-v<version>/, from where build
-    adds them to a local smoke board, so that a trial is compared with match_only at once."""
+    adds them to a local smoke board, so that a trial is compared with match_only at once;
+    then writes practice_bench/released/costs.json again, whose smoke costs are their runs'."""
     import os
 
     from practice_bench.leaderboard.baselines import make_baselines
@@ -1014,6 +1015,9 @@ def leaderboard_baselines() -> None:
         )
     except ValueError as error:
         raise fail(str(error)) from None
+    from practice_bench import costs
+
+    costs.main([])  # the smoke suite's stored costs are these runs' seconds
 
 
 held_out_app = typer.Typer(

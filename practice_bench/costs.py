@@ -26,10 +26,14 @@ from pathlib import Path
 from typing import Any
 
 REPOSITORY = Path(__file__).resolve().parents[1]
-# The committed runs each shipped suite's costs are read from.
+# The committed runs each shipped suite's costs are read from: study folders (sweeps' results)
+# and, for the smoke suite, the built-in methods' leaderboard entries that ship with the project.
 SOURCES: Mapping[str, Path] = {
     "quick": REPOSITORY / "notebooks" / "study" / "quick_v6",
     "repro": REPOSITORY / "notebooks" / "study" / "repro",
+}
+ENTRY_SOURCES: Mapping[str, Path] = {
+    "smoke": REPOSITORY / "leaderboards" / "baselines" / "smoke-v3",
 }
 
 
@@ -65,6 +69,42 @@ def derive(folder: Path) -> dict[str, Any]:
             }
             for game, m in sorted(seconds.items())
         },
+    }
+
+
+def derive_entries(folder: Path) -> dict[str, Any]:
+    """The costs of leaderboard entries' complete runs under ``folder`` (one entry a method, as
+    the shipped smoke baselines): each run's seconds as scoring timed it, sandbox included."""
+    seconds: dict[str, dict[str, list[float]]] = {}
+    machines: Counter[str] = Counter()
+    dates, matches, suites = [], {}, set()
+    for path in sorted(folder.glob("*/entry.json")):
+        entry = json.loads(path.read_text())
+        suites.add(json.dumps(entry["suite"], sort_keys=True))
+        host = entry["machine"]
+        machines[f"{host['cpu_model']}, {host['torch_capability']}"] += 1
+        dates.append(entry["scored"][:10])
+        for run in entry["runs"]:
+            if run["outcome"] == "complete":
+                game, method = run["game"], entry["entry"]
+                seconds.setdefault(game, {}).setdefault(method, []).append(run["seconds"])
+                matches[game] = max(matches.get(game, 0), run["matches_done"])
+    if len(suites) != 1:
+        raise ValueError(f"{folder}: entries of {len(suites)} suites; costs are of one suite")
+    suite = json.loads(suites.pop())
+    return {
+        "version": suite["version"],
+        "digest": suite["digest"],
+        "machine": machines.most_common(1)[0][0],
+        "measured": f"{min(dates)} to {max(dates)}" if min(dates) != max(dates) else dates[0],
+        "matches": dict(sorted(matches.items())),
+        "runs": {
+            game: {
+                method: round(statistics.fmean(values), 2) for method, values in sorted(m.items())
+            }
+            for game, m in sorted(seconds.items())
+        },
+        "timed": "each sandboxed run's seconds",
     }
 
 
@@ -143,9 +183,10 @@ def estimate(suite: Any, jobs: Iterable[Any], workers: int) -> Estimate | None:
             guessed.add(base)
         matches = job.config["schedule"]["matches"]
         per_run.append(cost * matches / known["matches"][game])
+    timed = known.get("timed", "CPU seconds of each run, one torch thread a run")
     basis = (
         f"{suite.name} v{suite.version}'s runs as measured on {known['machine']}, "
-        f"{known['measured']}, one torch thread a run"
+        f"{known['measured']}, {timed}"
     )
     return Estimate(sum(per_run), makespan(per_run, workers), basis, tuple(sorted(guessed)))
 
@@ -172,6 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     """Write released/costs.json from the study folders (``--check``: say whether it is so)."""
     args = sys.argv[1:] if argv is None else argv
     made = {name: derive(folder) for name, folder in SOURCES.items()}
+    made |= {name: derive_entries(folder) for name, folder in ENTRY_SOURCES.items()}
     text = json.dumps(made, indent=2, sort_keys=True) + "\n"
     target = Path(__file__).parent / "released" / "costs.json"
     if "--check" in args:

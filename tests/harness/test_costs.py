@@ -50,11 +50,25 @@ def test_a_sweep_is_estimated_from_its_runs(tmp_path: Path) -> None:
     assert "somebody_elses counted as the costliest measured method" in guessed.describe()
     # No measured costs for the suite (or its version): no estimate; nor for a suite under the
     # same name whose content differs, or whose learner options were changed.
-    assert costs.estimate(get_suite("smoke"), plan.jobs, 2) is None
+    assert costs.estimate(get_suite("paper"), plan.jobs, 2) is None
     other = quick.with_overrides(learner_options={"learning_rate": 0.1})
     assert costs.estimate(other, plan.jobs, 2) is None
     renamed = dataclasses.replace(get_suite("smoke"), name="quick", version=6)
     assert costs.estimate(renamed, plan.jobs, 2) is None
+
+
+def test_the_smoke_suite_s_costs_are_its_shipped_baselines_runs(tmp_path: Path) -> None:
+    smoke = get_suite("smoke")
+    known = costs.stored()["smoke"]
+    assert (known["version"], known["digest"]) == (smoke.version, smoke.digest)
+    assert set(known["runs"]) == set(smoke.games)
+    assert all(set(runs) == set(smoke.methods) for runs in known["runs"].values())
+    plan = plan_sweep(smoke, tmp_path, ["pong"], [Variant("meta_gradient")], [0, 1])
+    found = costs.estimate(smoke, plan.jobs, 2)
+    assert found is not None
+    assert found.cpu_seconds == pytest.approx(2 * known["runs"]["pong"]["meta_gradient"])
+    assert "smoke v3's runs as measured on" in found.describe()
+    assert "each sandboxed run's seconds" in found.describe()
 
 
 def test_durations_read_as_planned() -> None:
