@@ -247,11 +247,18 @@ def _number(value: float) -> str:
     return f"{value:,.0f}" if abs(value) >= 1000 else f"{value:.3g}"
 
 
+# Marks an interval of no width: the resamples all agreed (every seed gave the same score, or
+# every run beat, or lost to, every run of the baseline), which is no evidence of precision.
+POINT_MARK = "°"
+
+
 def _interval(row: pd.Series, key: str) -> str:
     value = row[key]
     if pd.isna(value):
         return "—"
-    return f"{_number(value)} [{_number(row[key + '_low'])}, {_number(row[key + '_high'])}]"
+    low, high = row[key + "_low"], row[key + "_high"]
+    mark = POINT_MARK if low == high else ""
+    return f"{_number(value)} [{_number(low)}, {_number(high)}]{mark}"
 
 
 def check_scores(scores: Sequence[str], what: str = "scores") -> tuple[str, ...]:
@@ -317,6 +324,13 @@ def format_report(
         f"Verdict: better or worse than {baseline} where the whole interval of P(> {baseline}) "
         f"is above or below 0.5, with at least {MIN_SEEDS} seeds a game."
     )
+    keys = [f"{s}_{n}" for s in shown for n in ("mean", "iqm")] + ["poi"]
+    if any((table[k + "_low"] == table[k + "_high"]).any() for k in keys):
+        lines.append(
+            f"{POINT_MARK} an interval of no width: every resample agreed, because the seeds "
+            "gave the same score (or, for P(>), every run beat or lost to every run compared "
+            "with), not because the estimate is that precise."
+        )
     columns = [f"{SCORE_LABELS[score]} ({name})" for score in shown for name in ("mean", "IQM")] + [
         f"P(> {baseline})",
         "verdict",

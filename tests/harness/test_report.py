@@ -457,3 +457,18 @@ def test_a_verdict_needs_the_whole_interval_on_one_side_and_enough_seeds() -> No
     )
     assert verdict(row("m", 1.0, 1.0, 1.0), "match_only", 2) == "too few seeds (2) to tell"
     assert verdict(row("m", np.nan, np.nan, np.nan), "match_only", enough) == "—"
+
+
+def test_an_interval_of_no_width_is_marked_and_explained() -> None:
+    from practice_bench.report import POINT_MARK
+
+    same = {("g", "match_only", seed): [3.0] * 10 for seed in range(5)}
+    spread = {("g", "extra_matches", seed): [float(seed)] * 10 for seed in range(5)}
+    text = format_report(report_table(results_of({**same, **spread}), replicates=200), "md")
+    rows = {line.split(" | ")[0]: line for line in text.splitlines() if line.startswith("| ")}
+    assert f"3 [3, 3]{POINT_MARK}" in rows["| match_only"]
+    assert POINT_MARK not in rows["| extra_matches"]
+    assert "an interval of no width: every resample agreed" in text
+    # Without such an interval, no mark and no legend.
+    text = format_report(report_table(results_of(spread), replicates=200), "md")
+    assert POINT_MARK not in text
