@@ -9,10 +9,11 @@ suite      what it is for
 =========  =====================================================================================
 smoke      seconds per run, for tests: a few matches of every game, A2C on 2 envs
 quick      a CPU: features observations, budgets for the whole suite (3 games x 5 methods x
-           5 seeds) on 2 cores with ``--workers 2`` (``make bench``; the README has its time)
+           5 seeds) on 2 cores with ``--workers 2`` (``make bench``; docs/harness/suites.md has
+           its time)
 paper      the paper's setting: pixels, its schedules and replay buffers, 10 seeds (a GPU or a
            cluster)
-repro      the reproduction study's frozen settings (README, "Does practice help?"): features, the
+repro      the reproduction study's frozen settings (docs/study/index.md): features, the
            paper's practice budgets, the settings tuned on seeds 100-109, 7 methods (the five and
            the zero_reward and oracle_reward controls), evaluation seeds 0-9; days on 2 cores,
            resumable
@@ -549,11 +550,12 @@ QUICK_BUDGETS: Mapping[str, Mapping[str, int]] = MappingProxyType(
 
 
 # The quick suite's learner settings where they depart from baselines' A2C, each chosen on tuning
-# seeds 100-109 (README, "PacMan: what we tried", has every setting tried and its figure): PacMan's
-# grid centred on pacman and cropped, 2 env copies, rewards scaled by 1/100 before the paper's
-# clip, 2e-3, λ-returns over 32-step windows with 4 clipped passes on each, entropy bonus 0.002;
-# since version 6 a trunk of two 3x3 conv layers (16 channels) over the grid before one 64-unit
-# layer, the only setting tried whose every tuning seed left the early-death plateau.
+# seeds 100-109 (docs/study/log/2026-12-16-pacman-tuning.md has every setting tried and its
+# figure): PacMan's grid centred on pacman and cropped, 2 env copies, rewards scaled by 1/100
+# before the paper's clip, 2e-3, λ-returns over 32-step windows with 4 clipped passes on each,
+# entropy bonus 0.002; since version 6 a trunk of two 3x3 conv layers (16 channels) over the grid
+# before one 64-unit layer, the only setting tried whose every tuning seed left the early-death
+# plateau.
 # Every method learns with them.
 QUICK_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
@@ -576,8 +578,9 @@ QUICK_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
 # The practice rewards of meta_gradient and of its untrained twin random_reward come from a tanh
 # network, in [-1, 1] a step; scaled by 0.01 they sit on the scale of the (clipped, and in PacMan
 # scaled) match rewards, so a practice update pushes no harder than a match update. Unscaled, the
-# quick suite v4's PacMan practice collapsed every seed to the random player's level (README,
-# "The quick suite: what we measured"). The repro study chose 0.01 on Pong's tuning seeds 100-109.
+# quick suite v4's PacMan practice collapsed every seed to the random player's level
+# (docs/study/log/2026-12-21-quick-v5.md). The repro study chose 0.01 on Pong's tuning seeds
+# 100-109.
 PRACTICE_REWARD_SCALE = 0.01
 SCALED_PRACTICE_REWARDS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
@@ -671,7 +674,7 @@ def _paper() -> Suite:
     )
 
 
-# The reproduction study's settings, each chosen on tuning seeds (README, "Does practice help?",
+# The reproduction study's settings, each chosen on tuning seeds (docs/study/index.md,
 # which has the tables): Pong's learning rate is match_only's best of 3.5e-4, 7e-4 and 1.4e-3
 # (seeds 100-104) and every method learns at it; the practice rewards of meta_gradient and of its
 # untrained twin random_reward are scaled to the size of the match values (seeds 100-109);
