@@ -44,11 +44,14 @@ class Learner(Protocol):
 class LearnerView:
     """What a method is given of its learner: the documented interface, nothing else."""
 
-    def __init__(self, learner: Any) -> None:
+    def __init__(self, learner: Any, game: str | None = None) -> None:
         self._learner = learner
         self.name: str = learner.name
         self.discount: float = learner.discount
         self.n_actions: int = learner.n_actions
+        # The practice env's game (an env id, "pong_v1"): what meta_gradient's oracle-alignment
+        # diagnostic reads the oracle reward of; None where the view was made outside a run.
+        self.game: str | None = game
 
     @property
     def progress(self) -> float:

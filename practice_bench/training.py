@@ -213,7 +213,10 @@ class Session:
         method_class = get_method(config.method)
         self.learner.checks = checks  # PolicyGuard: how a hook that changes the policy is caught
         self.learner.integrity = integrity
-        self.method = method_class(LearnerView(self.learner), config.resolved_method_options())
+        self.method = method_class(
+            LearnerView(self.learner, schedule.practice_env.game),
+            config.resolved_method_options(),
+        )
         problem = integrity.problem() if integrity is not None else None
         if problem is not None:
             self.close()

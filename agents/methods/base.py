@@ -36,7 +36,9 @@ The learner a method is given offers what :class:`~practice_bench.agents.base.Le
 ``new_network(out_size, squash=None)``, a network of the learner's own architecture and flag
 handling (``network(obs, practice=True)``), for rewards or predictors; ``discount``,
 ``n_actions``, ``name`` ("reinforce", "a2c") and ``progress`` (the fraction of the run's blocks
-already played, for annealing). Register a method with :func:`register_method` to run it by name.
+already played, for annealing); in a run, also ``game``, the practice env's game (an env id,
+"pong_v1"; None for a learner built outside a run). Register a method with
+:func:`register_method` to run it by name.
 """
 
 from __future__ import annotations

@@ -11,9 +11,14 @@ run learns with, so a run's learning is the same with them or without.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING
 
+import numpy as np
 import torch
+
+if TYPE_CHECKING:
+    from ..rollout import Rollout
 
 # |tanh| above this counts as saturated: its derivative is below 0.02 of the centre's.
 SATURATION = 0.99
@@ -69,11 +74,66 @@ def cosine(a: tuple[torch.Tensor, ...], b: tuple[torch.Tensor, ...]) -> float:
     return dot / (norm_a * norm_b) if norm_a and norm_b else math.nan
 
 
+def oracle_alignment(reward_gradient_t: torch.Tensor, oracle_t: torch.Tensor) -> float:
+    """The cosine between the η-gradient's descent direction in practice-reward space, -∂L^ex/∂r_t
+    (``reward_gradient_t``, one per practice sample), and the oracle reward on the same samples
+    minus its mean: 1 when a step on η would move the rewards towards the oracle's ranking of the
+    samples. NaN when the oracle is the same on every sample (no direction to align with) or the
+    gradient is 0."""
+    oracle = oracle_t.detach().double().flatten()
+    descent = -reward_gradient_t.detach().double().flatten()
+    if descent.shape != oracle.shape:
+        raise ValueError(
+            f"{descent.numel()} reward gradients for {oracle.numel()} oracle rewards; "
+            "one of each per practice sample"
+        )
+    # Checked exactly: a constant's centred values can round to tiny non-zeros with any sign.
+    if oracle.numel() == 0 or bool(oracle.max() == oracle.min()):
+        return math.nan
+    return cosine((descent,), (oracle - oracle.mean(),))
+
+
 def effective_sample_fraction(weights: torch.Tensor) -> float:
     """Kish's effective sample size of importance weights, as a fraction of their number:
     (Σw)² / (n Σw²), 1 when all are equal."""
     w = weights.detach().double()
     return float(w.sum() ** 2 / (w.numel() * w.square().sum()))
+
+
+class PracticeOracle:
+    """The game's oracle reward (its module's ``oracle_reward``, as the oracle_reward method
+    reads it) of a practice rollout's samples, for the diagnostics alone: None where the run's
+    game is not known (a method built outside a run), has no oracle, or shows pixels."""
+
+    def __init__(self, game: str | None, channels_first: bool) -> None:
+        self.game = game
+        # A2C's env copies give feature grids channels first; the oracles read them channels last.
+        self.channels_first = channels_first
+        self._oracle: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+        self._looked_up = False
+
+    def __call__(self, practice: Rollout) -> torch.Tensor | None:
+        if not self._looked_up:  # on first use: building the method draws nothing more for it
+            self._looked_up = True
+            if self.game is not None:
+                from practice_bench.games import get_game
+
+                self._oracle = getattr(get_game(self.game).load(), "oracle_reward", None)
+        if self._oracle is None:
+            return None
+        obs, next_obs = (
+            practice.obs.detach().cpu().numpy(),
+            practice.next_obs.detach().cpu().numpy(),
+        )
+        if self.channels_first and obs.ndim == 4:
+            obs, next_obs = np.moveaxis(obs, 1, -1), np.moveaxis(next_obs, 1, -1)
+        try:
+            rewards = self._oracle(obs, next_obs)
+        except ValueError:
+            # The oracles read feature observations only and say so: none for this run's pixels.
+            self._oracle = None
+            return None
+        return torch.from_numpy(np.asarray(rewards, dtype=np.float64))
 
 
 class UpdateMonitor:

@@ -29,7 +29,12 @@ with its sign flipped (η ascends L^ex), and η frozen after k steps. Diagnostic
 random_reward's): ``eta_steps``, ``eta_grad_norm`` (before clipping), ``eta_clip_rate``; with
 replay, on one η step in ``diagnostics_every``, ``eta_grad_cosine`` (between the η-gradients of
 two independent batches), ``eta_policy_share`` (‖∇_η of the policy term alone‖ / ‖∇_η‖) and
-``importance_ess`` (the batch's importance weights' effective sample fraction).
+``importance_ess`` (the batch's importance weights' effective sample fraction); with any match
+samples, on one η step in ``diagnostics_every``, ``eta_oracle_alignment``: the cosine between
+-∂L^ex/∂r_t over the step's practice samples (the η-gradient's direction in practice-reward
+space, of the run's objective) and the game's oracle reward on them, centred (diagnostics.
+oracle_alignment; the block's mean over the steps whose samples' oracle rewards differ, NaN
+without one, or without an oracle: pixels).
 """
 
 from __future__ import annotations
@@ -50,7 +55,7 @@ from ..replay import ReplayBuffer
 from ..rollout import Rollout
 from ..settings import check_fields
 from .base import PracticeUpdate, register_method
-from .diagnostics import cosine, effective_sample_fraction
+from .diagnostics import PracticeOracle, cosine, effective_sample_fraction, oracle_alignment
 from .random_reward import RandomReward
 
 # η's RMSProp with replay: the paper's Appendix (decay 0.99, ε 1e-5), not clipped.
@@ -169,6 +174,7 @@ class MetaGradient(RandomReward):
         self.named_parameters = named  # updated in place: the same tensors all run
         self.parameters = list(named.values())
         self.meta_updates = 0
+        self.oracle = PracticeOracle(getattr(learner, "game", None), learner.name == "a2c")
 
     DIAGNOSTICS: tuple[str, ...] = (
         *RandomReward.DIAGNOSTICS,
@@ -178,6 +184,7 @@ class MetaGradient(RandomReward):
         "eta_grad_cosine",
         "eta_policy_share",
         "importance_ess",
+        "eta_oracle_alignment",
     )
     DIAGNOSTIC_TOTALS: tuple[str, ...] = ("eta_steps",)
 
@@ -211,6 +218,21 @@ class MetaGradient(RandomReward):
         """Move η (in place) along ``grad``, given in ``self.parameters``' order."""
         raise NotImplementedError
 
+    def _measures_step(self, step: int) -> bool:
+        """Whether η step ``step`` (1 for the first) is one the costly diagnostics measure."""
+        every, limit = self.options.diagnostics_every, self.options.freeze_eta_after
+        return every is not None and step % every == 0 and (limit is None or step <= limit)
+
+    def _align(self, practice: Rollout, reward_gradient_t: torch.Tensor) -> None:
+        """Add the oracle alignment of one η step's ∂L^ex/∂r_t on ``practice`` (nothing where
+        it is NaN, so that a block's mean is over the steps that measured one)."""
+        oracle_t = self.oracle(practice)
+        if oracle_t is None:
+            return
+        alignment = oracle_alignment(reward_gradient_t, oracle_t)
+        if not np.isnan(alignment):
+            self.measured.add("eta_oracle_alignment", alignment)
+
 
 class EpisodeMetaGradient(MetaGradient):
     """meta_gradient on the next or the previous match (REINFORCE): η's gradient through the
@@ -221,7 +243,8 @@ class EpisodeMetaGradient(MetaGradient):
         assert self.options.learning_rate is not None
         # η is not differentiated through, so torch's own Adam steps it.
         self.eta_optimizer = torch.optim.Adam(self.parameters, lr=self.options.learning_rate)
-        self.pending: list[PracticeUpdate] = []  # practice updates awaiting the next match
+        # Practice updates awaiting the next match, with their rollouts (for the diagnostics).
+        self.pending: list[tuple[Rollout, PracticeUpdate]] = []
         self.recent_matches: deque[Rollout] = deque(maxlen=self.options.replay_matches + 1)
 
     def practice_reward(self, practice: Rollout) -> torch.Tensor:
@@ -232,18 +255,30 @@ class EpisodeMetaGradient(MetaGradient):
         if self.frozen:
             return
         if self.options.match_samples == "next":
-            self.pending.append(update)
+            self.pending.append((practice, update))
         elif self.recent_matches:
-            self._descend([update.meta_gradient(self._match_samples(), self.parameters)])
+            samples = self._match_samples()
+            self._measure_alignment(practice, update, samples, self.meta_updates + 1)
+            self._descend([update.meta_gradient(samples, self.parameters)])
 
     def learn_from_match(self, match: Rollout) -> None:
         self.recent_matches.append(match)
         if self.options.match_samples == "next":
             samples = self._match_samples()
+            for offset, (practice, update) in enumerate(self.pending, 1):
+                self._measure_alignment(practice, update, samples, self.meta_updates + offset)
             # Every gradient is taken before η moves: each update's graph holds the η it used.
-            grads = [update.meta_gradient(samples, self.parameters) for update in self.pending]
+            grads = [update.meta_gradient(samples, self.parameters) for _, update in self.pending]
             self.pending.clear()
             self._descend(grads)
+
+    def _measure_alignment(
+        self, practice: Rollout, update: PracticeUpdate, samples: Rollout, step: int
+    ) -> None:
+        """The oracle alignment of η step ``step``, on one in ``diagnostics_every``: ∂L^ex/∂r_t
+        once more (the η step's own goes on through the rewards' graph inside the update)."""
+        if self._measures_step(step):
+            self._align(practice, update.reward_gradient(samples))
 
     def _match_samples(self) -> Rollout:
         """The latest match and up to ``replay_matches`` before it, as one rollout."""
@@ -297,10 +332,11 @@ class ReplayMetaGradient(MetaGradient):
             assert self.options.batch_size is not None
             batch = self.buffer.sample(self.options.batch_size)
             saved = self._take_pass(practice)
-            grad = self._carried(saved, update, batch)
-            every = self.options.diagnostics_every
-            if every is not None and (self.meta_updates + 1) % every == 0:
+            weights = self._reward_weights(update, batch)
+            grad = self._through(saved, weights)
+            if self._measures_step(self.meta_updates + 1):
                 self._measure(saved, update, batch, grad)
+                self._align(practice, weights)
             self._descend([grad])
 
     def _measure(
@@ -345,12 +381,23 @@ class ReplayMetaGradient(MetaGradient):
     ) -> tuple[torch.Tensor, ...]:
         """∂L^ex/∂r_t on ``batch`` (the η-gradient ``how`` says) carried to η through the
         reward network's pass (and the rewards' scale)."""
-        weights = update.reward_gradient(batch, self.outer if how is None else how)
+        return self._through(saved, self._reward_weights(update, batch, how))
+
+    def _reward_weights(
+        self, update: Any, batch: Any, how: amg.Outer | None = None
+    ) -> torch.Tensor:
+        """[T] ∂L^ex/∂r_t on ``batch`` of the η-gradient ``how`` says (the run's by default)."""
+        return update.reward_gradient(batch, self.outer if how is None else how)
+
+    def _through(
+        self, saved: SavedPass, reward_weights_t: torch.Tensor
+    ) -> tuple[torch.Tensor, ...]:
+        """∂L^ex/∂r_t carried to η through the reward network's pass (and the rewards' scale)."""
         return through_saved_pass(
             self.reward_network,
             self.named_parameters,
             saved,
-            weights * self.options.reward_scale,
+            reward_weights_t * self.options.reward_scale,
         )
 
     def _eta_step(self, grad: tuple[torch.Tensor, ...]) -> None:

@@ -4,6 +4,7 @@ diagnostics reach the metrics without changing a run's learning."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -14,16 +15,21 @@ import torch
 from practice_bench.agents.methods import get_method, make_options
 from practice_bench.agents.methods.diagnostics import (
     BlockDiagnostics,
+    PracticeOracle,
     cosine,
     effective_sample_fraction,
+    oracle_alignment,
     saturated,
 )
+from practice_bench.agents.methods.meta_gradient import ReplayMetaGradient
+from practice_bench.agents.rollout import Rollout
 from practice_bench.games import get_game, learner_env
 from practice_bench.games.corridor_v1 import oracle_reward as corridor_oracle
 from practice_bench.games.pacman_v1 import oracle_reward as pacman_oracle
 from practice_bench.games.pong_v1 import oracle_reward as pong_oracle
-from practice_bench.suites import paper_schedule
-from practice_bench.training import RunConfig, Session
+from practice_bench.runner import make_run_config
+from practice_bench.suites import get_suite, paper_schedule
+from practice_bench.training import RunConfig, Session, run
 from tests.agents.test_methods import a2c_session, play
 
 REPLAY = {"batch_size": 30, "buffer_size": 50}
@@ -158,6 +164,9 @@ def test_diagnostics_change_nothing_the_run_learns() -> None:
     costly = ["diag_eta_grad_cosine", "diag_eta_policy_share", "diag_importance_ess"]
     costly.append("diag_practice_value_share")
     assert a[costly].notna().all().all() and b[costly].isna().all().all()
+    # The oracle alignment is NaN in blocks whose practice saw no return off the paddle.
+    assert a["diag_eta_oracle_alignment"].notna().any()
+    assert b["diag_eta_oracle_alignment"].isna().all()
     # The free ones are measured either way, and agree.
     free = ["diag_eta_steps", "diag_eta_grad_norm", "diag_practice_clip_rate"]
     free.append("diag_reward_saturated")
@@ -172,6 +181,7 @@ def test_diagnostics_are_in_range() -> None:
         values = diag[f"diag_{column}"]
         assert ((values >= 0) & (values <= 1 + 1e-9)).all(), column
     assert (diag["diag_eta_grad_cosine"].abs() <= 1 + 1e-9).all()
+    assert (diag["diag_eta_oracle_alignment"].dropna().abs() <= 1 + 1e-9).all()
     assert (diag["diag_eta_grad_norm"] > 0).all()
     # Every record of a block shares the block's diagnostics.
     assert (frame(rows).groupby("block")["diag_eta_grad_norm"].nunique() == 1).all()
@@ -219,6 +229,144 @@ def test_block_diagnostics_means_totals_and_nan() -> None:
     assert cosine(x, x) == pytest.approx(1.0)
     assert cosine(x, tuple(-t for t in x)) == pytest.approx(-1.0)
     assert math.isnan(cosine(x, (torch.zeros(2), torch.zeros(1))))
+
+
+def test_the_oracle_alignment_of_known_reward_gradients() -> None:
+    """The descent direction -∂L/∂r against the centred oracle: the sign, the centring, NaN."""
+    oracle = torch.tensor([1.0, 0.0, 0.0, 2.0])  # centred: [0.25, -0.75, -0.75, 1.25]
+    centred = oracle - oracle.mean()
+    assert oracle_alignment(-3 * centred, oracle) == pytest.approx(1.0)  # parallel
+    assert oracle_alignment(0.5 * centred, oracle) == pytest.approx(-1.0)  # anti-parallel
+    # Orthogonal to the centred oracle: a uniform gradient, and one that trades sample 2 for 3.
+    assert oracle_alignment(torch.ones(4), oracle) == pytest.approx(0.0, abs=1e-12)
+    assert oracle_alignment(torch.tensor([0.0, 1.0, -1.0, 0.0]), oracle) == pytest.approx(0.0)
+    # The oracle itself, not centred, is not parallel to its centred self: 2.75 / (√5 √2.75).
+    assert oracle_alignment(-oracle, oracle) == pytest.approx(math.sqrt(2.75 / 5))
+    assert oracle_alignment(-centred, oracle + 7) == pytest.approx(1.0)  # a shift changes nothing
+    for constant in (torch.zeros(4), torch.full((4,), 0.1), torch.full((3,), 1 / 3)):
+        assert math.isnan(oracle_alignment(torch.tensor([1.0, -2.0, 3.0, 0.5])[: len(constant)],
+                                           constant))  # fmt: skip
+    assert math.isnan(oracle_alignment(torch.zeros(4), oracle))
+    assert math.isnan(oracle_alignment(torch.zeros(0), torch.zeros(0)))
+    with pytest.raises(ValueError, match="3 reward gradients for 4 oracle rewards"):
+        oracle_alignment(torch.ones(3), oracle)
+
+
+def test_the_practice_oracle_reads_what_it_can() -> None:
+    before, after, info, _ = _practice_play("pong_v1", 600)
+    steps, no = len(before), torch.zeros(len(before), dtype=torch.bool)
+    practice = Rollout(
+        obs=torch.from_numpy(before),
+        actions=torch.zeros(steps, dtype=torch.long),
+        rewards=torch.zeros(steps),
+        next_obs=torch.from_numpy(after),
+        episode_ends=no,
+        terminals=no,
+        behaviour_log_probs=torch.zeros(steps),
+        practice=True,
+        episode_returns=(0.0,),
+        episode_lengths=(steps,),
+    )
+    assert float(PracticeOracle("pong_v1", True)(practice).sum()) == info["hits"]
+    assert PracticeOracle(None, True)(practice) is None  # a learner built outside a run
+    pixels = dataclasses.replace(practice, obs=torch.zeros(3, 4, 84, 84),
+                                 next_obs=torch.zeros(3, 4, 84, 84))  # fmt: skip
+    oracle = PracticeOracle("pong_v1", True)
+    assert oracle(pixels) is None and oracle(practice) is None  # pixels: none for the whole run
+
+
+# The η steps' reward gradients and the practice rollouts they were measured on, per test.
+ALIGNED: list[tuple[torch.Tensor, Rollout, torch.Tensor]] = []
+
+
+class AlignmentRecorded(ReplayMetaGradient):
+    """meta_gradient that records, per measured η step, the ∂L^ex/∂r_t its η step carried."""
+
+    name = "meta_gradient_alignment_test"
+
+    def learn_from_practice(self, practice: Rollout, update) -> None:  # type: ignore[no-untyped-def]
+        self.carried: list[torch.Tensor] = []
+        super().learn_from_practice(practice, update)
+
+    def _through(self, saved, reward_weights_t):  # type: ignore[no-untyped-def]
+        self.carried.append(reward_weights_t)
+        return super()._through(saved, reward_weights_t)
+
+    def _align(self, practice: Rollout, reward_gradient_t: torch.Tensor) -> None:
+        ALIGNED.append((reward_gradient_t, practice, self.carried[0]))
+        super()._align(practice, reward_gradient_t)
+
+
+@pytest.mark.parametrize("objective", ["full", "policy"])
+@pytest.mark.parametrize("game", ["pong", "pacman"])
+def test_the_oracle_alignment_is_that_of_the_eta_steps_own_reward_gradient(
+    registered,
+    game: str,
+    objective: str,  # type: ignore[no-untyped-def]
+) -> None:
+    """Recomputed here from the oracle of the game's own module: the η step's ∂L^ex/∂r_t (the
+    first the step carried to η, not the diagnostics' other batches'), on its practice samples
+    (PacMan's grids channels last again), its block mean over the steps with oracle variance."""
+    registered(AlignmentRecorded)
+    entry = get_suite("smoke").entry(game)
+    options = {**entry.method_options["meta_gradient"], "objective": objective}
+    config = make_run_config(entry, AlignmentRecorded.name, 0, {**options, "diagnostics_every": 1})
+    ALIGNED.clear()
+    session = Session(config)
+    oracle = get_game(game).load().oracle_reward
+    for block in range(session.blocks):
+        start = len(ALIGNED)
+        reported = session.play_block(block)[0].diagnostics["eta_oracle_alignment"]
+        expected = []
+        for weights, practice, carried in ALIGNED[start:]:
+            assert weights is carried
+            obs, next_obs = practice.obs.numpy(), practice.next_obs.numpy()
+            if obs.ndim == 4:
+                obs, next_obs = np.moveaxis(obs, 1, -1), np.moveaxis(next_obs, 1, -1)
+            rewards = oracle(obs, next_obs).astype(np.float64)
+            if rewards.min() < rewards.max():
+                descent, centred = -weights.double().numpy(), rewards - rewards.mean()
+                expected.append(
+                    descent @ centred / np.linalg.norm(descent) / np.linalg.norm(centred)
+                )
+        assert len(ALIGNED) > start  # every η step measured
+        assert reported == pytest.approx(np.mean(expected) if expected else math.nan, nan_ok=True)
+    session.close()
+    assert session.method.options.objective == objective
+
+
+@pytest.mark.parametrize("objective", ["full", "policy"])
+@pytest.mark.parametrize("game", ["pong", "pacman"])
+def test_a_smoke_run_records_the_oracle_alignment(game: str, objective: str) -> None:
+    entry = get_suite("smoke").entry(game)
+    options = {"objective": objective, "diagnostics_every": 1}  # smoke has few η steps
+    rows = frame(list(run(make_run_config(entry, "meta_gradient", 0, options))))
+    alignment = rows["diag_eta_oracle_alignment"]
+    assert alignment.notna().all() and (alignment.abs() <= 1 + 1e-9).all()
+    assert alignment.nunique() > 1  # measured in every block, not a constant
+
+
+@pytest.mark.parametrize("match_samples", ["next", "previous"])
+def test_the_episode_path_measures_the_oracle_alignment_and_changes_nothing(
+    match_samples: str,
+) -> None:
+    """REINFORCE's meta_gradient: its ∂L^ex/∂r_t taken once more on the measured η steps; the
+    run's matches, rewards and η as without."""
+    schedule = paper_schedule("corridor", 30)  # deliveries in practice begin after a few matches
+    sessions, frames = [], []
+    for every in (1, None):
+        options = {"match_samples": match_samples, "diagnostics_every": every}
+        session, rows = play(RunConfig(schedule, "meta_gradient", 0, options))
+        sessions.append(session)
+        frames.append(frame(rows))
+    (a, b), plain = frames, [c for c in frames[0].columns if not c.startswith("diag_")]
+    pd.testing.assert_frame_equal(
+        a[plain].drop(columns="wall_time"), b[plain].drop(columns="wall_time")
+    )
+    assert torch.equal(eta(sessions[0]), eta(sessions[1]))
+    measured = a["diag_eta_oracle_alignment"]
+    assert measured.notna().any() and (measured.dropna().abs() <= 1 + 1e-9).all()
+    assert b["diag_eta_oracle_alignment"].isna().all()
 
 
 # -- the controls ----------------------------------------------------------------------------
