@@ -220,11 +220,16 @@ def page_id(path: Path) -> str:
 
 @pytest.fixture
 def registries(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
-    """The method registry as it was before the page registered its examples, and none of the
-    modules its method files were imported as (another page's file may take the same name)."""
+    """The built-in methods only while a page runs (another test may have registered a method
+    of the name a page's example takes), and afterwards the registry as it was before, without
+    the modules the page's method files were imported as (another page's file may take the same
+    name)."""
     from practice_bench.agents.methods import METHODS, loading
 
     methods, loaded, modules = dict(METHODS), dict(loading._LOADED), set(sys.modules)
+    for name, method in methods.items():
+        if not method.__module__.startswith("practice_bench."):
+            del METHODS[name]
     yield
     METHODS.clear()
     METHODS.update(methods)

@@ -62,6 +62,8 @@ def test_the_shipped_baselines_are_what_the_command_makes(tmp_path: Path) -> Non
     for ours in sorted(made.iterdir()):
         theirs = SHIPPED / ours.name
         mine, shipped = (json.loads((f / ENTRY_FILE).read_text()) for f in (ours, theirs))
+        for record in (mine, shipped):  # where the checkout lies is the maintainer's, not the run's
+            record["method_source"].pop("path", None)
         for key in set(mine) | set(shipped):
             if key not in OF_THE_MOMENT:
                 assert mine.get(key) == shipped.get(key), f"{ours.name}: {key} differs"
