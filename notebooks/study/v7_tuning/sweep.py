@@ -255,11 +255,17 @@ def table(lines: list[dict[str, Any]]) -> str:
         )
         cost.setdefault(setting, []).append(line["cpu_s"])
     best: dict[tuple[str, str], float] = {}
+    finished: dict[tuple[str, str], int] = {}
     for (game, method, _, _), values in grouped.items():
         mean = sum(values) / len(values)
         if len(values) == len(SEEDS):
             best[game, method] = max(best.get((game, method), -1e9), mean)
-    for setting, values in sorted(grouped.items()):
+            finished[game, method] = finished.get((game, method), 0) + 1
+    for game, method in list(best):  # a choice only once every setting of the sweep has run
+        settings = LEARNER_SWEEP[game] if method == "match_only" else METHOD_SWEEPS[method][game]
+        if finished[game, method] < len(settings):
+            del best[game, method]
+    for setting, values in sorted(grouped.items(), key=lambda item: (item[0][:2], item[0][2:])):
         game, method, learner, options = setting
         mean = sum(values) / len(values)
         mark = " (chosen)" if best.get((game, method)) == mean and len(values) == len(SEEDS) else ""
