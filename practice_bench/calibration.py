@@ -17,7 +17,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import subprocess
 import sys
 from dataclasses import dataclass
 from datetime import date
@@ -49,22 +48,15 @@ class Speed:
 
 def measure() -> float:
     """The workload's CPU seconds on this machine, each part in a fresh process."""
-    from practice_bench.perf.suite_cost import _RUN, SEED, released_v6
+    from practice_bench.perf.suite_cost import play_blocks, released_v6
 
     suite = released_v6().to_json()
     total = 0.0
     for game, blocks in WORKLOAD:
-        request = {"suite": suite, "game": game, "method": "match_only", "seed": SEED}
-        done = subprocess.run(
-            [sys.executable, "-c", _RUN],
-            input=json.dumps({**request, "blocks": blocks}),
-            capture_output=True,
-            text=True,
-            check=False,
-        )
-        if done.returncode != 0:
-            raise RuntimeError(f"calibration on {game} failed: {done.stderr.strip()[-400:]}")
-        measured = json.loads(done.stdout.strip().splitlines()[-1])
+        try:
+            measured = play_blocks(suite, game, "match_only", blocks)
+        except RuntimeError as error:
+            raise RuntimeError(f"calibration on {game} failed: {error}") from None
         total += measured["first"] + measured["rest"]
     return total
 

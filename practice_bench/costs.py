@@ -57,19 +57,7 @@ def derive(folder: Path) -> dict[str, Any]:
         ] += 1
         dates.append(record["finished"][:10])
         matches[game] = record["matches"]
-    return {
-        "version": identity["version"],
-        "digest": identity["digest"],
-        "machine": machines.most_common(1)[0][0],
-        "measured": f"{min(dates)} to {max(dates)}" if min(dates) != max(dates) else dates[0],
-        "matches": dict(sorted(matches.items())),
-        "runs": {
-            game: {
-                method: round(statistics.fmean(values), 1) for method, values in sorted(m.items())
-            }
-            for game, m in sorted(seconds.items())
-        },
-    }
+    return _summary(identity, machines, dates, matches, seconds, 1)
 
 
 def derive_entries(folder: Path) -> dict[str, Any]:
@@ -77,7 +65,9 @@ def derive_entries(folder: Path) -> dict[str, Any]:
     the shipped smoke baselines): each run's seconds as scoring timed it, sandbox included."""
     seconds: dict[str, dict[str, list[float]]] = {}
     machines: Counter[str] = Counter()
-    dates, matches, suites = [], {}, set()
+    dates: list[str] = []
+    matches: dict[str, int] = {}
+    suites: set[str] = set()
     for path in sorted(folder.glob("*/entry.json")):
         entry = json.loads(path.read_text())
         suites.add(json.dumps(entry["suite"], sort_keys=True))
@@ -91,7 +81,19 @@ def derive_entries(folder: Path) -> dict[str, Any]:
                 matches[game] = max(matches.get(game, 0), run["matches_done"])
     if len(suites) != 1:
         raise ValueError(f"{folder}: entries of {len(suites)} suites; costs are of one suite")
-    suite = json.loads(suites.pop())
+    summary = _summary(json.loads(suites.pop()), machines, dates, matches, seconds, 2)
+    return {**summary, "timed": "each sandboxed run's seconds"}
+
+
+def _summary(
+    suite: Mapping[str, Any],
+    machines: Counter[str],
+    dates: list[str],
+    matches: Mapping[str, int],
+    seconds: Mapping[str, Mapping[str, list[float]]],
+    decimals: int,
+) -> dict[str, Any]:
+    """A suite's costs as costs.json keeps them: each game x method's mean seconds a run."""
     return {
         "version": suite["version"],
         "digest": suite["digest"],
@@ -100,11 +102,11 @@ def derive_entries(folder: Path) -> dict[str, Any]:
         "matches": dict(sorted(matches.items())),
         "runs": {
             game: {
-                method: round(statistics.fmean(values), 2) for method, values in sorted(m.items())
+                method: round(statistics.fmean(values), decimals)
+                for method, values in sorted(m.items())
             }
             for game, m in sorted(seconds.items())
         },
-        "timed": "each sandboxed run's seconds",
     }
 
 

@@ -76,10 +76,17 @@ def prefix_blocks(blocks: int, percent: float) -> int:
 def run_prefix(suite: Any, game: str, method: str, percent: float) -> dict[str, float]:
     """A prefix of the run in a fresh process: CPU seconds of its first block (with the run's
     construction) and of the rest, and the run's blocks."""
-    request = {"suite": suite.to_json(), "game": game, "method": method, "seed": SEED}
     entry = suite.entry(game)
     copies = int(getattr(make_config(entry).learner_config(), "num_envs", 1))
-    request["blocks"] = prefix_blocks(math.ceil(entry.schedule.matches / copies), percent)
+    blocks = prefix_blocks(math.ceil(entry.schedule.matches / copies), percent)
+    return {**play_blocks(suite.to_json(), game, method, blocks), "played": blocks}
+
+
+def play_blocks(suite: str, game: str, method: str, blocks: int) -> dict[str, float]:
+    """The first ``blocks`` blocks of ``method``'s run on ``game`` of ``suite`` (as JSON), on
+    seed SEED, in a fresh process set up as a run's: the CPU seconds of the first block and of
+    the rest, and the run's blocks."""
+    request = {"suite": suite, "game": game, "method": method, "seed": SEED, "blocks": blocks}
     done = subprocess.run(
         [sys.executable, "-c", _RUN],
         input=json.dumps(request),
@@ -89,8 +96,7 @@ def run_prefix(suite: Any, game: str, method: str, percent: float) -> dict[str, 
     )
     if done.returncode != 0:
         raise RuntimeError(f"{game}/{method}: {done.stderr.strip()[-400:]}")
-    measured = json.loads(done.stdout.strip().splitlines()[-1])
-    return {**measured, "played": request["blocks"]}
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def make_config(entry: Any) -> Any:

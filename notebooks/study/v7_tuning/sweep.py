@@ -15,7 +15,6 @@ runs.jsonl, and a rerun skips the runs already there, so the sweep resumes where
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import sys
 import time
@@ -25,6 +24,9 @@ from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).parent
+sys.path.insert(0, str(HERE.parent / "v7_screen"))
+from trial import changed_entry  # noqa: E402  (the screen's way of changing quick v6)
+
 RUNS = HERE / "runs.jsonl"
 SEEDS = (100, 101, 102)
 SETTINGS = 3
@@ -84,29 +86,18 @@ METHOD_SWEEPS: Mapping[str, Mapping[str, list[dict[str, Any]]]] = {
 
 def candidate_entry(game: str, learner: Mapping[str, Any] = {}) -> Any:
     """Quick v6's entry for ``game`` with CANDIDATE's changes and ``learner`` options over it."""
-    from practice_bench.perf.suite_cost import released_v6
-    from practice_bench.schedule import Budget, EnvConfig
+    changes = dict(CANDIDATE[game])
+    changes["learner"] = {**changes.get("learner", {}), **learner}
+    return changed_entry(game, changes)
 
-    entry = released_v6().entry(game)
-    changes = CANDIDATE[game]
-    schedule = entry.schedule
-    if "matches" in changes:
-        schedule = schedule.replace(matches=changes["matches"])
-    if "practice_after" in changes:
-        schedule = schedule.replace(practice_after=Budget(*changes["practice_after"]))
-    if "practice_env" in changes:
-        env = schedule.practice_env
-        schedule = schedule.replace(
-            practice_env=EnvConfig(env.game, {**env.kwargs, **changes["practice_env"]})
-        )
-    methods = {name: dict(values) for name, values in entry.method_options.items()}
-    for name, values in changes.get("methods", {}).items():
-        methods[name] = {**methods.get(name, {}), **values}
-    return dataclasses.replace(
-        entry,
-        schedule=schedule,
-        learner_options={**entry.learner_options, **changes.get("learner", {}), **learner},
-        method_options=methods,
+
+def setting_of(line: Mapping[str, Any]) -> tuple[str, str, str, str]:
+    """A run's setting: its game, method, learner options and method options."""
+    return (
+        line["game"],
+        line["method"],
+        json.dumps(line["learner"], sort_keys=True),
+        json.dumps(line["options"], sort_keys=True),
     )
 
 
@@ -169,13 +160,7 @@ def scores(lines: list[dict[str, Any]]) -> dict[tuple[str, str, str, str], list[
     """Each (game, method, learner, options) setting's normalised finals over its seeds."""
     table: dict[tuple[str, str, str, str], list[float]] = {}
     for line in lines:
-        setting = (
-            line["game"],
-            line["method"],
-            json.dumps(line["learner"], sort_keys=True),
-            json.dumps(line["options"], sort_keys=True),
-        )
-        table.setdefault(setting, []).append(line["normalised"])
+        table.setdefault(setting_of(line), []).append(line["normalised"])
     return table
 
 
@@ -247,13 +232,7 @@ def table(lines: list[dict[str, Any]]) -> str:
     grouped = scores(lines)
     cost: dict[tuple[str, str, str, str], list[float]] = {}
     for line in lines:
-        setting = (
-            line["game"],
-            line["method"],
-            json.dumps(line["learner"], sort_keys=True),
-            json.dumps(line["options"], sort_keys=True),
-        )
-        cost.setdefault(setting, []).append(line["cpu_s"])
+        cost.setdefault(setting_of(line), []).append(line["cpu_s"])
     best: dict[tuple[str, str], float] = {}
     finished: dict[tuple[str, str], int] = {}
     for (game, method, _, _), values in grouped.items():
