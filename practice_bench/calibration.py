@@ -4,16 +4,19 @@ A calibration plays a fixed workload: the first block of quick v6's Pong match_o
 first 20 blocks of its PacMan one (seed 100, from the frozen release in
 ``practice_bench/released/quick-v6.json``), each in a fresh process set up as a run's process is,
 and adds their CPU seconds (about 3 s on the 2-core AMD EPYC, AVX2). ``released/calibration.json``
-holds that figure as measured on the machine the stored costs come from; this machine's figure
-over it is the factor the costs are scaled by (0.4 would be an AVX-512 host that runs the code
-2.5x faster). A machine's figure is measured once for each version of the code and kept in the
-user's cache (``$PRACTICE_BENCH_CACHE``, else ``$XDG_CACHE_HOME/practice-bench``, else
-``~/.cache/practice-bench``). ``python -m practice_bench.calibration`` prints this machine's
-figure and factor; ``--write`` stores the figure as the reference (on the costs' machine only).
+holds that figure for each machine some stored costs were measured on (each suite's costs name
+theirs); this machine's figure over the costs' machine's is the factor an estimate is scaled by
+(0.4 would be a host that runs the code 2.5x faster). A machine's figure is measured once for
+each version of the code and kept in the user's cache (``$PRACTICE_BENCH_CACHE``, else
+``$XDG_CACHE_HOME/practice-bench``, else ``~/.cache/practice-bench``).
+``python -m practice_bench.calibration`` prints this machine's figure and its factor against
+each reference; ``--write`` stores this machine's figure as its reference (where costs are
+measured).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -61,10 +64,20 @@ def measure() -> float:
     return total
 
 
-def reference() -> dict[str, Any]:
-    """The workload's figure on the machine the stored costs were measured on."""
+def references() -> dict[str, Any]:
+    """The stored figures: the workload, and each reference machine's CPU seconds for it."""
     text = resources.files("practice_bench.released").joinpath(REFERENCE).read_text()
     return json.loads(text)
+
+
+def reference(machine: str) -> dict[str, Any]:
+    """The workload's figure on ``machine`` ("CPU model, capability", as costs name it)."""
+    known = references()["machines"]
+    if machine not in known:
+        raise ValueError(
+            f"no calibration figure for {machine!r} (figures for: {', '.join(sorted(known))})"
+        )
+    return {"machine": machine, **known[machine]}
 
 
 def cache_folder() -> Path:
@@ -84,8 +97,9 @@ def _machine_key() -> str:
     return hashlib.sha256(json.dumps(facts, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def here() -> Speed:
-    """This machine's speed against the reference, measured now or read from the cache."""
+def here(machine: str) -> Speed:
+    """This machine's speed against ``machine``'s, measured now or read from the cache."""
+    known = reference(machine)
     path = cache_folder() / f"calibration-{_machine_key()}.json"
     try:
         seconds = float(json.loads(path.read_text())["cpu_seconds"])
@@ -98,20 +112,17 @@ def here() -> Speed:
             partial.replace(path)  # whole or not at all, when two sweeps calibrate at once
         except OSError:
             pass  # a read-only home: the figure is measured again next time
-    known = reference()
     return Speed(seconds / known["cpu_seconds"], seconds, known)
 
 
 def scale(expected: Any) -> Any:
     """``expected`` (a costs.Estimate) on this machine; as it was, saying why, where the
     calibration could not run."""
-    from practice_bench.costs import Estimate
-
     try:
-        speed = here()
+        speed = here(expected.machine)
     except (RuntimeError, OSError, ValueError) as error:
         basis = f"{expected.basis}; not scaled to this machine: {error}"
-        return Estimate(expected.cpu_seconds, expected.wall_seconds, basis, expected.guessed)
+        return dataclasses.replace(expected, basis=basis)
     return expected.scaled(speed)
 
 
@@ -121,19 +132,22 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     if "--write" in args:
         host = machine()
+        name = f"{host['cpu_model']}, {host['torch_capability']}"
+        stored = references()
+        if stored["workload"] != [list(part) for part in WORKLOAD]:
+            stored = {"workload": [list(part) for part in WORKLOAD], "machines": {}}
         # The least of three: other work on the machine only ever adds to a figure.
-        made = {
+        stored["machines"][name] = {
             "cpu_seconds": round(min(measure() for _ in range(3)), 3),
-            "machine": f"{host['cpu_model']}, {host['torch_capability']}",
             "measured": date.today().isoformat(),
-            "workload": [list(part) for part in WORKLOAD],
         }
         target = Path(__file__).parent / "released" / REFERENCE
-        target.write_text(json.dumps(made, indent=2) + "\n")
-        print(f"wrote {target}: {made['cpu_seconds']} s")
+        target.write_text(json.dumps(stored, indent=2, sort_keys=True) + "\n")
+        print(f"wrote {target}: {stored['machines'][name]['cpu_seconds']} s on {name}")
         return 0
-    speed = here()
-    print(f"{speed.seconds:.2f} s of CPU; {speed.describe()}")
+    for name in sorted(references()["machines"]):
+        speed = here(name)
+        print(f"{speed.seconds:.2f} s of CPU; {speed.describe()}")
     return 0
 
 

@@ -123,6 +123,7 @@ class Estimate:
     wall_seconds: float
     basis: str  # the measured runs the figures come from, in words
     guessed: tuple[str, ...] = ()  # methods without measured costs, counted as the costliest
+    machine: str = ""  # the machine the costs were measured on ("CPU model, capability")
 
     def scaled(self, speed: Any) -> Estimate:
         """The estimate on a machine ``speed`` (a calibration.Speed) times as slow as the one the
@@ -132,6 +133,7 @@ class Estimate:
             self.wall_seconds * speed.factor,
             f"{self.basis}; {speed.describe()}",
             self.guessed,
+            self.machine,
         )
 
     def describe(self) -> str:
@@ -190,7 +192,9 @@ def estimate(suite: Any, jobs: Iterable[Any], workers: int) -> Estimate | None:
         f"{suite.name} v{suite.version}'s runs as measured on {known['machine']}, "
         f"{known['measured']}, {timed}"
     )
-    return Estimate(sum(per_run), makespan(per_run, workers), basis, tuple(sorted(guessed)))
+    return Estimate(
+        sum(per_run), makespan(per_run, workers), basis, tuple(sorted(guessed)), known["machine"]
+    )
 
 
 def _measured_suite(suite: Any, known: Mapping[str, Any]) -> bool:
