@@ -9,7 +9,6 @@ import pytest
 
 from practice_bench import calibration, costs
 
-
 MACHINE = "AMD EPYC, AVX2"
 
 
@@ -82,4 +81,5 @@ def test_the_workload_runs_and_the_reference_names_its_machine() -> None:
     known = calibration.references()
     assert known["workload"] == [list(part) for part in calibration.WORKLOAD]
     assert all(figure["cpu_seconds"] > 0 for figure in known["machines"].values())
-    assert set(known["machines"]) >= {costs.stored()[suite]["machine"] for suite in ("quick", "smoke")}
+    measured_on = {costs.stored()[suite]["machine"] for suite in ("quick", "smoke")}
+    assert set(known["machines"]) >= measured_on
