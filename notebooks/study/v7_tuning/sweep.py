@@ -3,6 +3,7 @@
     python notebooks/study/v7_tuning/sweep.py learner    # stage 1: match_only's learner sweep
     python notebooks/study/v7_tuning/sweep.py methods    # stage 2: every practice method's own
     python notebooks/study/v7_tuning/sweep.py table      # the settings tried and their scores
+    python notebooks/study/v7_tuning/sweep.py chosen     # the chosen settings, as JSON
 
 Tuning is equal between methods: match_only sweeps LEARNER_SWEEP (SETTINGS settings a game) and
 every practice method then sweeps SETTINGS values of its own key option (METHOD_SWEEPS) on the
@@ -164,18 +165,44 @@ def scores(lines: list[dict[str, Any]]) -> dict[tuple[str, str, str, str], list[
     return table
 
 
+def normalised_auc(line: Mapping[str, Any]) -> float:
+    """A run's mean match return over all its matches, normalised as its final is."""
+    low, high = line["anchors"]
+    return (line["auc"] - low) / (high - low)
+
+
+def choices(lines: list[dict[str, Any]]) -> dict[tuple[str, str], tuple[str, str, str, str]]:
+    """Each (game, method)'s chosen setting, once every setting of its sweep has run on every
+    seed: the best tuning score, ties (the corridor's finals saturate) to the best mean
+    normalised AUC, so that a setting that learns sooner wins."""
+    runs: dict[tuple[str, str, str, str], list[dict[str, Any]]] = {}
+    for line in lines:
+        runs.setdefault(setting_of(line), []).append(line)
+    ready: dict[tuple[str, str], list[tuple[str, str, str, str]]] = {}
+    for setting, done_runs in runs.items():
+        if len(done_runs) == len(SEEDS):
+            ready.setdefault(setting[:2], []).append(setting)
+
+    def rank(setting: tuple[str, str, str, str]) -> tuple[float, float]:
+        done_runs = runs[setting]
+        final = sum(line["normalised"] for line in done_runs) / len(done_runs)
+        auc = sum(normalised_auc(line) for line in done_runs) / len(done_runs)
+        return round(final, 6), auc
+
+    chosen = {}
+    for (game, method), settings in ready.items():
+        sweep = LEARNER_SWEEP[game] if method == "match_only" else METHOD_SWEEPS[method][game]
+        if len(settings) == len(sweep):
+            chosen[game, method] = max(settings, key=rank)
+    return chosen
+
+
 def chosen_learner(lines: list[dict[str, Any]], game: str) -> dict[str, Any]:
     """match_only's best learner setting on ``game`` (all its seeds run), or an error."""
-    table = scores([line for line in lines if line["stage"] == "learner"])
-    ready = {
-        setting: values
-        for setting, values in table.items()
-        if setting[0] == game and len(values) == len(SEEDS)
-    }
-    if len(ready) < len(LEARNER_SWEEP[game]):
+    chosen = choices([line for line in lines if line["stage"] == "learner"])
+    if (game, "match_only") not in chosen:
         raise SystemExit(f"{game}: match_only's learner sweep is not finished; run stage learner")
-    best = max(ready, key=lambda setting: sum(ready[setting]) / len(ready[setting]))
-    return json.loads(best[2])
+    return json.loads(chosen[game, "match_only"][2])
 
 
 def tasks(stage: str, lines: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -226,36 +253,45 @@ def sweep(stage: str, workers: int = 2) -> None:
 
 
 def table(lines: list[dict[str, Any]]) -> str:
-    """Markdown: every setting tried, its tuning score and CPU seconds, the chosen marked."""
-    rows = ["| game | method | setting | seeds | normalised finals | tuning score | CPU s a run |"]
-    rows.append("| --- | --- | --- | --- | --- | --- | --- |")
+    """Markdown: every setting tried, its tuning score, its normalised AUC (the tie-break) and
+    CPU seconds (with the machine they ran on), the chosen marked."""
+    rows = [
+        "| game | method | setting | seeds | normalised finals | tuning score | normalised AUC "
+        "| CPU s a run | machine |"
+    ]
+    rows.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     grouped = scores(lines)
-    cost: dict[tuple[str, str, str, str], list[float]] = {}
+    chosen = set(choices(lines).values())
+    runs: dict[tuple[str, str, str, str], list[dict[str, Any]]] = {}
     for line in lines:
-        cost.setdefault(setting_of(line), []).append(line["cpu_s"])
-    best: dict[tuple[str, str], float] = {}
-    finished: dict[tuple[str, str], int] = {}
-    for (game, method, _, _), values in grouped.items():
-        mean = sum(values) / len(values)
-        if len(values) == len(SEEDS):
-            best[game, method] = max(best.get((game, method), -1e9), mean)
-            finished[game, method] = finished.get((game, method), 0) + 1
-    for game, method in list(best):  # a choice only once every setting of the sweep has run
-        settings = LEARNER_SWEEP[game] if method == "match_only" else METHOD_SWEEPS[method][game]
-        if finished[game, method] < len(settings):
-            del best[game, method]
+        runs.setdefault(setting_of(line), []).append(line)
     for setting, values in sorted(grouped.items(), key=lambda item: (item[0][:2], item[0][2:])):
         game, method, learner, options = setting
-        mean = sum(values) / len(values)
-        mark = " (chosen)" if best.get((game, method)) == mean and len(values) == len(SEEDS) else ""
+        done_runs = runs[setting]
+        mark = " (chosen)" if setting in chosen else ""
         shown = options if method != "match_only" else learner
         finals = ", ".join(f"{value:.3f}" for value in values)
-        spent = sum(cost[setting]) / len(cost[setting])
+        auc = sum(normalised_auc(line) for line in done_runs) / len(done_runs)
+        spent = sum(line["cpu_s"] for line in done_runs) / len(done_runs)
+        machines = ", ".join(sorted({line["cpu"] for line in done_runs}))
         rows.append(
             f"| {game} | {method} | `{shown}` | {len(values)} | {finals} | "
-            f"{mean:.3f}{mark} | {spent:.0f} |"
+            f"{sum(values) / len(values):.3f}{mark} | {auc:.3f} | {spent:.0f} | {machines} |"
         )
     return "\n".join(rows)
+
+
+def chosen_settings(lines: list[dict[str, Any]]) -> str:
+    """The chosen settings as the suite takes them: each game's learner options and each
+    practice method's options."""
+    picked = choices(lines)
+    made: dict[str, dict[str, Any]] = {}
+    for (game, method), setting in sorted(picked.items()):
+        if method == "match_only":
+            made.setdefault(game, {})["learner"] = json.loads(setting[2])
+        elif json.loads(setting[3]):
+            made.setdefault(game, {}).setdefault("methods", {})[method] = json.loads(setting[3])
+    return json.dumps(made, indent=2, sort_keys=True)
 
 
 def main() -> None:
@@ -264,8 +300,10 @@ def main() -> None:
         sweep(stage)
     elif stage == "table":
         print(table(done()))
+    elif stage == "chosen":
+        print(chosen_settings(done()))
     else:
-        raise SystemExit("usage: sweep.py learner | methods | table")
+        raise SystemExit("usage: sweep.py learner | methods | table | chosen")
 
 
 if __name__ == "__main__":
