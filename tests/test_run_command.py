@@ -148,8 +148,10 @@ def test_the_default_suite_is_quick_its_cost_is_said_and_overrides_reach_the_run
     # Its cost before it starts (a variant counts as its method, scaled to 2 of 200 matches),
     # and at the end what it took against that.
     said_ = said(result)
+    version = get_suite("quick").version
     assert (
-        "expected under 1 s of CPU, under 1 s of wall time (quick v6's runs as measured on" in said_
+        f"expected under 1 s of CPU, under 1 s of wall time (quick v{version}'s runs as measured on"
+        in said_
     )
     assert "of CPU; expected under 1 s and under 1 s of CPU)" in said_
     # ... scaled to this machine by its calibration (tests/harness/test_calibration.py).

@@ -248,48 +248,22 @@ def costs() -> str:
     return "\n".join(lines)
 
 
-# The quick suite's earlier versions whose runs are committed, for their costs beside the current
-# one's, and the side-by-side measurement of the current version against version 6
-# (`practice-bench perf --only suite-cost --json`, run on one machine, kept with its runs).
-EARLIER_QUICK = {6: f"{STUDY}/quick_v6"}
-SUITE_COST = f"{STUDY}/quick_v7/suite_cost.json"
-
-
 def bench_cost() -> str:
-    """What ``make bench`` (the quick suite, two workers) costs, from its measured runs, beside
-    the earlier versions' costs and the measured ratio of the two on one machine."""
-    import json
-
-    from practice_bench.costs import derive, duration, makespan, stored
+    """What ``make bench`` (the quick suite, two workers) costs, from its measured runs."""
+    from practice_bench.costs import duration, makespan, stored
     from practice_bench.suites import get_suite
 
     suite = get_suite("quick")
     known = stored()["quick"]
     if known["version"] != suite.version:
         return f"The quick suite v{suite.version} has no measured costs yet.\n"
-
-    def said(version: int, costs: Mapping[str, Any]) -> str:
-        every = [cost for runs in costs["runs"].values() for cost in runs.values()]
-        every = [cost for cost in every for _ in suite.seeds]
-        return (
-            f"v{version}'s {len(every)} runs took {sum(every):,.0f} s of CPU, about "
-            f"{duration(makespan(every, 2))} of wall time with two runs at a time (measured on "
-            f"{costs['machine']}, {costs['measured']})"
-        )
-
-    sentences = [f"The quick suite {said(suite.version, known)}."]
-    for version, folder in sorted(EARLIER_QUICK.items(), reverse=True):
-        sentences.append(f"Its {said(version, derive(ROOT / folder))}.")
-    side_by_side = ROOT / SUITE_COST
-    if side_by_side.is_file():
-        measured = json.loads(side_by_side.read_text())
-        sentences.append(
-            f"Side by side on one machine ({measured['machine']}; `practice-bench perf --only "
-            f"suite-cost --seconds {measured['seconds']:g}`), v{suite.version} costs "
-            f"{measured['suite_cost_ratio']:.3f} of v6's CPU seconds "
-            f"(1/{1 / measured['suite_cost_ratio']:.1f})."
-        )
-    return " ".join(sentences) + "\n"
+    runs = [cost for costs in known["runs"].values() for cost in costs.values()]
+    every = [cost for cost in runs for _ in suite.seeds]
+    return (
+        f"The quick suite v{suite.version}'s {len(every)} runs took {sum(every):,.0f} s of CPU, "
+        f"about {duration(makespan(every, 2))} of wall time with two runs at a time (measured on "
+        f"{known['machine']}, {known['measured']}).\n"
+    )
 
 
 def anchors() -> str:

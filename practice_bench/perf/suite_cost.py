@@ -115,11 +115,12 @@ def estimate(suite: Any, game: str, method: str, percent: float) -> float:
     return measured["first"] + per_block * (measured["blocks"] - 1)
 
 
-def measure(percent: float) -> dict[str, Any]:
-    """The sample of both suites, version 6 and the shipped quick suite."""
+def measure(percent: float, candidate: Any = None) -> dict[str, Any]:
+    """The sample of both suites, version 6 and ``candidate`` (a Suite; by default the shipped
+    quick suite)."""
     from practice_bench.suites import get_suite
 
-    suites = {"v6": released_v6(), "current": get_suite("quick")}
+    suites = {"v6": released_v6(), "current": candidate or get_suite("quick")}
     runs: dict[str, dict[tuple[str, str], float]] = {name: {} for name in suites}
     pairs = sorted(
         {
@@ -144,7 +145,11 @@ def measure(percent: float) -> dict[str, Any]:
 
 @benchmark("suite-cost", by_name_only=True)
 def suite_cost(seconds: float) -> list[Figure]:
-    measured = measure(seconds)
+    return figures(measure(seconds), seconds)
+
+
+def figures(measured: dict[str, Any], seconds: float) -> list[Figure]:
+    """The benchmark's figures from :func:`measure`'s sample of ``seconds`` percent."""
     totals, runs = measured["totals"], measured["runs"]
     longest_key, longest = max(runs["current"].items(), key=lambda item: item[1])
     seeds = measured["seeds"]["current"]

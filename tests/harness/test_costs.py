@@ -15,7 +15,8 @@ from practice_bench.suites import get_suite
 def test_the_stored_costs_are_what_the_committed_runs_give() -> None:
     assert costs.main(["--check"]) == 0
     quick = costs.stored()["quick"]
-    assert (quick["version"], quick["digest"]) == (6, get_suite("quick").digest)
+    suite = get_suite("quick")
+    assert (quick["version"], quick["digest"]) == (suite.version, suite.digest)
     assert quick["machine"] == "AMD EPYC, AVX2"
     assert set(quick["runs"]["pacman"]) == set(get_suite("quick").methods)
 
@@ -34,26 +35,31 @@ def test_a_sweep_is_estimated_from_its_runs(tmp_path: Path) -> None:
     assert found is not None and found.guessed == ()
     assert found.cpu_seconds == pytest.approx(3 * runs["pacman"]["match_only"])
     assert found.wall_seconds == pytest.approx(2 * runs["pacman"]["match_only"])
-    assert "quick v6's runs as measured on AMD EPYC, AVX2" in found.describe()
-    assert found.describe().startswith("expected 21 min of CPU, 14 min of wall time")
+    machine = costs.stored()["quick"]["machine"]
+    assert f"quick v{quick.version}'s runs as measured on {machine}" in found.describe()
+    one = runs["pacman"]["match_only"]
+    assert found.describe().startswith(
+        f"expected {costs.duration(3 * one)} of CPU, {costs.duration(2 * one)} of wall time"
+    )
     # Fewer matches, fewer seconds; a method without measured costs counts as the costliest.
     shorter = quick.with_overrides(matches=50)
     plan = plan_sweep(shorter, tmp_path / "b", ["pacman"], [Variant("match_only")], [0])
+    fraction = 50 / quick.games["pacman"].schedule.matches
     assert costs.estimate(shorter, plan.jobs, 2).cpu_seconds == pytest.approx(  # type: ignore[union-attr]
-        runs["pacman"]["match_only"] / 100
+        runs["pacman"]["match_only"] * fraction
     )
     job = plan.jobs[0]
     stranger = type(job)(job.run_id, {**job.config, "method": "somebody_elses"}, {}, 1)
     guessed = costs.estimate(shorter, [stranger], 1)
     assert guessed is not None and guessed.guessed == ("somebody_elses",)
-    assert guessed.cpu_seconds == pytest.approx(max(runs["pacman"].values()) / 100)
+    assert guessed.cpu_seconds == pytest.approx(max(runs["pacman"].values()) * fraction)
     assert "somebody_elses counted as the costliest measured method" in guessed.describe()
     # No measured costs for the suite (or its version): no estimate; nor for a suite under the
     # same name whose content differs, or whose learner options were changed.
     assert costs.estimate(get_suite("paper"), plan.jobs, 2) is None
     other = quick.with_overrides(learner_options={"learning_rate": 0.1})
     assert costs.estimate(other, plan.jobs, 2) is None
-    renamed = dataclasses.replace(get_suite("smoke"), name="quick", version=6)
+    renamed = dataclasses.replace(get_suite("smoke"), name="quick", version=quick.version)
     assert costs.estimate(renamed, plan.jobs, 2) is None
 
 

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from practice_bench.perf import suite_cost
-from practice_bench.suites import get_suite
+from practice_bench.suites import Suite, get_suite
 
 
 def test_version_6_is_kept_as_it_was_released() -> None:
@@ -61,3 +63,22 @@ def test_the_figures_are_the_ratio_and_the_longest_runs_share(
     assert figures["suite_cost_longest_share"].met is False
     assert figures["suite_cost_current_pacman_match_only_cpu_s"].note == "the longest run"
     assert "3 % of every run's blocks" in figures["suite_cost_v6_cpu_s"].note
+
+
+def test_a_candidate_suite_is_measured_in_place_of_the_shipped_one(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    seen: list[tuple[str, int, str]] = []
+
+    def fake(suite: Suite, game: str, method: str, percent: float) -> float:
+        seen.append((suite.name, suite.version, game))
+        return 1.0
+
+    monkeypatch.setattr(suite_cost, "estimate", fake)
+    candidate = dataclasses.replace(get_suite("smoke"), name="quick", version=99)
+    measured = suite_cost.measure(2, candidate)
+    assert measured["versions"] == {"v6": 6, "current": 99}
+    assert {version for _, version, _ in seen} == {6, 99}
+    assert {game for _, version, game in seen if version == 99} == set(candidate.games)
+    plain = suite_cost.measure(2)
+    assert plain["versions"]["current"] == get_suite("quick").version

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import pytest
 
-from practice_bench.perf.suite_cost import released_v6
 from practice_bench.suites import (
     ALL_METHODS,
     RELEASED,
@@ -75,10 +74,8 @@ def test_what_each_suite_is() -> None:
 def test_the_repro_suite_is_the_quick_games_with_the_papers_practice_and_the_tuned_settings() -> (
     None
 ):
-    """The study's frozen suite: what the study's protocol (docs/study/index.md) says it is, on
-    the games of the quick suite of its day (version 6, as released)."""
-    repro, paper = (get_suite(name) for name in ("repro", "paper"))
-    quick = released_v6()
+    """The study's frozen suite: what the study's protocol (docs/study/index.md) says it is."""
+    repro, quick, paper = (get_suite(name) for name in ("repro", "quick", "paper"))
     assert repro.seeds == tuple(range(10))
     assert repro.methods == (*ALL_METHODS, "zero_reward", "oracle_reward")
     for game in ("corridor", "pong", "pacman"):
@@ -108,24 +105,22 @@ def test_the_repro_suite_is_the_quick_games_with_the_papers_practice_and_the_tun
 def test_the_quick_suites_practice_rewards_are_on_the_match_rewards_scale(
     game: str, method: str
 ) -> None:
-    """Since version 5 the tanh practice rewards are scaled by 0.01 or less (version 7 tuned
-    random_reward's to 0.003); at 1 (version 4) they reach ±1."""
+    """Version 5 scales the tanh practice rewards by 0.01; at 1 (version 4) they reach ±1."""
     from practice_bench.runner import make_run_config
     from practice_bench.schedule import Budget
     from practice_bench.training import run
 
     entry = get_suite("quick").games[game]
-    scale = entry.method_options[method]["reward_scale"]
-    assert scale <= 0.01
+    assert entry.method_options[method] == {"reward_scale": 0.01}
     short = dataclasses.replace(
         entry, schedule=entry.schedule.replace(matches=1, practice_after=Budget(40, "steps"))
     )
     largest = {}
-    for tried in (None, 1.0):
-        options = {} if tried is None else {"reward_scale": tried}
+    for scale in (None, 1.0):
+        options = {} if scale is None else {"reward_scale": scale}
         (row,) = run(make_run_config(short, method, 0, options))
-        largest[tried] = max(abs(row.practice_reward_min), abs(row.practice_reward_max))
-    assert 0 < largest[None] <= scale < 0.05 < largest[1.0], largest
+        largest[scale] = max(abs(row.practice_reward_min), abs(row.practice_reward_max))
+    assert 0 < largest[None] <= 0.01 < 0.05 < largest[1.0], largest
 
 
 @pytest.mark.parametrize("game", ["corridor", "pong", "pacman"])

@@ -1,6 +1,7 @@
-"""Issue 34's checks of quick v7 on its evaluation seeds, as Markdown (checks.md is its output).
+"""Issue 34's checks of the quick v7 candidate on its evaluation seeds, as Markdown (checks.md
+is its output).
 
-    python notebooks/study/quick_v7/checks.py > notebooks/study/quick_v7/checks.md
+    python notebooks/study/v7_candidate/checks.py > notebooks/study/v7_candidate/checks.md
 
 1. match_only ends at least halfway from the random to the reference player in Pong and PacMan:
    the whole 95 % interval of the mean normalised final (0 = the random player's mean match
@@ -13,6 +14,7 @@ The intervals are the report's: 95 % stratified bootstrap, 2,000 resamples, seed
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -21,7 +23,7 @@ import numpy as np
 from practice_bench.report import run_scores
 from practice_bench.results import load_results
 from practice_bench.stats import batched_mean, probability_of_improvement, stratified_bootstrap
-from practice_bench.suites import get_suite
+from practice_bench.suites import Suite
 
 HERE = Path(__file__).parent
 HALFWAY = 0.5
@@ -31,14 +33,15 @@ V6_SEPARATED = (("pacman", "extra_matches", "above"), ("pacman", "random_reward"
 
 def main() -> int:
     results = load_results(HERE)
-    suite = get_suite("quick")
+    # The candidate as its sweep ran it (the harness keeps the suite with its results).
+    suite = Suite.from_dict(json.loads((HERE / "suite.json").read_text())["suite"])
     versions = set(results["suite_version"])
     if versions != {suite.version}:
         raise SystemExit(f"{HERE} holds quick v{sorted(versions)}, not v{suite.version}")
     scores = run_scores(results)
     lines = [
         f"Checks of quick v{suite.version} on seeds {', '.join(map(str, suite.seeds))} "
-        "(`python notebooks/study/quick_v7/checks.py`).",
+        "(`python notebooks/study/v7_candidate/checks.py`).",
         "",
         "| check | figure [95 % CI] | needed | met |",
         "| --- | --- | --- | --- |",
