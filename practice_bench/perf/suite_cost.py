@@ -15,9 +15,13 @@ method by method, so that both see the same machine.
   2 workers (runs sent longest first to the first free worker, practice_bench/costs.py), target
   <= 1/4, so that both cores stay busy to the end.
 
-An early prefix holds PacMan's shortest matches (a learner that has not learned to survive), so
-the scaled figures are below what full runs cost; the ratio compares like with like. From a
-shell: ``practice-bench perf --only suite-cost --seconds 2``.
+An early prefix holds PacMan's and Pong's shortest matches (a learner that has not learned to
+survive or to return the ball), so the scaled figures are below what full runs cost, and not by
+the same factor for both suites: a learner that leaves the short early matches sooner is
+understated more (the quick v7 candidate's 10 % prefix gave 0.114 of v6, its whole runs about a
+quarter; docs/study/log/2026-12-24-quick-v7-candidate.md). ``--seconds 100`` plays the full
+schedules, the measure to trust. From a shell: ``practice-bench perf --only suite-cost --seconds
+2``.
 """
 
 from __future__ import annotations
