@@ -32,7 +32,11 @@ def main() -> None:
         "machine": f"{host['cpu_model']}, {host['torch_capability']}",
         "measured": date.today().isoformat(),
         "seconds": percent,
-        **{figure.key: round(figure.value, 4) for figure in made_figures if figure.value is not None},
+        **{
+            figure.key: round(figure.value, 4)
+            for figure in made_figures
+            if figure.value is not None
+        },
     }
     target = HERE / "suite_cost.json"
     target.write_text(json.dumps(made, indent=2) + "\n")
