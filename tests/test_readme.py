@@ -337,6 +337,23 @@ def test_the_readme_headline_is_made_from_the_committed_results() -> None:
     )
 
 
+def test_a_study_table_s_cells_are_the_runs_figures() -> None:
+    import pandas as pd
+
+    runs = pd.DataFrame(
+        {
+            "seed": [0, 0, 0, 1, 1, 1],
+            "match": [0, 1, 2, 0, 1, 2],
+            "x": [-1.0, 1.0, float("nan"), -2.0, -3.0, 4.0],
+        }
+    )
+    cell = bench_docs._cell
+    assert cell(runs, bench_docs.Column("t", "x", kind="below", percent=True)) == "60 %"
+    assert cell(runs, bench_docs.Column("t", "x", first=1, kind="below", percent=True)) == "33 %"
+    assert cell(runs, bench_docs.Column("t", "x", kind="per_seed")) == "0 -0.333"
+    assert cell(runs, bench_docs.Column("t", "x", last=0)) == "-1.5"
+
+
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 
 

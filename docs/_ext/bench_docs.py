@@ -79,7 +79,8 @@ class Column:
     ``kind`` "mean": each run's mean of ``metric`` in the window, then the mean over seeds (with
     its standard error when ``error`` is set); "per_seed": each seed's mean, in seed order;
     "first": the first match at which the mean over seeds, averaged over the last ``rolling``
-    matches, reaches ``threshold``.
+    matches, reaches ``threshold``; "below": the share of the measured values (every seed's
+    matches in the window) under ``threshold``.
     """
 
     title: str
@@ -113,12 +114,31 @@ _CORRIDOR_BENCH = (
     Column("10-match mean first ≥ +1", "match_return", kind="first", threshold=1.0),
     Column("first ≥ +2", "match_return", kind="first", threshold=2.0),
 )
+_ALIGNMENT = "diag_eta_oracle_alignment"
+
+
+def _alignment(matches: int) -> tuple[Column, ...]:
+    """Issue 38's alignment of the η-gradient with the oracle reward, over a run of ``matches``:
+    per seed, in the first and the last fifth, how often below 0, beside what drives it."""
+    fifth = matches // 5
+    return (
+        Column("alignment, per seed", _ALIGNMENT, kind="per_seed"),
+        Column(f"matches 0–{fifth - 1:,}", _ALIGNMENT, 0, fifth - 1),
+        Column(f"matches {matches - fifth:,}–{matches - 1:,}", _ALIGNMENT, matches - fifth),
+        Column("matches with it below 0", _ALIGNMENT, kind="below", percent=True),
+        Column("policy term's share of the η-gradient", "diag_eta_policy_share"),
+        Column("practice rewards beyond abs 0.99", "diag_reward_saturated", percent=True),
+    )
+
+
 # name -> (study folder, the game whose runs it shows, the table's columns).
 TABLES: Mapping[str, tuple[str, str, tuple[Column, ...]]] = {
     "pong-160-diagnostics": (f"{STUDY}/pong_160", "pong", _DIAGNOSTICS),
     "corridor-tuned-early": (f"{STUDY}/corridor_tuned", "corridor", _CORRIDOR),
     "corridor-literal-early": (f"{STUDY}/corridor_literal", "corridor", _CORRIDOR),
     "quick-v5-corridor": (f"{STUDY}/quick_v5", "corridor", _CORRIDOR_BENCH),
+    "alignment-pong": (f"{STUDY}/alignment/pong", "pong", _alignment(640)),
+    "alignment-pacman": (f"{STUDY}/alignment/pacman_1000", "pacman", _alignment(1000)),
     "quick-v6-pong-seeds": (
         f"{STUDY}/quick_v6",
         "pong",
@@ -177,6 +197,9 @@ def _cell(runs: Any, column: Column) -> str:
         curve = window.groupby("match")[column.metric].mean().rolling(column.rolling).mean()
         reached = curve[curve >= column.threshold]
         return "never" if reached.empty else f"match {int(reached.index[0])}"
+    if column.kind == "below":
+        measured = window[column.metric].dropna()
+        return "" if measured.empty else _number(float((measured < column.threshold).mean()), True)
     per_seed = window.groupby("seed")[column.metric].mean().dropna()
     if per_seed.empty:
         return ""
