@@ -18,8 +18,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from practice_bench.report import run_scores
 from practice_bench.results import load_results
 from practice_bench.stats import batched_mean, probability_of_improvement, stratified_bootstrap
@@ -70,7 +68,7 @@ def main() -> int:
             f"{'yes' if met else 'no'} |"
         )
     print("\n".join(lines))
-    return 0 if np.all([line.endswith("yes |") for line in lines[4:]]) else 1
+    return 0 if all(line.endswith("yes |") for line in lines[4:]) else 1
 
 
 if __name__ == "__main__":
