@@ -14,12 +14,11 @@ The intervals are the report's: 95 % stratified bootstrap, 2,000 resamples, seed
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 from practice_bench.report import run_scores
-from practice_bench.results import load_results
+from practice_bench.results import load_results, read_suite_record
 from practice_bench.stats import batched_mean, probability_of_improvement, stratified_bootstrap
 from practice_bench.suites import Suite
 
@@ -32,7 +31,7 @@ V6_SEPARATED = (("pacman", "extra_matches", "above"), ("pacman", "random_reward"
 def main() -> int:
     results = load_results(HERE)
     # The candidate as its sweep ran it (the harness keeps the suite with its results).
-    suite = Suite.from_dict(json.loads((HERE / "suite.json").read_text())["suite"])
+    suite = Suite.from_dict(read_suite_record(HERE)["suite"])
     versions = set(results["suite_version"])
     if versions != {suite.version}:
         raise SystemExit(f"{HERE} holds quick v{sorted(versions)}, not v{suite.version}")

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from practice_bench.leaderboard.machine import machine
 from practice_bench.perf.suite_cost import figures, measure
+from practice_bench.results import read_suite_record
 from practice_bench.suites import Suite
 
 HERE = Path(__file__).parent
@@ -25,7 +26,7 @@ HERE = Path(__file__).parent
 
 def main() -> None:
     percent = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
-    candidate = Suite.from_dict(json.loads((HERE / "suite.json").read_text())["suite"])
+    candidate = Suite.from_dict(read_suite_record(HERE)["suite"])
     made_figures = figures(measure(percent, candidate.validate()), percent)
     host = machine()
     made = {
