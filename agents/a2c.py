@@ -473,12 +473,13 @@ class A2CPracticeUpdate:
     learning_rate: float  # the step size it was taken with
 
     def reward_gradient(
-        self, match: Rollout | MatchSamples, how: amg.Outer = amg.PAPER
+        self, match: Rollout | MatchSamples, how: amg.Outer | None = None
     ) -> torch.Tensor:
         """[T] ∂L^ex(θ'')/∂r_t on ``match`` (replayed samples, or a match rollout with returns),
         importance weighted by π_θ''/μ, for each practice reward r_t the update learned from;
         the fast form (maths/a2c_meta_gradient.py). ``how``: the outer objective, the second
-        moment held or differentiated, the ratios' truncation (amg.Outer)."""
+        moment held or differentiated, the ratios' truncation (amg.Outer; None: the paper's)."""
+        how = amg.PAPER if how is None else how
         learner = self.learner
         reward_weights_t, loss = amg.a2c_reward_gradient(
             learner.forward,
@@ -497,7 +498,7 @@ class A2CPracticeUpdate:
         self,
         match: Rollout | MatchSamples,
         wrt: Sequence[torch.Tensor],
-        how: amg.Outer = amg.PAPER,
+        how: amg.Outer | None = None,
     ) -> tuple[torch.Tensor, ...]:
         """∇_wrt L^ex(θ'') on ``match``: :meth:`reward_gradient` carried back through the
         practice rewards' autograd graph to ``wrt``."""

@@ -35,9 +35,17 @@ class Learner(Protocol):
     n_actions: int
     progress: float  # the fraction of the run's blocks already played, for annealing
 
+    # The practice env's game (an env id, "pong_v1"); None for a learner made outside a run.
+    game: str | None
+
     def new_network(self, out_size: int, squash: str | None = None) -> torch.nn.Module:
         """A network of the learner's architecture and flag handling (``network(obs,
         practice=True)``), for a method's rewards or predictors."""
+        ...
+
+    def prepare_observations(self, obs: torch.Tensor) -> torch.Tensor:
+        """``obs`` as the learner's networks take them (A2C: feature grids channels first),
+        for samples a method keeps and evaluates later (a replay buffer's)."""
         ...
 
 

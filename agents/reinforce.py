@@ -330,9 +330,15 @@ class ReinforcePracticeUpdate:
     step_jacobian: dict[str, torch.Tensor]  # ∂θ''/∂g, diagonal, per parameter
     samples: PracticeSamples
 
-    def reward_gradient(self, match: Rollout) -> torch.Tensor:
+    def reward_gradient(self, match: Rollout, how: Any = None) -> torch.Tensor:
         """[T] ∂L^ex(θ'')/∂r_t on ``match`` for each practice reward r_t the update learned
-        from: G^ex minus the current match value as the advantage."""
+        from: G^ex minus the current match value as the advantage. REINFORCE has one outer
+        loss, so ``how`` must be None (PracticeUpdate's signature, which A2C's fills)."""
+        if how is not None:
+            raise ValueError(
+                f"how={how!r} is not allowed: REINFORCE's practice update has one outer loss "
+                "(the policy-gradient loss); leave how out"
+            )
         if match.practice:
             raise ValueError("the meta-gradient needs a match rollout, got a practice rollout")
         learner = self.learner

@@ -98,7 +98,7 @@ def parse_method_options(items: Sequence[str], methods: Sequence[str]) -> dict[s
     Values are read as JSON when they parse (numbers, true/false), else kept as strings; each is
     then checked against the method's Options.
     """
-    from practice_bench.agents.methods import get_method, make_options
+    from practice_bench.agents.methods.registry import get_method, make_options
 
     options: dict[str, dict[str, Any]] = {}
     for item in items:
@@ -144,12 +144,8 @@ def list_command(
 ) -> None:
     """Show the registered games, practice methods (with where each comes from) and suites (or
     one suite's JSON)."""
-    from practice_bench.agents.methods import (
-        entry_points,
-        get_method,
-        load_methods_from,
-        method_source,
-    )
+    from practice_bench.agents.methods.loading import entry_points, load_methods_from, method_source
+    from practice_bench.agents.methods.registry import get_method
     from practice_bench.suites import get_suite, shipped_suites
 
     try:
@@ -173,7 +169,7 @@ def list_command(
     for spec in GAMES.values():
         table.add_row(spec.name, spec.env_id, spec.pettingzoo_id, spec.learner_agent, spec.summary)
     console.print(table)
-    from practice_bench.agents.methods import METHODS
+    from practice_bench.agents.methods.registry import METHODS
 
     methods = Table(title="practice methods")
     for column in ("name", "practises", "origin", "summary"):
@@ -407,7 +403,7 @@ def run_command(
             f"{out} is in use by another sweep ({holder}); wait for it to end, or use another --out"
         )
     from practice_bench import calibration
-    from practice_bench.agents.methods import load_methods_from
+    from practice_bench.agents.methods.loading import load_methods_from
     from practice_bench.backends import RunLimits, make_backend
     from practice_bench.costs import duration, estimate
     from practice_bench.runner import Variant, plan_sweep, run_sweep

@@ -116,7 +116,7 @@ def recorded_config(
 ) -> dict[str, Any]:
     """The run's config as config.json records it: the resolved spec, its label, the suite, the
     env ids, the method's code, the torch threads, the limits and the versions."""
-    from practice_bench.agents.methods import method_source
+    from practice_bench.agents.methods.loading import method_source
 
     return record(
         config.to_dict(), suite, label or config.method, method_source(config.method), limits
@@ -176,7 +176,7 @@ def with_later_defaults(previous: Mapping[str, Any]) -> dict[str, Any]:
     it, as every new option's must be) does not make a complete run a different one."""
     import dataclasses
 
-    from practice_bench.agents.methods import get_method
+    from practice_bench.agents.methods.registry import get_method
     from practice_bench.agents.registry import get_learner
 
     filled = dict(previous)
@@ -216,7 +216,7 @@ def expected_steps(config: Mapping[str, Any]) -> int:
     """A rough size of a run, to order runs by: its matches, each one step plus, for a method that
     practises or plays extra matches, its practice budgets in env steps (an episode counted at
     the practice env's max_cycles)."""
-    from practice_bench.agents.methods import get_method
+    from practice_bench.agents.methods.registry import get_method
     from practice_bench.games import get_game
 
     schedule = config["schedule"]
@@ -300,7 +300,8 @@ def plan_sweep(
     method code or env data has changed since is refused, or with ``rerun_changed`` run again.
     Raises ValueError (SuiteError, ResultsError) naming what is not allowed.
     """
-    from practice_bench.agents.methods import get_method, method_source, source_code
+    from practice_bench.agents.methods.loading import method_source, source_code
+    from practice_bench.agents.methods.registry import get_method
 
     out = Path(out)
     entries = [suite.entry(game) for game in (games or list(suite.games))]

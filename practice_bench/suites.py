@@ -216,7 +216,7 @@ class Suite:
         option is one of its settings with a value of its type, every env argument builds the
         env. Raises SuiteError naming the game, the method or option and what is allowed;
         returns the suite."""
-        from practice_bench.agents.methods import get_method, make_options
+        from practice_bench.agents.methods.registry import get_method, make_options
         from practice_bench.agents.registry import default_learner, get_learner
         from practice_bench.agents.settings import nearest
 
@@ -224,7 +224,7 @@ class Suite:
             try:
                 return get_method(method)
             except ValueError as error:
-                from practice_bench.agents.methods import METHODS
+                from practice_bench.agents.methods.registry import METHODS
 
                 hint = nearest(method, METHODS)
                 raise SuiteError(f"suite {self.name!r}: {where}: {error}{hint}") from None

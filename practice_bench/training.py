@@ -41,7 +41,7 @@ from annotated_types import Ge
 from practice_bench.agents.base import Checks, LearnerView, TamperError
 from practice_bench.agents.budget import Budget
 from practice_bench.agents.integrity import Integrity
-from practice_bench.agents.methods import get_method, make_options, options_to_dict
+from practice_bench.agents.methods.registry import get_method, make_options, options_to_dict
 from practice_bench.agents.registry import LEARNERS, default_learner, get_learner
 from practice_bench.agents.rollout import Played
 from practice_bench.agents.settings import check_value

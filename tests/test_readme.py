@@ -224,7 +224,8 @@ def registries(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
     of the name a page's example takes), and afterwards the registry as it was before, without
     the modules the page's method files were imported as (another page's file may take the same
     name)."""
-    from practice_bench.agents.methods import METHODS, loading
+    from practice_bench.agents.methods import loading
+    from practice_bench.agents.methods.registry import METHODS
 
     methods, loaded, modules = dict(METHODS), dict(loading._LOADED), set(sys.modules)
     for name, method in methods.items():
@@ -374,7 +375,7 @@ def test_the_worked_example_method_registers_and_runs_on_both_learners(
     capsys: pytest.CaptureFixture[str],
     registries: None,
 ) -> None:
-    from practice_bench.agents.methods import METHODS
+    from practice_bench.agents.methods.registry import METHODS
 
     page = DOCS / "methods" / "writing.md"
     python = [block.body for block in code_blocks(page) if block.language == "python"]

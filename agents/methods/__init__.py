@@ -1,68 +1,40 @@
-"""Practice methods, registered by name: match_only, extra_matches, random_reward,
-reward_prediction, meta_gradient; and the reproduction study's controls, zero_reward and
-oracle_reward.
+"""The method author's facade: everything a practice method needs, and nothing else.
 
-See :mod:`.base` for the interface a new method implements.
+A method subclasses :class:`PracticeMethod`, gives its settings as an ``Options`` dataclass
+derived from :class:`MethodOptions`, reads what its learner offers through :class:`Learner` and
+its rollouts as :class:`Rollout`, differentiates through the learner's practice update with
+:class:`PracticeUpdate` (A2C's offers :class:`ReplayPracticeUpdate` besides), and registers with
+:func:`register_method`::
+
+    from practice_bench.agents.methods import PracticeMethod, register_method
+
+Importing this package registers the built-in methods, in the paper's order (the order
+``practice-bench list`` and errors show): match_only, extra_matches, random_reward,
+reward_prediction, meta_gradient; and the reproduction study's controls, zero_reward and
+oracle_reward. Looking methods up by name is :mod:`.registry`'s (``get_method``, ``METHODS``);
+loading them from files and entry points, with their digests, is :mod:`.loading`'s.
 """
 
 from __future__ import annotations
 
-from .base import (
-    HOW_TO_ADD,
-    METHODS,
-    Learner,
-    PracticeMethod,
-    PracticeUpdate,
-    get_method,
-    known_methods,
-    make_options,
-    options_to_dict,
-    register_method,
-)
+from ..base import Learner
+from ..rollout import Rollout
+from .base import MethodOptions, PracticeMethod, PracticeUpdate, ReplayPracticeUpdate
+from .registry import register_method
 
-# Importing registers; this order is the order `practice-bench list` and errors show: the paper's.
+# Importing registers; isort would reorder them, and the order is the paper's.
 # isort: off
-from .match_only import MatchOnly
-from .extra_matches import ExtraMatches
-from .random_reward import RandomReward
-from .reward_prediction import RewardPrediction
-from .meta_gradient import MetaGradient
-from .controls import OracleReward, ZeroReward
+from . import match_only, extra_matches, random_reward, reward_prediction  # noqa: F401
+from . import meta_gradient, controls  # noqa: F401
 
 # isort: on
-from .loading import (
-    ENTRY_POINT_GROUP,
-    MethodLoadError,
-    MethodSource,
-    entry_points,
-    load_methods_from,
-    method_source,
-    source_code,
-)
 
 __all__ = [
-    "ENTRY_POINT_GROUP",
-    "HOW_TO_ADD",
-    "METHODS",
-    "ExtraMatches",
     "Learner",
-    "MatchOnly",
-    "MetaGradient",
-    "MethodLoadError",
-    "MethodSource",
-    "OracleReward",
+    "MethodOptions",
     "PracticeMethod",
     "PracticeUpdate",
-    "RandomReward",
-    "RewardPrediction",
-    "ZeroReward",
-    "entry_points",
-    "get_method",
-    "known_methods",
-    "load_methods_from",
-    "make_options",
-    "method_source",
-    "options_to_dict",
+    "ReplayPracticeUpdate",
+    "Rollout",
     "register_method",
-    "source_code",
 ]

@@ -29,23 +29,24 @@ method returns). A method subclasses :class:`PracticeMethod` and overrides up to
 Class attributes: ``name`` (the registered name), ``practises`` (False skips practice periods:
 match_only), ``plays_extra_matches`` (True spends the practice budgets on extra matches:
 extra_matches), and ``Options``, a frozen dataclass of the method's settings (recorded in
-results). A method whose defaults depend on the learner or the game fills them in
+results); subclass :class:`MethodOptions` and its fields are checked against their annotations
+when they are made. A method whose defaults depend on the learner or the game fills them in
 ``resolve_options`` (meta_gradient does: the paper's Atari agents replay match samples).
 
 The learner a method is given offers what :class:`~practice_bench.agents.base.Learner` lists:
 ``new_network(out_size, squash=None)``, a network of the learner's own architecture and flag
-handling (``network(obs, practice=True)``), for rewards or predictors; ``discount``,
+handling (``network(obs, practice=True)``), for rewards or predictors;
+``prepare_observations(obs)``, observations as the learner's networks take them (for samples a
+method keeps, such as a replay buffer's); ``discount``,
 ``n_actions``, ``name`` ("reinforce", "a2c") and ``progress`` (the fraction of the run's blocks
 already played, for annealing); in a run, also ``game``, the practice env's game (an env id,
 "pong_v1"; None for a learner built outside a run). Register a method with
-:func:`register_method` to run it by name.
+:func:`~practice_bench.agents.methods.registry.register_method` to run it by name. A method
+author imports everything from :mod:`practice_bench.agents.methods`, the facade.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import inspect
-import types
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol
@@ -54,19 +55,51 @@ import torch
 
 from ..base import Learner
 from ..rollout import Rollout
-from ..settings import check_fields, settings_from_mapping
+from ..settings import check_fields
 
 
 class PracticeUpdate(Protocol):
-    """What a learner's practice update exposes to methods."""
+    """What every learner's practice update θ' -> θ'' offers to methods (REINFORCE's, A2C's)."""
 
     def meta_gradient(self, match: Any, wrt: Sequence[torch.Tensor]) -> tuple[torch.Tensor, ...]:
         """∇_wrt of the extrinsic loss at the updated policy θ'' on ``match`` (descend it)."""
         ...
 
-    def reward_gradient(self, match: Any) -> torch.Tensor:
-        """[T] ∂ of the extrinsic loss at θ'' on ``match`` with respect to each practice reward."""
+    def reward_gradient(self, match: Any, how: Any = None) -> torch.Tensor:
+        """[T] ∂ of the extrinsic loss at θ'' on ``match`` with respect to each practice reward.
+
+        ``how`` chooses the outer loss where the learner offers a choice (A2C: an
+        ``agents.maths.a2c_meta_gradient.Outer``; None: the paper's); REINFORCE has one and
+        refuses any other value."""
         ...
+
+
+class ReplayPracticeUpdate(PracticeUpdate, Protocol):
+    """What A2C's practice update offers besides: the measurements meta_gradient's and the
+    practice-update diagnostics take (agents/methods/diagnostics.py)."""
+
+    @property
+    def clipped(self) -> bool:
+        """Whether the update's gradient was clipped to the learner's max_grad_norm."""
+        ...
+
+    def importance_ratios(self, match: Any) -> torch.Tensor:
+        """[M] π_θ''(a|s) / μ(a|s) on ``match``, untruncated."""
+        ...
+
+    def gradient_norms(self) -> dict[str, float]:
+        """The global norms of the practice loss's "policy", "value" and "entropy" terms."""
+        ...
+
+
+@dataclass(frozen=True)
+class MethodOptions:
+    """The base of a method's ``Options``: a frozen dataclass whose fields are checked against
+    their annotations (``Annotated[float, Gt(0)]``, ``Literal[...]``) whenever one is made, so
+    that a bad value fails where it is given, naming the field."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
 
 
 class PracticeMethod:
@@ -77,7 +110,7 @@ class PracticeMethod:
     plays_extra_matches: ClassVar[bool] = False
 
     @dataclass(frozen=True)
-    class Options:
+    class Options(MethodOptions):
         """No settings."""
 
     def __init__(self, learner: Learner, options: Any = None) -> None:
@@ -104,112 +137,6 @@ class PracticeMethod:
         return {}
 
 
-METHODS: dict[str, type[PracticeMethod]] = {}
-
-
-def _code(code: types.CodeType) -> tuple[Any, ...]:
-    """A function's code without where it was written (a notebook cell run again has another
-    file name and line)."""
-    consts = tuple(_code(c) if isinstance(c, types.CodeType) else repr(c) for c in code.co_consts)
-    return (code.co_code, consts, code.co_names, code.co_varnames)
-
-
-def _definition(cls: type) -> Any:
-    """What a class says: its source text where Python can find it, else (a class defined in a
-    notebook or in ``python -c``) its attributes and its functions' code."""
-    try:
-        return inspect.getsource(cls)
-    except (OSError, TypeError):
-        parts = []
-        for name, value in sorted(vars(cls).items()):
-            function = getattr(value, "__func__", value)
-            if isinstance(getattr(function, "__code__", None), types.CodeType):
-                parts.append((name, _code(function.__code__)))
-            elif isinstance(value, type) and dataclasses.is_dataclass(value):
-                fields = [
-                    (f.name, repr(f.type), repr(f.default)) for f in dataclasses.fields(value)
-                ]
-                parts.append((name, tuple(fields)))
-            elif not name.startswith("__"):
-                parts.append((name, repr(value)))
-        return tuple(parts)
-
-
-def _same_code(one: type, other: type) -> bool:
-    """Whether two classes are the same definition: the same module, name and code (a notebook
-    cell run again makes a new class object of the same code)."""
-    if (one.__module__, one.__qualname__) != (other.__module__, other.__qualname__):
-        return False
-    return bool(_definition(one) == _definition(other))
-
-
-def register_method(method: type[PracticeMethod]) -> type[PracticeMethod]:
-    """Register a method class under its ``name`` (usable as a class decorator).
-
-    Registering the same definition again (a notebook cell run twice) replaces it; a different
-    class under a name already taken is refused.
-    """
-    if not (isinstance(method, type) and issubclass(method, PracticeMethod)):
-        raise TypeError(f"{method!r} is not a PracticeMethod subclass")
-    if not method.name or not method.name.isidentifier():
-        raise ValueError(f"method name {method.name!r} must be a non-empty identifier")
-    known = METHODS.get(method.name)
-    if known is not None and known is not method and not _same_code(known, method):
-        raise ValueError(
-            f"a different method is already registered as {method.name!r} "
-            f"({known.__module__}.{known.__qualname__}); give yours another name"
-        )
-    if not dataclasses.is_dataclass(method.Options):
-        raise TypeError(f"{method.__name__}.Options must be a dataclass")
-    METHODS[method.name] = method
-    return method
-
-
-def known_methods() -> str:
-    return ", ".join(METHODS)
-
-
-HOW_TO_ADD = (
-    "a method of your own becomes known when its file is loaded (practice-bench run "
-    "--methods-from FILE, or agents.methods.load_methods_from(FILE)) or when its package is "
-    "installed with an entry point in the group 'practice_bench.methods'"
-)
-
-
-def get_method(name: str) -> type[PracticeMethod]:
-    """The method registered as ``name`` (an installed package's is loaded on first use); a
-    ValueError listing the known ones and saying how to add one otherwise."""
-    if not isinstance(name, str):
-        raise ValueError(f"a method is named by a string, not {name!r}")
-    if name not in METHODS:
-        from .loading import entry_points, load_entry_point
-
-        if name in entry_points():
-            return load_entry_point(name)
-        raise ValueError(f"unknown method {name!r}; known methods: {known_methods()}; {HOW_TO_ADD}")
-    return METHODS[name]
-
-
-def make_options(
-    method: type[PracticeMethod],
-    values: Mapping[str, Any],
-    learner: str | None = None,
-    game: str | None = None,
-) -> Any:
-    """``method.Options`` from a mapping, with clear errors for unknown names and bad values;
-    resolved for ``learner`` and ``game`` (an env id) when both are given."""
-    from .loading import origin_note
-
-    owner = f"method {method.name!r}{origin_note(method.name)}"
-    options = settings_from_mapping(method.Options, values, "options", owner)
-    try:  # a method's own Options may check less than their annotations say
-        check_fields(options)
-    except ValueError as error:
-        raise ValueError(f"options for {owner}: {error}") from None
-    if learner is not None and game is not None:
-        options = method.resolve_options(options, learner, game)
-    return options
-
-
-def options_to_dict(options: Any) -> dict[str, Any]:
-    return dataclasses.asdict(options)
+# match_only.py and extra_matches.py import register_method from here: their bytes are the
+# digests published boards verify, so the name stays importable where they found it.
+from .registry import register_method  # noqa: E402, F401  (after PracticeMethod, which it needs)

@@ -12,7 +12,6 @@ Both report random_reward's practice-update diagnostics.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Annotated, Any
 
@@ -23,43 +22,23 @@ from annotated_types import Ge, Gt
 from practice_bench.games import get_game
 
 from ..rollout import Rollout
-from ..settings import check_fields
-from .base import PracticeMethod, PracticeUpdate, register_method
-from .diagnostics import BlockDiagnostics, UpdateMonitor
-
-
-class _MonitoredPractice(PracticeMethod):
-    """Practice with the practice-update diagnostics (diagnostics.UpdateMonitor)."""
-
-    def __init__(self, learner: Any, options: Any = None) -> None:
-        super().__init__(learner, options)
-        self.options: Any
-        self.measured = BlockDiagnostics(UpdateMonitor.NAMES)
-        self.monitor = UpdateMonitor(self.options.diagnostics_every)
-
-    def learn_from_practice(self, practice: Rollout, update: PracticeUpdate) -> None:
-        self.monitor.observe(update, self.measured)
-
-    def diagnostics(self) -> Mapping[str, float]:
-        return self.measured.report()
+from .base import MethodOptions, register_method
+from .practice_rewards import MonitoredPractice
 
 
 @register_method
-class ZeroReward(_MonitoredPractice):
+class ZeroReward(MonitoredPractice):
     """Practice with every reward 0: the practice updates without a practice reward."""
 
     name = "zero_reward"
 
     @dataclass(frozen=True)
-    class Options:
+    class Options(MethodOptions):
         diagnostics_every: Annotated[int, Ge(1)] | None = 10  # as random_reward's
-
-        def __post_init__(self) -> None:
-            check_fields(self)
 
 
 @register_method
-class OracleReward(_MonitoredPractice):
+class OracleReward(MonitoredPractice):
     """Practice on the game's oracle reward (the module docstring), times ``reward_scale``.
 
     Needs feature observations (pixels do not show a return or a pellet as numbers); the game is
@@ -69,13 +48,10 @@ class OracleReward(_MonitoredPractice):
     name = "oracle_reward"
 
     @dataclass(frozen=True)
-    class Options:
+    class Options(MethodOptions):
         game: str | None = None  # the game module ("pong_v1"); None: the run's match env's
         reward_scale: Annotated[float, Gt(0)] = 1.0  # each oracle event is worth this
         diagnostics_every: Annotated[int, Ge(1)] | None = 10  # as random_reward's
-
-        def __post_init__(self) -> None:
-            check_fields(self)
 
     @classmethod
     def resolve_options(cls, options: Any, learner: str, game: str) -> Any:

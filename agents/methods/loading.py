@@ -31,7 +31,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any, Literal
 
-from .base import METHODS, PracticeMethod, register_method
+from .base import PracticeMethod
+from .registry import METHODS, register_method
 
 ENTRY_POINT_GROUP = "practice_bench.methods"
 BUILTIN_PACKAGE = __name__.rsplit(".", 1)[0]  # practice_bench.agents.methods
@@ -257,7 +258,7 @@ def method_source(name: str) -> MethodSource:
         raise MethodLoadError(
             f"method {name!r} is defined in {method.__module__!r} (a notebook, a script or "
             "python -c), which a worker process cannot import: put it in a file and load it with "
-            "--methods-from FILE (or agents.methods.load_methods_from), or run it in this "
+            "--methods-from FILE (or agents.methods.loading.load_methods_from), or run it in this "
             "process with practice_bench.training.run"
         )
     path = Path(file).resolve()

@@ -53,10 +53,9 @@ from ..maths import optimizers
 from ..networks import FlaggedNetwork, SavedPass
 from ..replay import ReplayBuffer
 from ..rollout import Rollout
-from ..settings import check_fields
-from .base import PracticeUpdate, register_method
+from .base import MethodOptions, PracticeUpdate, register_method
 from .diagnostics import PracticeOracle, cosine, effective_sample_fraction, oracle_alignment
-from .random_reward import RandomReward
+from .practice_rewards import RewardNetworkPractice
 
 # η's RMSProp with replay: the paper's Appendix (decay 0.99, ε 1e-5), not clipped.
 ETA_RMSPROP = optimizers.RMSPropSettings(alpha=0.99, eps=1e-5)
@@ -77,13 +76,14 @@ def through_saved_pass(
 
 
 @register_method
-class MetaGradient(RandomReward):
-    """A random_reward network whose parameters η learn, by meta-gradient, what practice helps."""
+class MetaGradient(RewardNetworkPractice):
+    """A reward network, initialised as random_reward's, whose parameters η learn, by
+    meta-gradient, what practice helps."""
 
     name = "meta_gradient"
 
     @dataclass(frozen=True)
-    class Options:
+    class Options(MethodOptions):
         # Which match samples evaluate θ''; None: "next" with REINFORCE, "replay" with A2C.
         match_samples: Literal["next", "previous", "replay"] | None = None
         # β; None: 0.01 for next/previous (Adam; tuned on the corridor with SGD practice steps),
@@ -111,9 +111,6 @@ class MetaGradient(RandomReward):
         eta_step_sign: Literal[1, -1] = 1
         freeze_eta_after: Annotated[int, Ge(0)] | None = None  # η stops after this many steps
         diagnostics_every: Annotated[int, Ge(1)] | None = 10  # as random_reward's
-
-        def __post_init__(self) -> None:
-            check_fields(self)
 
     A2C_ONLY: ClassVar[tuple[str, ...]] = ("objective", "second_moment", "max_ratio")
 
@@ -177,7 +174,7 @@ class MetaGradient(RandomReward):
         self.oracle = PracticeOracle(getattr(learner, "game", None), learner.name == "a2c")
 
     DIAGNOSTICS: tuple[str, ...] = (
-        *RandomReward.DIAGNOSTICS,
+        *RewardNetworkPractice.DIAGNOSTICS,
         "eta_steps",
         "eta_grad_norm",
         "eta_clip_rate",

@@ -10,8 +10,7 @@ from annotated_types import Gt
 
 from ..errors import check_finite
 from ..rollout import Rollout
-from ..settings import check_fields
-from .base import PracticeMethod, register_method
+from .base import MethodOptions, PracticeMethod, register_method
 
 
 @register_method
@@ -32,11 +31,8 @@ class RewardPrediction(PracticeMethod):
     name = "reward_prediction"
 
     @dataclass(frozen=True)
-    class Options:
+    class Options(MethodOptions):
         learning_rate: Annotated[float, Gt(0)] = 1e-3  # Adam's step size for the predictor
-
-        def __post_init__(self) -> None:
-            check_fields(self)
 
     def __init__(self, learner, options=None) -> None:  # type: ignore[no-untyped-def]
         super().__init__(learner, options)

@@ -71,7 +71,7 @@ class Submission:
     def source(self) -> MethodSource:
         """What the runs record of the method's code, computed from the files, not imported."""
         if self.builtin:
-            from practice_bench.agents.methods import method_source
+            from practice_bench.agents.methods.loading import method_source
 
             return method_source(self.method)
         path = self.folder / "method.py"

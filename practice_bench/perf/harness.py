@@ -74,7 +74,7 @@ def measure(
     ratios (speedup: x1 / x2; ray_ratio: Ray x2 / local x2), and the start-up times."""
     import ray
 
-    from practice_bench.agents.methods import METHODS
+    from practice_bench.agents.methods.registry import METHODS
     from practice_bench.backends import LocalBackend, RayBackend
     from practice_bench.suites import get_suite
 
@@ -159,7 +159,7 @@ def measure_sandbox(
 ) -> dict[str, float] | None:
     """Median wall times (s) of a sweep on the local backend, 2 workers, plain and sandboxed,
     and the median of the rounds' ratios; None where there is no sandbox."""
-    from practice_bench.agents.methods import METHODS
+    from practice_bench.agents.methods.registry import METHODS
     from practice_bench.backends import LocalBackend
     from practice_bench.backends.sandbox import find_sandbox
     from practice_bench.suites import get_suite
@@ -228,7 +228,7 @@ def measure_fresh_process(
     (fresh / reused - 1); ``plans`` default to FRESH_PROCESS_PLANS. Each plan entry gives a
     suite's name and optionally games, methods (default: the suite's registered ones), seeds and
     matches (an override)."""
-    from practice_bench.agents.methods import METHODS
+    from practice_bench.agents.methods.registry import METHODS
     from practice_bench.backends import LocalBackend
     from practice_bench.suites import get_suite
 

@@ -23,7 +23,7 @@ MATCHES_PER_SECOND = {"corridor": 400, "pong": 8, "pacman": 40}  # on a 2-core A
 
 def measure(game: str, matches: int) -> dict[str, float]:
     """A match_only run of ``matches`` on the quick suite's ``game`` and its replay, timed."""
-    from practice_bench.agents.methods import get_method
+    from practice_bench.agents.methods.registry import get_method
     from practice_bench.match_replay import ActionLog, check_run
     from practice_bench.runner import make_run_config
     from practice_bench.suites import get_suite

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from practice_bench.agents.methods import METHODS, PracticeMethod, register_method
+from practice_bench.agents.methods import PracticeMethod, register_method
+from practice_bench.agents.methods.registry import METHODS
 
 
 @pytest.fixture

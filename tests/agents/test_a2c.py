@@ -14,7 +14,8 @@ from practice_bench.agents.a2c import A2C, A2CConfig, a2c_from_env
 from practice_bench.agents.env_copies import EnvCopies
 from practice_bench.agents.maths import optimizers
 from practice_bench.agents.maths.losses import standardised
-from practice_bench.agents.methods import PracticeMethod, get_method, make_options
+from practice_bench.agents.methods import PracticeMethod
+from practice_bench.agents.methods.registry import get_method, make_options
 from practice_bench.agents.networks import ActorCritic, GridActing, GridTrunk, NumpyActorCritic
 from practice_bench.agents.networks.trunks import centre_grid
 from practice_bench.agents.rollout import Rollout

@@ -11,14 +11,9 @@ import pytest
 import torch
 
 from practice_bench.agents import NonFiniteLossError
-from practice_bench.agents.methods import (
-    METHODS,
-    PracticeMethod,
-    get_method,
-    make_options,
-    register_method,
-)
+from practice_bench.agents.methods import PracticeMethod, register_method
 from practice_bench.agents.methods.meta_gradient import ReplayMetaGradient
+from practice_bench.agents.methods.registry import METHODS, get_method, make_options
 from practice_bench.agents.replay import ReplayBuffer
 from practice_bench.agents.rollout import Rollout
 from practice_bench.schedule import Budget, EnvConfig, Schedule

@@ -12,7 +12,6 @@ import pandas as pd
 import pytest
 import torch
 
-from practice_bench.agents.methods import get_method, make_options
 from practice_bench.agents.methods.diagnostics import (
     BlockDiagnostics,
     PracticeOracle,
@@ -22,6 +21,7 @@ from practice_bench.agents.methods.diagnostics import (
     saturated,
 )
 from practice_bench.agents.methods.meta_gradient import ReplayMetaGradient
+from practice_bench.agents.methods.registry import get_method, make_options
 from practice_bench.agents.rollout import Rollout
 from practice_bench.games import get_game, learner_env
 from practice_bench.games.corridor_v1 import oracle_reward as corridor_oracle

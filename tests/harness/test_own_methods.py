@@ -113,7 +113,7 @@ def test_an_entry_points_digest_covers_its_whole_package(
     )
     monkeypatch.syspath_prepend(str(site))
     load_entry_point("digest_novelty")
-    from practice_bench.agents.methods import method_source
+    from practice_bench.agents.methods.loading import method_source
 
     source = method_source("digest_novelty")
     # A helper module the method imports changes the method: it is part of its digest.

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from practice_bench.agents.methods import METHODS
 from practice_bench.agents.methods.loading import load_methods_from
+from practice_bench.agents.methods.registry import METHODS
 from practice_bench.leaderboard.submission import LEADERBOARDS
 from practice_bench.runner import make_run_config
 from practice_bench.suites import get_suite
