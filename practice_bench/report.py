@@ -14,12 +14,12 @@ Each run (one seed) gets two scores from its match returns:
 * **AUC by own env steps** (``auc_env_steps_own``): the same over each run's own env steps, the
   report's AUC by env steps before 2026-12-24 and the leaderboard's score of that name on boards
   of score definitions version 1 (quick-v3); boards of version 2 take the common horizon too,
-  over every entry's runs on the board (practice_bench.leaderboard.scores).
+  over every entry's runs on the board (practice_bench.leaderboard.ranking).
 
 Over seeds, each score is summarised by its mean and its interquartile mean (IQM), each with a
 95 % stratified-bootstrap confidence interval, and each method by its probability of improvement
 over match_only on the final score (or, with ``improvement_on``, on another score),
-P(X > match_only), with its interval (practice_bench.stats: Agarwal et al., NeurIPS 2021).
+P(X > match_only), with its interval (practice_bench.bootstrap: Agarwal et al., NeurIPS 2021).
 Rows with game "all" pool the games as strata: the probability of improvement averaged over
 games (the mean and IQM are left out there, the games' returns having different scales).
 
@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from practice_bench import stats
+from practice_bench import bootstrap as intervals
 from practice_bench.plots import method_order
 
 BASELINE = "match_only"
@@ -155,7 +155,7 @@ def report_table(
         )
     scores = run_scores(results)
     bootstrap: dict[str, Any] = {"replicates": replicates, "confidence": confidence, "seed": seed}
-    statistics = {"mean": stats.batched_mean, "iqm": stats.batched_iqm}
+    statistics = {"mean": intervals.batched_mean, "iqm": intervals.batched_iqm}
     games = sorted(scores["game"].unique())
     rows = []
     for game in games:
@@ -165,7 +165,7 @@ def report_table(
             row: dict[str, object] = {"game": game, "method": method, "seeds": len(values)}
             for score in SCORES:
                 for name, statistic in statistics.items():
-                    estimate = stats.stratified_bootstrap(
+                    estimate = intervals.stratified_bootstrap(
                         [values[score].to_numpy()], statistic, **bootstrap
                     )
                     row[f"{score}_{name}"] = estimate.value
@@ -234,7 +234,7 @@ def _improvement(
 ) -> dict[str, float]:
     if method == baseline or any(frame.empty for frame in theirs):
         return {"poi": math.nan, "poi_low": math.nan, "poi_high": math.nan}
-    estimate = stats.probability_of_improvement(
+    estimate = intervals.probability_of_improvement(
         [frame[score].to_numpy() for frame in mine],
         [frame[score].to_numpy() for frame in theirs],
         **bootstrap,

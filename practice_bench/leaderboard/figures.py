@@ -27,8 +27,8 @@ import pandas as pd
 from practice_bench.plots import METHOD_COLOURS, OTHER_COLOURS, default_window, learning_curves
 from practice_bench.results import atomic_write
 
-from .build import curve_failures, seeds_note
-from .scores import SCORE_NAMES, SCORES
+from .ranking import SCORE_NAMES, SCORES
+from .standing import curve_failures, seeds_note
 
 X_LABELS = {"match": "matches", "env_steps": "env steps (practice + match)"}
 

@@ -10,12 +10,12 @@ rendered without raw HTML or images, so a submission cannot put a script or a re
 the page.
 
 At the top: the board's date (its newest entry's scoring), the suite's boards of every version,
-linked, and a banner on a closed board or on one still being scored (build.standing). Below
-the notes, the version of the score definitions the figures follow (build.scoring_said; the
+linked, and a banner on a closed board or on one still being scored (standing.standing). Below
+the notes, the version of the score definitions the figures follow (standing.scoring_said; the
 paragraph's ``data-version`` holds it). Each division's table holds the scores, the failed runs
 and what differs between entries, narrow enough for a 1,280 px window; the per-game scores, env
 steps and digests are in a table a click away (a ``details`` element), and a column that tells
-no entry from another is said in a sentence instead (build.shown_columns). The failed runs have
+no entry from another is said in a sentence instead (columns.shown_columns). The failed runs have
 a section of their own, and each game's curves say whose runs failed.
 """
 
@@ -30,22 +30,10 @@ from typing import Any
 
 from practice_bench.results import atomic_write
 
-from .build import (
-    PAGE_FILE,
-    SINGLE_POINT,
-    Column,
-    Shown,
-    as_of,
-    banner,
-    cell_text,
-    columns,
-    curve_failures,
-    scoring_of,
-    scoring_said,
-    shown_columns,
-    versions_said,
-)
-from .scores import format_estimate
+from .board_files import PAGE_FILE
+from .columns import SINGLE_POINT, Column, Shown, cell_text, columns, shown_columns
+from .ranking import format_estimate
+from .standing import as_of, banner, curve_failures, scoring_of, scoring_said, versions_said
 
 STYLE = """
 body { font-family: system-ui, sans-serif; margin: 2rem auto; max-width: 92rem; padding: 0 1rem;
@@ -299,7 +287,7 @@ def _entry(row: Mapping[str, Any], writeup: str | None) -> list[str]:
 def render_page(
     data: Mapping[str, Any], writeups: Mapping[str, str | None], where: Mapping[str, Any]
 ) -> str:
-    """The page's HTML (module docstring); ``where``: build.standing's answer for the board,
+    """The page's HTML (module docstring); ``where``: standing.standing's answer for the board,
     ``writeups``: each entry's write-up (None where it is not the one scored)."""
     suite = data["suite"]
     title = f"Leaderboard {data['leaderboard']}"

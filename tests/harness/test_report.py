@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from practice_bench import stats
+from practice_bench import bootstrap
 from practice_bench.cli import app
 from practice_bench.plots import (
     METHOD_ORDER,
@@ -124,8 +124,8 @@ def test_report_table_by_hand() -> None:
     pooled = table.loc[("all", "meta_gradient")]  # games as strata: (1 + 0.5) / 2
     assert pooled["poi"] == pytest.approx(0.75) and pooled["seeds"] == 8
     assert math.isnan(pooled["final_mean"])
-    expected = stats.stratified_bootstrap(
-        [np.array([0.0, 1.0, 2.0, 3.0])], stats.batched_mean, replicates=500
+    expected = bootstrap.stratified_bootstrap(
+        [np.array([0.0, 1.0, 2.0, 3.0])], bootstrap.batched_mean, replicates=500
     )
     assert (mine["final_mean_low"], mine["final_mean_high"]) == (expected.low, expected.high)
 

@@ -19,8 +19,9 @@ from practice_bench.leaderboard.baselines import (
     make_baselines,
     shipped_manifests,
 )
+from practice_bench.leaderboard.board_files import JSON_FILE, PAGE_FILE
 from practice_bench.leaderboard.browser import Chromium, find_chromium
-from practice_bench.leaderboard.build import JSON_FILE, PAGE_FILE, build
+from practice_bench.leaderboard.build import build
 from practice_bench.leaderboard.entry import ACTIONS_FILE, ENTRY_FILE, METRICS_FILE
 from practice_bench.leaderboard.machine import same_machine
 from practice_bench.leaderboard.submission import BUILTINS, LEADERBOARDS

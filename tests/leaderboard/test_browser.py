@@ -14,18 +14,12 @@ from pathlib import Path
 
 import pytest
 
+from practice_bench.leaderboard.board_files import JSON_FILE, PAGE_FILE, SCREENSHOT_FILE
 from practice_bench.leaderboard.browser import WIDTH, Chromium, find_chromium
-from practice_bench.leaderboard.build import (
-    JSON_FILE,
-    PAGE_FILE,
-    SCREENSHOT_FILE,
-    as_of,
-    build,
-    cell_text,
-    columns,
-    shown_columns,
-)
+from practice_bench.leaderboard.build import build
+from practice_bench.leaderboard.columns import cell_text, columns, shown_columns
 from practice_bench.leaderboard.page import sort_value
+from practice_bench.leaderboard.standing import as_of
 
 from .boards import HELD_OUT, MADE, make_board, suite_file
 from .pages import assert_fits

@@ -15,22 +15,22 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from practice_bench.leaderboard import scores
+from practice_bench import bootstrap
+from practice_bench.leaderboard import ranking
 from practice_bench.leaderboard.baselines import TRIAL_SUITE
-from practice_bench.leaderboard.build import (
+from practice_bench.leaderboard.board_data import BuildError
+from practice_bench.leaderboard.board_files import (
     CSV_FILE,
     JSON_FILE,
     PAGE_FILE,
     README_FILE,
     SCREENSHOT_FILE,
-    BuildError,
-    build,
-    scoring_said,
-    shown_columns,
-    standing,
 )
+from practice_bench.leaderboard.build import build
+from practice_bench.leaderboard.columns import shown_columns
 from practice_bench.leaderboard.entry import ENTRY_FILE, MANIFEST_FILE, METRICS_FILE
 from practice_bench.leaderboard.page import render_page
+from practice_bench.leaderboard.standing import scoring_said, standing
 from practice_bench.leaderboard.submission import LEADERBOARDS
 from practice_bench.leaderboard.versions import ClosedLeaderboard
 from practice_bench.suites import get_suite
@@ -168,7 +168,7 @@ def test_a_failed_run_counts_as_the_random_player(built: tuple[Path, Path]) -> N
     }
     assert strong["games"]["pong"]["failed"] == 1 and strong["games"]["pong"]["runs"] == 5
     # The aggregate is the IQM of all ten normalised runs, the failed one at 0 among them.
-    expected = scores.stats.iqm(
+    expected = bootstrap.iqm(
         [
             [row["final_normalised"] for row in strong_runs(built, game)]
             for game in ("corridor", "pong")
@@ -187,12 +187,12 @@ def strong_runs(built: tuple[Path, Path], game: str) -> list[dict]:
     suite, board = built
     record, metrics = read_entry(board / "entries" / "strong_test")
     horizon = data_of(board)["scoring"]["horizon_env_steps"]
-    table = scores.run_table(record["runs"], metrics, get_suite(str(suite)), horizon)
+    table = ranking.run_table(record["runs"], metrics, get_suite(str(suite)), horizon)
     return table[table["game"] == game].to_dict("records")
 
 
 def _iqm(values: list[float]) -> float:
-    return scores.stats.iqm([values])
+    return bootstrap.iqm([values])
 
 
 def test_the_auc_by_env_steps_spans_the_board_s_shortest_run(tmp_path: Path) -> None:
@@ -233,8 +233,8 @@ def test_the_auc_by_env_steps_spans_the_board_s_shortest_run(tmp_path: Path) -> 
 def test_the_scoring_version_is_recorded_and_said(built: tuple[Path, Path]) -> None:
     board = built[1]
     scoring = data_of(board)["scoring"]
-    assert scoring["version"] == scores.SCORING_VERSION == 2
-    assert scoring["definition"] == scores.SCORING_DEFINITIONS[2]
+    assert scoring["version"] == ranking.SCORING_VERSION == 2
+    assert scoring["definition"] == ranking.SCORING_DEFINITIONS[2]
     assert set(scoring["horizon_env_steps"]) == {"corridor", "pong"}
     said = (
         "Score definitions version 2: the AUC by env steps takes every run over its game's "
@@ -309,7 +309,7 @@ def test_the_csv_and_the_markdown_hold_every_entry(built: tuple[Path, Path]) -> 
     assert "## General division" in readme and "## Open division" in readme
     for entry in data["entries"]:
         assert f"| {entry['rank_band']} | {entry['entry']} |" in readme
-        assert scores.format_estimate(entry["aggregate"]["final"]) in readme
+        assert ranking.format_estimate(entry["aggregate"]["final"]) in readme
     assert "* verification: the same for every entry, files verified; sandboxed." in readme
     assert readme.splitlines()[2] == (
         "Scores as of 2026-01-05: the newest entry, strong_test, was scored "

@@ -23,7 +23,8 @@ import pandas as pd
 import pytest
 
 from practice_bench.backends.sandbox import find_sandbox
-from practice_bench.leaderboard.build import BuildError, build
+from practice_bench.leaderboard.board_data import BuildError
+from practice_bench.leaderboard.build import build
 from practice_bench.leaderboard.entry import EntryError, read_entry
 from practice_bench.leaderboard.heldout import new_held_out
 from practice_bench.leaderboard.scoring import score

@@ -12,8 +12,8 @@ import pytest
 
 from practice_bench.backends.sandbox import find_sandbox
 from practice_bench.cli import main
+from practice_bench.leaderboard.board_files import JSON_FILE, PAGE_FILE, SCREENSHOT_FILE
 from practice_bench.leaderboard.browser import find_chromium
-from practice_bench.leaderboard.build import JSON_FILE, PAGE_FILE, SCREENSHOT_FILE
 from practice_bench.leaderboard.entry import read_entry
 from practice_bench.leaderboard.heldout import COMMITMENT_FILE, PUBLISHED_FILE
 from practice_bench.leaderboard.submission import LEADERBOARDS, REPOSITORY

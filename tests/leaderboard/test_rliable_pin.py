@@ -1,4 +1,4 @@
-"""practice_bench.stats pinned to rliable's own outputs on a fixed data set.
+"""practice_bench.bootstrap pinned to rliable's own outputs on a fixed data set.
 
 The statistics are the project's (rliable 1.2 does not import with pandas 3), so their agreement
 with rliable is checked against numbers rliable computed once, in a throwaway environment
@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from practice_bench import stats
-from practice_bench.leaderboard import scores
+from practice_bench import bootstrap
+from practice_bench.leaderboard import ranking
 
 PIN = json.loads((Path(__file__).parent / "data" / "rliable_pin.json").read_text())
 # Two bootstraps of 50,000 replicates differ by under 0.004 at the 2.5 % and 97.5 % quantiles
@@ -40,10 +40,10 @@ def test_the_pin_is_rliable_s_output() -> None:
 @pytest.mark.parametrize("name", sorted(PIN["aggregate"]))
 def test_iqm_and_mean_with_their_intervals_agree_with_rliable(name: str) -> None:
     pinned, reps = PIN["aggregate"][name], PIN["reps"]["aggregate"]
-    assert stats.iqm(strata(name)) == pytest.approx(pinned["iqm"], abs=1e-12)
-    assert stats.mean(strata(name)) == pytest.approx(pinned["mean"], abs=1e-12)
-    for statistic, key in ((stats.batched_iqm, "iqm"), (stats.batched_mean, "mean")):
-        ours = stats.stratified_bootstrap(strata(name), statistic, replicates=reps, seed=1)
+    assert bootstrap.iqm(strata(name)) == pytest.approx(pinned["iqm"], abs=1e-12)
+    assert bootstrap.mean(strata(name)) == pytest.approx(pinned["mean"], abs=1e-12)
+    for statistic, key in ((bootstrap.batched_iqm, "iqm"), (bootstrap.batched_mean, "mean")):
+        ours = bootstrap.stratified_bootstrap(strata(name), statistic, replicates=reps, seed=1)
         assert ours.value == pytest.approx(pinned[key], abs=1e-12)
         assert [ours.low, ours.high] == pytest.approx(
             pinned[f"{key}_interval"], abs=INTERVAL_TOLERANCE
@@ -53,7 +53,7 @@ def test_iqm_and_mean_with_their_intervals_agree_with_rliable(name: str) -> None
 @pytest.mark.parametrize("pair", sorted(PIN["improvement"]))
 def test_probability_of_improvement_agrees_with_rliable(pair: str) -> None:
     pinned, reps = PIN["improvement"][pair], PIN["reps"]["improvement"]
-    ours = stats.probability_of_improvement(
+    ours = bootstrap.probability_of_improvement(
         strata(pinned["x"]), strata(pinned["y"]), replicates=reps, seed=1
     )
     assert ours.value == pytest.approx(pinned["value"], abs=1e-12)
@@ -66,14 +66,14 @@ def test_the_tolerance_tells_a_wrong_bootstrap_apart() -> None:
     pinned = PIN["aggregate"][name]["iqm_interval"]
     pooled = [np.concatenate(strata(name))]
     for data, confidence in ((pooled, 0.95), (strata(name), 0.9)):
-        wrong = stats.stratified_bootstrap(
-            data, stats.batched_iqm, replicates=50_000, confidence=confidence, seed=1
+        wrong = bootstrap.stratified_bootstrap(
+            data, bootstrap.batched_iqm, replicates=50_000, confidence=confidence, seed=1
         )
         assert max(abs(wrong.low - pinned[0]), abs(wrong.high - pinned[1])) > INTERVAL_TOLERANCE
 
 
 def test_the_leaderboard_s_estimates_agree_with_rliable() -> None:
-    """scores.aggregate and scores.improvement, as the leaderboard calls them (its 2000
+    """ranking.aggregate and ranking.improvement, as the leaderboard calls them (its 2000
     replicates, so a looser tolerance on the bounds)."""
     import pandas as pd
 
@@ -88,10 +88,10 @@ def test_the_leaderboard_s_estimates_agree_with_rliable() -> None:
 
     games = ["task0", "task1", "task2"]
     for name, pinned in PIN["aggregate"].items():
-        found = scores.aggregate(table(name), "final_normalised", games)
+        found = ranking.aggregate(table(name), "final_normalised", games)
         assert found["value"] == pytest.approx(pinned["iqm"], abs=1e-12)
         assert [found["low"], found["high"]] == pytest.approx(pinned["iqm_interval"], abs=0.03)
     pinned = PIN["improvement"]["a>b"]
-    found = scores.improvement(table("a"), table("b"), "final_normalised", games)
+    found = ranking.improvement(table("a"), table("b"), "final_normalised", games)
     assert found["value"] == pytest.approx(pinned["value"], abs=1e-12)
     assert [found["low"], found["high"]] == pytest.approx(pinned["interval"], abs=0.03)

@@ -17,9 +17,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from practice_bench.bootstrap import batched_mean, probability_of_improvement, stratified_bootstrap
 from practice_bench.report import run_scores
 from practice_bench.results import load_results, read_suite_record
-from practice_bench.stats import batched_mean, probability_of_improvement, stratified_bootstrap
 from practice_bench.suites import Suite
 
 HERE = Path(__file__).parent

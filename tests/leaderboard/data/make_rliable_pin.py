@@ -1,5 +1,5 @@
 """Writes rliable_pin.json: rliable's own estimates on a fixed data set, which
-tests/leaderboard/test_rliable_pin.py compares practice_bench.stats with.
+tests/leaderboard/test_rliable_pin.py compares practice_bench.bootstrap with.
 
 Not run by the tests (rliable 1.2 does not import with pandas 3, which the project pins). Run it
 in a throwaway environment:

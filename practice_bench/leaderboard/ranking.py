@@ -23,7 +23,7 @@ normalised. Every run counts; none is dropped.
 
 Per game and entry, each score is the interquartile mean (IQM) over seeds with a 95 % percentile
 stratified-bootstrap interval; per entry, the **aggregate** is the IQM of the normalised scores
-over all games x seeds, the games as strata (practice_bench.stats, Agarwal et al. 2021). The
+over all games x seeds, the games as strata (practice_bench.bootstrap, Agarwal et al. 2021). The
 probability of improvement P(X > Y) pools the games as strata: over match_only on the
 normalised final score, over extra_matches on the normalised AUC by env steps (equal env steps).
 
@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from practice_bench import stats
+from practice_bench import bootstrap
 from practice_bench.report import auc_by_env_steps_until, common_horizons, final_window
 from practice_bench.suites import Suite
 
@@ -160,9 +160,9 @@ def run_table(
 
 
 def _estimate(strata: Sequence[np.ndarray]) -> dict[str, float]:
-    estimate = stats.stratified_bootstrap(
+    estimate = bootstrap.stratified_bootstrap(
         strata,
-        stats.batched_iqm,
+        bootstrap.batched_iqm,
         replicates=REPLICATES,
         confidence=CONFIDENCE,
         seed=BOOTSTRAP_SEED,
@@ -198,7 +198,7 @@ def improvement(
     mine: pd.DataFrame, theirs: pd.DataFrame, column: str, games: Sequence[str]
 ) -> dict[str, float]:
     """P(a run of ``mine`` beats a run of ``theirs`` on a random game), with its interval."""
-    estimate = stats.probability_of_improvement(
+    estimate = bootstrap.probability_of_improvement(
         strata(mine, column, games),
         strata(theirs, column, games),
         replicates=REPLICATES,
