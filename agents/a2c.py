@@ -33,10 +33,10 @@ import numpy as np
 import torch
 from annotated_types import Ge, Gt, Interval, MinLen
 
-from .base import LearnerBase, sample_actions
 from .budget import Budget
 from .env_copies import EnvCopies
 from .errors import check_finite
+from .learner_interface import LearnerBase, sample_actions
 from .maths import a2c_meta_gradient as amg
 from .maths import optimizers
 from .maths.autodiff import FlatBuffer, Params, grad_or_zeros, through_rewards

@@ -22,9 +22,9 @@ import torch
 from annotated_types import Ge, Gt, Interval, MinLen
 from torch.func import functional_call
 
-from .base import LearnerBase, sample_actions
 from .budget import Budget
 from .errors import check_finite
+from .learner_interface import LearnerBase, sample_actions
 from .maths import optimizers
 from .maths import reinforce_meta_gradient as rmg
 from .maths.autodiff import Params, through_rewards

@@ -11,7 +11,7 @@ start of every period; REINFORCE at the start of every episode), with the record
 replayed records must equal the run's in every match's return, length and env-step count, or the
 run is tampered with (:class:`ReplayMismatch`). What the replay cannot tell is where the actions
 came from: that the learner's policy chose them is what the checks around every hook guard
-(agents/base.py), and what review is for.
+(agents/learner_interface.py), and what review is for.
 
 Observations are never drawn (``LearnerEnv.advance``), so a replay costs the rules alone:
 tens of thousands of steps a second, a few per cent of scoring a method that learns.
@@ -221,7 +221,7 @@ def replay_run(
     replay did (steps, seconds). ``config`` is the run's RunConfig.to_dict(); ``practises`` and
     ``plays_extra_matches`` its method's flags. Raises ReplayMismatch where the actions do not
     make a run of the schedule."""
-    from practice_bench.agents.registry import get_learner
+    from practice_bench.agents.learners import get_learner
     from practice_bench.games import learner_env
     from practice_bench.schedule import Schedule
     from practice_bench.training import run_seeds

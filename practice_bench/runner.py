@@ -176,8 +176,8 @@ def with_later_defaults(previous: Mapping[str, Any]) -> dict[str, Any]:
     it, as every new option's must be) does not make a complete run a different one."""
     import dataclasses
 
+    from practice_bench.agents.learners import get_learner
     from practice_bench.agents.methods.registry import get_method
-    from practice_bench.agents.registry import get_learner
 
     filled = dict(previous)
     defaults: dict[str, dict[str, Any]] = {}

@@ -38,11 +38,11 @@ import numpy as np
 import torch
 from annotated_types import Ge
 
-from practice_bench.agents.base import Checks, LearnerView, TamperError
 from practice_bench.agents.budget import Budget
 from practice_bench.agents.integrity import Integrity
+from practice_bench.agents.learner_interface import Checks, LearnerView, TamperError
+from practice_bench.agents.learners import LEARNERS, default_learner, get_learner
 from practice_bench.agents.methods.registry import get_method, make_options, options_to_dict
-from practice_bench.agents.registry import LEARNERS, default_learner, get_learner
 from practice_bench.agents.rollout import Played
 from practice_bench.agents.settings import check_value
 from practice_bench.match_replay import ActionLog, practice_replayed
@@ -349,11 +349,12 @@ def run(
 ) -> Iterator[MatchRecord]:
     """Run ``config``'s schedule with its learner and method; yield one record per match.
 
-    ``checks`` is how hooks that change the policy are caught (agents.base.PolicyGuard):
-    "versions" (free) or "checksum" (the leaderboard's). With ``actions``, every action the
-    learner takes in the match env (and, where replays need it, the practice env) is recorded
-    there, for the leaderboard's replay (practice_bench/match_replay.py); with ``integrity``,
-    what no method may change is checked around every hook (agents/integrity.py).
+        ``checks`` is how hooks that change the policy are caught
+    (agents.learner_interface.PolicyGuard):
+        "versions" (free) or "checksum" (the leaderboard's). With ``actions``, every action the
+        learner takes in the match env (and, where replays need it, the practice env) is recorded
+        there, for the leaderboard's replay (practice_bench/match_replay.py); with ``integrity``,
+        what no method may change is checked around every hook (agents/integrity.py).
     """
     session = Session(config, checks, actions, integrity)
     try:

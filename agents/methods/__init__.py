@@ -17,7 +17,7 @@ loading them from files and entry points, with their digests, is :mod:`.loading`
 
 from __future__ import annotations
 
-from ..base import Learner
+from ..learner_interface import Learner
 from ..rollout import Rollout
 from .base import MethodOptions, PracticeMethod, PracticeUpdate, ReplayPracticeUpdate
 from .registry import register_method

@@ -33,7 +33,8 @@ results); subclass :class:`MethodOptions` and its fields are checked against the
 when they are made. A method whose defaults depend on the learner or the game fills them in
 ``resolve_options`` (meta_gradient does: the paper's Atari agents replay match samples).
 
-The learner a method is given offers what :class:`~practice_bench.agents.base.Learner` lists:
+The learner a method is given offers what
+:class:`~practice_bench.agents.learner_interface.Learner` lists:
 ``new_network(out_size, squash=None)``, a network of the learner's own architecture and flag
 handling (``network(obs, practice=True)``), for rewards or predictors;
 ``prepare_observations(obs)``, observations as the learner's networks take them (for samples a
@@ -53,7 +54,7 @@ from typing import Any, ClassVar, Protocol
 
 import torch
 
-from ..base import Learner
+from ..learner_interface import Learner
 from ..rollout import Rollout
 from ..settings import check_fields
 

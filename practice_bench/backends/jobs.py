@@ -33,7 +33,8 @@ class Job:
     # The text of a method's files where it comes from a file or package folder, so that a
     # worker anywhere imports exactly the code the driver planned with (agents.methods.loading).
     method_code: Mapping[str, str] = field(default_factory=dict)
-    checks: str = "versions"  # how a hook that changes the policy is caught (agents.base)
+    # How a hook that changes the policy is caught (agents.learner_interface.PolicyGuard).
+    checks: str = "versions"
     limits: Any = None  # this run's RunLimits where they differ from the backend's
     # Record every action for the leaderboard's replay (practice_bench/match_replay.py).
     record_actions: bool = False
@@ -134,8 +135,8 @@ def execute_job(
     """
     import torch
 
-    from practice_bench.agents.base import TamperError
     from practice_bench.agents.integrity import ImportGuard, Integrity
+    from practice_bench.agents.learner_interface import TamperError
     from practice_bench.agents.methods.loading import import_shipped
     from practice_bench.match_replay import ActionLog
     from practice_bench.threads import set_torch_threads

@@ -288,8 +288,8 @@ def _warm_up() -> None:
     paid that."""
     import torch
 
+    import practice_bench.agents.learners
     import practice_bench.agents.methods
-    import practice_bench.agents.registry
     import practice_bench.backends.messages  # noqa: F401  (the learners; how outcomes travel)
     from practice_bench.backends.jobs import machine_facts
     from practice_bench.games.registry import GAMES

@@ -33,10 +33,10 @@ def inspect(request: dict[str, Any]) -> dict[str, Any]:
     import dataclasses
     import tempfile
 
+    from practice_bench.agents.learners import default_learner
     from practice_bench.agents.methods import PracticeMethod
     from practice_bench.agents.methods.loading import _defined_methods, _import
     from practice_bench.agents.methods.registry import METHODS, make_options
-    from practice_bench.agents.registry import default_learner
     from practice_bench.suites import Suite
 
     suite = Suite.from_dict(request["suite"])

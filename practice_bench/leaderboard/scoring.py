@@ -261,7 +261,7 @@ def make_jobs(
     games: list[str] | None = None,
 ) -> list[Job]:
     """A contained job per game x seed (default: every game, the suite's scoring seeds)."""
-    from practice_bench.agents.registry import default_learner, get_learner
+    from practice_bench.agents.learners import default_learner, get_learner
 
     source, code = submission.source(), submission.code()
     allowed = tuple(sorted(allowed_imports()))

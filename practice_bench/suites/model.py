@@ -184,8 +184,8 @@ class Suite:
         option is one of its settings with a value of its type, every env argument builds the
         env. Raises SuiteError naming the game, the method or option and what is allowed;
         returns the suite."""
+        from practice_bench.agents.learners import default_learner, get_learner
         from practice_bench.agents.methods.registry import get_method, make_options
-        from practice_bench.agents.registry import default_learner, get_learner
         from practice_bench.agents.settings import nearest
 
         def known(method: str, where: str) -> Any:

@@ -13,7 +13,7 @@ from annotated_types import Gt
 
 import practice_bench.agents.methods as facade
 from practice_bench.agents.a2c import A2CPracticeUpdate
-from practice_bench.agents.base import LearnerView
+from practice_bench.agents.learner_interface import LearnerView
 from practice_bench.agents.methods import (
     Learner,
     MethodOptions,

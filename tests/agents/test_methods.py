@@ -502,7 +502,7 @@ class TampersThroughData(Tampers):
 
 @pytest.mark.parametrize("learner", ["reinforce", "a2c"])
 def test_a_method_that_sets_the_policys_weights_fails_as_tampering(registered, learner) -> None:  # type: ignore[no-untyped-def]
-    from practice_bench.agents.base import TamperError
+    from practice_bench.agents.learner_interface import TamperError
 
     registered(Tampers)
     registered(TampersThroughData)

@@ -8,7 +8,7 @@
 
 A learner plays an env of its own making (REINFORCE: one learner_env; A2C: ``num_envs`` copies
 with stacked frames for pixels) through ``play(env, budget, practice, method, rng, seed,
-copies)`` and offers methods what agents/base.py's ``Learner`` lists.
+copies)`` and offers methods what agents/learner_interface.py's ``Learner`` lists.
 """
 
 from __future__ import annotations
