@@ -15,7 +15,7 @@ When a build starts, this Sphinx extension writes into ``docs/_generated/``:
 
 Pages take them in with MyST's ``include`` directive, so no page can disagree with the data.
 ``python docs/_ext/bench_docs.py --readme`` writes the headline table into README.md (between
-its ``headline`` markers), which tests/test_readme.py holds to what this module makes.
+its ``headline`` markers), which tests/docs/test_readme.py holds to what this module makes.
 """
 
 from __future__ import annotations

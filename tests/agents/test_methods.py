@@ -20,6 +20,8 @@ from practice_bench.schedule import Budget, EnvConfig, Schedule
 from practice_bench.suites import get_suite, paper_schedule
 from practice_bench.training import RunConfig, Session, run
 
+from .sessions import a2c_session, play, tiny_pong
+
 
 class VisitCounts(PracticeMethod):
     """Practise going where practice has rarely been: reward 1 / sqrt(1 + visits of s_{t+1})."""
@@ -44,13 +46,6 @@ class VisitCounts(PracticeMethod):
     def learn_from_match(self, match: Rollout) -> None:
         self.calls["match"] += 1
         assert not match.practice and len(match.episode_returns) == 1
-
-
-def play(config: RunConfig) -> tuple[Session, list]:  # type: ignore[type-arg]
-    session = Session(config)
-    rows = [row for block in range(session.blocks) for row in session.play_block(block)]
-    session.close()
-    return session, rows
 
 
 def test_a_new_method_in_one_class_runs_end_to_end(registered) -> None:  # type: ignore[no-untyped-def]
@@ -220,22 +215,6 @@ def test_the_registered_methods() -> None:
 
 
 # -- the Atari methods -------------------------------------------------------------------------
-
-
-def tiny_pong(matches: int = 4, practice_steps: int = 10) -> Schedule:
-    return Schedule(
-        match_env=EnvConfig("pong", {"obs_type": "features", "points_to_win": 1}),
-        practice_env=EnvConfig("pong", {"variant": "practice", "obs_type": "features"}),
-        matches=matches,
-        practice_after=Budget(practice_steps, "steps"),
-    )
-
-
-def a2c_session(method: str, options=None, matches: int = 4, **learner):  # type: ignore[no-untyped-def]
-    config = RunConfig(
-        tiny_pong(matches), method, 0, options or {}, "a2c", {"num_envs": 2, **learner}
-    )
-    return play(config)
 
 
 def test_meta_gradient_with_a2c_replays_match_samples_and_moves_eta() -> None:

@@ -30,7 +30,8 @@ from practice_bench.games.pong_v1 import oracle_reward as pong_oracle
 from practice_bench.runner import make_run_config
 from practice_bench.suites import get_suite, paper_schedule
 from practice_bench.training import RunConfig, Session, run
-from tests.agents.test_methods import a2c_session, play
+
+from .sessions import a2c_session, play
 
 REPLAY = {"batch_size": 30, "buffer_size": 50}
 

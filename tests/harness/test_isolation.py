@@ -17,7 +17,7 @@ import pytest
 from practice_bench.results import load_results, load_status
 from tests.reference.metrics import HERE as REFERENCE
 
-from .test_interrupt import alive, descendants
+from .processes import alive, descendants
 
 HOSTILE = Path(__file__).parent / "methods" / "hostile.py"
 CLI = [sys.executable, "-c", "from practice_bench.cli import app; app()"]

@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 from practice_bench.cli import app
 from practice_bench.suites import get_suite
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "notebooks" / "study"
 FIGURES = ROOT / "notebooks" / "figures" / "quick"
 STUDY_REPORTS = sorted(STUDY.glob("*/report.md"))
