@@ -1,14 +1,16 @@
 """The paper's corridor world; the manual is ``corridor_v1``'s docstring.
 
-One file per role, the same in every game folder:
+One file per role, the same in every game folder (examples/new_game.py is the template):
 
 ==============  ===========================================================================
-constants.py    the geometry: 8 cells, the trash pile at X=0, the bin at X=7
+constants.py    the fixed numbers: 8 cells, the pile at X=0, the bin at X=7, the actions
 state.py        the typed state (``CorridorState``) and the agent's name
-rules.py        pure rule functions: the actions and ``next_state``
-game.py         the rules core (``CorridorGame``): one episode of a drawn length
-observation.py  the numpy observation ``[X, has_trash]``
-viewer.py       colour frames for rendering (numpy), imported only when a frame is drawn
+rules.py        the rules: ``next_state`` (a pure function) and the rules core
+                (``CorridorGame``): one episode of a drawn length
+observation.py  what the agent sees, with numpy: ``observation_space`` and ``FeatureDrawer``
+                (``[X, has_trash]``); the oracle reward
+viewer.py       what people see: ``draw_frame``, colour frames (numpy), imported only when a
+                frame is drawn
 policies.py     scripted policies: the reference player ``Shuttle`` (``reference_policy``);
                 no opponents (one agent), so ``default_policies`` is empty
 env.py          the AEC adapter (``CorridorEnv``): arguments, agents, spaces
@@ -17,12 +19,11 @@ env.py          the AEC adapter (``CorridorEnv``): arguments, agents, spaces
 
 from __future__ import annotations
 
-from .constants import BIN_X, LENGTH, TRASH_X
+from .constants import BIN_X, LEFT, LENGTH, RIGHT, TRASH_X
 from .env import CorridorEnv
-from .game import CorridorGame
 from .observation import delivered as oracle_reward
 from .policies import Shuttle, default_policies, reference_policy
-from .rules import LEFT, RIGHT, next_state
+from .rules import CorridorGame, next_state
 from .state import CorridorState, initial_state
 
 __all__ = [

@@ -12,9 +12,9 @@ import numpy as np
 from gymnasium import spaces
 
 from ..base import MAX_CYCLES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
-from .game import CorridorGame
+from .constants import ACTION_MEANINGS, DEFAULT_MAX_LENGTH, DEFAULT_MIN_LENGTH
 from .observation import observation_space
-from .rules import ACTION_MEANINGS
+from .rules import CorridorGame
 from .state import AGENT
 
 
@@ -27,8 +27,8 @@ class CorridorEnv(CycleAECEnv):
     def __init__(
         self,
         variant: str = "match",
-        min_length: int = 45,
-        max_length: int = 50,
+        min_length: int = DEFAULT_MIN_LENGTH,
+        max_length: int = DEFAULT_MAX_LENGTH,
         max_cycles: int | None = None,
         render_mode: str | None = None,
     ) -> None:

@@ -18,9 +18,13 @@ def observation_space() -> spaces.Box:
     )
 
 
-def observe(state: CorridorState) -> np.ndarray:
-    """``[X, has_trash]`` as float32; the practice/match flag is the learner's to append."""
-    return np.array([state.x, state.has_trash], dtype=np.float32)
+class FeatureDrawer:
+    """The corridor's only observation, ``[X, has_trash]`` as float32 (the corridor has no pixels);
+    the practice/match flag is the learner's to append."""
+
+    def draw(self, state: CorridorState, agent: str) -> np.ndarray:
+        """A new array for ``agent`` (the corridor's only agent, so it is not read)."""
+        return np.array([state.x, state.has_trash], dtype=np.float32)
 
 
 def delivered(obs: np.ndarray, next_obs: np.ndarray) -> np.ndarray:

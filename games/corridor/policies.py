@@ -11,8 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..base import ScriptedPolicy
-from .constants import BIN_X, TRASH_X
-from .rules import LEFT, RIGHT
+from .constants import BIN_X, LEFT, RIGHT, TRASH_X
 from .state import AGENT, CorridorState
 
 

@@ -17,7 +17,7 @@ _BIN = (70, 70, 70)
 _AGENT = (40, 90, 200)
 
 
-def render_frame(state: CorridorState, variant: str, steps: int, length: int) -> np.ndarray:
+def draw_frame(state: CorridorState, variant: str, steps: int, length: int) -> np.ndarray:
     """The corridor as a strip of cells: the pile at X=0, the bin at X=7, the agent in blue, and
     a grey bar showing ``steps`` of the episode's ``length`` used."""
     frame = np.full((CELL + 16, LENGTH * CELL, 3), 255, dtype=np.uint8)

@@ -1,4 +1,4 @@
-"""The PettingZoo AEC env of PacMan: arguments, agents and spaces around :class:`.game.PacmanGame`.
+"""The PettingZoo AEC env of PacMan: arguments, agents and spaces around :class:`.rules.PacmanGame`.
 
 The manual (agents, spaces, reward timing, arguments) is the docstring of
 :mod:`practice_bench.games.pacman_v1`.
@@ -15,14 +15,19 @@ import numpy as np
 from gymnasium import spaces
 
 from ..base import OBS_TYPES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
-from .game import PacmanGame
-from .layout import DIRECTION_NAMES, load_layout, registered_layouts
-from .observation import PIXEL_SHAPE, FeatureDrawer, PixelDrawer, feature_shape
-from .rules import GHOST_ACTIONS, PACMAN_ACTIONS
+from .constants import (
+    DEFAULT_LAYOUT,
+    DEFAULT_MAX_CYCLES,
+    DEFAULT_NUM_GHOSTS,
+    DIRECTION_NAMES,
+    GHOST_ACTIONS,
+    PACMAN_ACTIONS,
+)
+from .layout import load_layout, registered_layouts
+from .observation import FeatureDrawer, PixelDrawer, observation_space
+from .rules import PacmanGame
 from .state import PACMAN, ghost_names
 
-DEFAULT_NUM_GHOSTS = 2
-DEFAULT_MAX_CYCLES = {"match": 200, "practice": 100}  # the paper's match limit and practice length
 PACMAN_MEANINGS = tuple(DIRECTION_NAMES[action] for action in PACMAN_ACTIONS)
 GHOST_MEANINGS = tuple(DIRECTION_NAMES[action] for action in GHOST_ACTIONS)
 
@@ -35,7 +40,7 @@ class PacmanEnv(CycleAECEnv):
     @classmethod
     def data_files(cls, kwargs: Mapping[str, Any]) -> dict[str, Path]:
         """The layout's file: a registered layout's shipped one, or the path given."""
-        layout = kwargs.get("layout", "medium")
+        layout = kwargs.get("layout", DEFAULT_LAYOUT)
         registered = registered_layouts()
         if isinstance(layout, str) and layout in registered:
             return {"layout": registered[layout]}
@@ -46,7 +51,7 @@ class PacmanEnv(CycleAECEnv):
     def __init__(
         self,
         variant: str = "match",
-        layout: str | os.PathLike[str] = "medium",
+        layout: str | os.PathLike[str] = DEFAULT_LAYOUT,
         num_ghosts: int | None = None,
         obs_type: str = "pixels",
         max_cycles: int | None = None,
@@ -79,17 +84,11 @@ class PacmanEnv(CycleAECEnv):
             render_mode=render_mode,
         )
         self.possible_agents = [PACMAN, *ghost_names(self.num_ghosts)]
-        if obs_type == "pixels":
-            observation_space: spaces.Box = spaces.Box(0, 255, PIXEL_SHAPE, dtype=np.uint8)
-            self._drawer: PixelDrawer | FeatureDrawer = PixelDrawer(self.layout)
-        else:
-            shape = feature_shape(self.layout)
-            observation_space = spaces.Box(0.0, 1.0, shape, dtype=np.float32)
-            self._drawer = FeatureDrawer(self.layout)
+        drawer = PixelDrawer if obs_type == "pixels" else FeatureDrawer
+        self._drawer: PixelDrawer | FeatureDrawer = drawer(self.layout)
         # One space object per agent, so that seeding one agent's space leaves the others alone.
         self.observation_spaces = {
-            agent: observation_space if i == 0 else _copy_box(observation_space)
-            for i, agent in enumerate(self.possible_agents)
+            agent: observation_space(obs_type, self.layout) for agent in self.possible_agents
         }
         self.action_spaces = {
             agent: spaces.Discrete(len(PACMAN_ACTIONS if agent == PACMAN else GHOST_ACTIONS))
@@ -117,7 +116,3 @@ class PacmanEnv(CycleAECEnv):
             f"num_ghosts={self.num_ghosts}, obs_type={self.obs_type!r}, "
             f"max_cycles={self.max_cycles}, render_mode={self.render_mode!r})"
         )
-
-
-def _copy_box(box: spaces.Box) -> spaces.Box:
-    return spaces.Box(box.low, box.high, box.shape, dtype=box.dtype)  # type: ignore[arg-type]

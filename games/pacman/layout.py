@@ -18,8 +18,8 @@ pellet, power pellet and ghost start must be reachable from pacman's start. :fun
 raises :class:`LayoutError` naming the file, the line and the column of the first problem.
 
 Cells are flat indices ``row * width + column``; directions are ``UP, RIGHT, DOWN, LEFT`` (0..3,
-clockwise) and ``STOP`` (4). Everything a move needs is precomputed here once per layout, so the
-rules and the ghost policies only look values up.
+clockwise) and ``STOP`` (4), as constants.py defines them. Everything a move needs is precomputed
+here once per layout, so the rules and the ghost policies only look values up.
 """
 
 from __future__ import annotations
@@ -32,12 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-UP, RIGHT, DOWN, LEFT, STOP = 0, 1, 2, 3, 4
-DIRECTIONS = (UP, RIGHT, DOWN, LEFT)
-DIRECTION_NAMES = ("up", "right", "down", "left", "stop")
-# The reverse of STOP is STOP, so that a ghost at rest (at its start) may go any open way.
-REVERSE = (DOWN, LEFT, UP, RIGHT, STOP)
-DELTAS = ((-1, 0), (0, 1), (1, 0), (0, -1))  # (row, column) change of each direction
+from .constants import DELTAS, DIRECTIONS, REVERSE, STOP
 
 LEGEND = {
     "%": "wall",

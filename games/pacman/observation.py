@@ -32,9 +32,10 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from gymnasium import spaces
 
+from .constants import SCARED_MOVES
 from .layout import Layout
-from .rules import SCARED_MOVES
 from .state import PacmanState
 
 PIXEL_SHAPE = (42, 75, 1)  # (height, width, channels)
@@ -61,6 +62,13 @@ def scared_grays(count: int) -> tuple[int, ...]:
 def feature_shape(layout: Layout) -> tuple[int, int, int]:
     """(rows, columns, channels) of the feature grid."""
     return (layout.height, layout.width, 5 + len(layout.ghost_starts))
+
+
+def observation_space(obs_type: str, layout: Layout) -> spaces.Box:
+    """An agent's space: the (42, 75, 1) uint8 image, or the layout's feature grid in [0, 1]."""
+    if obs_type == "pixels":
+        return spaces.Box(0, 255, PIXEL_SHAPE, dtype=np.uint8)
+    return spaces.Box(0.0, 1.0, feature_shape(layout), dtype=np.float32)
 
 
 class _Shapes:
@@ -148,8 +156,9 @@ class PixelDrawer(_EatenLayer):
     def _erase(self, layer: np.ndarray, cell: int) -> None:
         layer[self._shapes.wall[cell]] = FLOOR_GRAY
 
-    def draw(self, state: PacmanState) -> np.ndarray:
-        """A new (42, 75, 1) uint8 array."""
+    def draw(self, state: PacmanState, agent: str) -> np.ndarray:
+        """A new (42, 75, 1) uint8 array; every agent sees the same maze, so ``agent`` is not read
+        (and PacmanGame draws once per state)."""
         shapes = self._shapes
         frame = self._current_layer(state)
         ghost_shapes = shapes.ghost
@@ -182,8 +191,9 @@ class FeatureDrawer(_EatenLayer):
         layer[at + 1] = 0.0  # a pellet
         layer[at + 2] = 0.0  # or a power pellet
 
-    def draw(self, state: PacmanState) -> np.ndarray:
-        """A new float32 array of ``self.shape``."""
+    def draw(self, state: PacmanState, agent: str) -> np.ndarray:
+        """A new float32 array of ``self.shape``; every agent sees the same grid, so ``agent`` is
+        not read."""
         channels = self._channels
         frame = self._current_layer(state)
         frame[state.pacman * channels + PACMAN_CHANNEL] = 1.0

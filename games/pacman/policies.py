@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 
 from ..base import check_choice, check_fraction, check_int
-from .layout import STOP, UNREACHABLE
+from .constants import STOP
+from .layout import UNREACHABLE
 from .state import PACMAN, PacmanState, ghost_index
 
 DISTANCES = ("maze", "manhattan")

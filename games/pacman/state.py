@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import IntEnum
 
-from .layout import STOP, Layout
+from .constants import STOP
+from .layout import Layout
 
 
 class Outcome(IntEnum):

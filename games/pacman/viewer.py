@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from ..render import font, import_pygame, surface_to_rgb
-from .layout import DELTAS, DIRECTIONS, STOP, Layout
+from .constants import DELTAS, DIRECTIONS, STOP
+from .layout import Layout
 from .state import PacmanState
 
 CELL = 24  # pixels per maze cell
@@ -113,7 +114,7 @@ def _draw_ghost(pygame: Any, surface: Any, state: PacmanState, index: int) -> No
         pygame.draw.circle(surface, pupil_colour, (eye[0] + 2 * d_column, eye[1] + 2 * d_row), 2)
 
 
-def render_frame(state: PacmanState, status: str) -> np.ndarray:
+def draw_frame(state: PacmanState, status: str) -> np.ndarray:
     """An H x W x 3 uint8 colour frame of the state, with ``status`` written under the maze."""
     pygame = import_pygame()
     layout = state.layout

@@ -1,4 +1,5 @@
-"""Pong's fixed geometry, speeds and time step, in court units (about one Atari pixel each).
+"""Pong's fixed numbers: geometry, speeds and time step in court units (about one Atari pixel
+each), the actions, and the arguments' defaults and limits.
 
 The court spans x in [0, COURT_WIDTH] (the opponent's goal line at 0, the player's at
 COURT_WIDTH) and y in [0, COURT_HEIGHT], y growing downwards as in an image. Speeds are in court
@@ -33,6 +34,13 @@ PADDLE_MAX_Y = COURT_HEIGHT - PADDLE_HALF_HEIGHT
 # Practice: the wall's face stands where the left paddle's face would, so rallies keep their length.
 PRACTICE_WALL_X = OPPONENT_X + PADDLE_HALF_WIDTH
 
+STAY, UP, DOWN = 0, 1, 2  # the actions of a paddle
+ACTION_MEANINGS = ("stay", "up", "down")
+PADDLE_DIRECTIONS = (0.0, -1.0, 1.0)  # y direction of each action (y grows downwards)
+PADDLE_REACH = PADDLE_HALF_HEIGHT + BALL_RADIUS  # farthest ball-centre offset that meets a paddle
+
 DEFAULT_POINTS_TO_WIN = 21
 DEFAULT_MATCH_MAX_CYCLES = 27_000  # ALE Pong-v5's 108,000-frame limit at 4 frames per decision
 DEFAULT_PRACTICE_MAX_CYCLES = 3_000  # the paper practises 3,000 steps after every match
+MAX_POINTS = 1_000  # a match past this is a typo: Atari Pong plays to 21
+MAX_FRAME_SKIP = 600  # ten seconds of play a decision

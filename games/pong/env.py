@@ -1,7 +1,7 @@
 """Pong's AEC adapter: validates the arguments, declares the spaces, builds a game per episode.
 
 Everything else (agent selection, dead steps, reward accumulation, max_cycles) is the shared
-:class:`~practice_bench.games.base.CycleAECEnv`; the rules are in games/pong/game.py.
+:class:`~practice_bench.games.base.CycleAECEnv`; the rules are in games/pong/rules.py.
 """
 
 from __future__ import annotations
@@ -11,19 +11,19 @@ from gymnasium import spaces
 
 from ..base import OBS_TYPES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
 from .constants import (
+    ACTION_MEANINGS,
     DEFAULT_MATCH_MAX_CYCLES,
     DEFAULT_POINTS_TO_WIN,
     DEFAULT_PRACTICE_MAX_CYCLES,
+    MAX_FRAME_SKIP,
+    MAX_POINTS,
     PHYSICS_HZ,
 )
-from .game import PongGame
-from .observation import features_space, pixels_space
-from .rules import ACTION_MEANINGS
+from .observation import observation_space
+from .rules import PongGame
 from .state import OPPONENTS, PongConfig
 
 ENV_NAME = "pong_v1"
-MAX_POINTS = 1_000  # a match past this is a typo: Atari Pong plays to 21
-MAX_FRAME_SKIP = 600  # ten seconds of play a decision
 
 
 class PongEnv(CycleAECEnv):
@@ -72,8 +72,9 @@ class PongEnv(CycleAECEnv):
             points_to_win=points_to_win,
         )
         self.possible_agents = list(self.config.agents)
-        make_space = pixels_space if obs_type == "pixels" else features_space
-        self.observation_spaces = {agent: make_space() for agent in self.possible_agents}
+        self.observation_spaces = {
+            agent: observation_space(obs_type) for agent in self.possible_agents
+        }
         self.action_spaces = {
             agent: spaces.Discrete(len(ACTION_MEANINGS)) for agent in self.possible_agents
         }

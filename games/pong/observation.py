@@ -25,7 +25,7 @@ from .constants import (
 )
 from .state import OPPONENT, PongState
 
-PIXELS_SIZE = 84  # the paper's (and DQN's) 84 x 84 pre-processing
+PIXEL_SIZE = 84  # the paper's (and DQN's) 84 x 84 pre-processing
 FEATURES = (
     "ball_x",  # 0 at the far goal line, 1 at the agent's own goal line
     "ball_y",  # 0 at the top of the court, 1 at the bottom
@@ -40,30 +40,27 @@ FEATURES = (
 BACKGROUND, WALL_GREY, FAR_GREY, OWN_GREY, BALL_GREY = map(np.uint8, (0, 100, 150, 200, 255))
 
 _VIEW_TOP = -WALL_THICKNESS  # the frame shows the walls too, and the court between them
-_SX = PIXELS_SIZE / COURT_WIDTH  # pixels per court unit, across
-_SY = PIXELS_SIZE / (COURT_HEIGHT + 2 * WALL_THICKNESS)  # pixels per court unit, down
+_SX = PIXEL_SIZE / COURT_WIDTH  # pixels per court unit, across
+_SY = PIXEL_SIZE / (COURT_HEIGHT + 2 * WALL_THICKNESS)  # pixels per court unit, down
 
 
-def features_space() -> spaces.Box:
+PIXEL_SHAPE = (PIXEL_SIZE, PIXEL_SIZE, 1)  # channels last, as Gymnasium's image spaces are
+
+
+def observation_space(obs_type: str) -> spaces.Box:
+    """Every agent's space: the 84 x 84 x 1 uint8 frame, or the 6 features within [-1, 1]."""
+    if obs_type == "pixels":
+        return spaces.Box(0, 255, shape=PIXEL_SHAPE, dtype=np.uint8)
     low = np.array([0.0, 0.0, -1.0, -1.0, 0.0, 0.0], dtype=np.float32)
     return spaces.Box(low=low, high=np.ones(len(FEATURES), dtype=np.float32), dtype=np.float32)
 
 
-PIXELS_SHAPE = (PIXELS_SIZE, PIXELS_SIZE, 1)  # channels last, as Gymnasium's image spaces are
-
-
-def pixels_space() -> spaces.Box:
-    return spaces.Box(0, 255, shape=PIXELS_SHAPE, dtype=np.uint8)
-
-
-class FeatureEncoder:
+class FeatureDrawer:
     """The feature vector of :data:`FEATURES`, float32, every entry within [-1, 1]."""
 
-    def __init__(self, state: PongState) -> None:
-        self.state = state
-
-    def observe(self, agent: str) -> np.ndarray:
-        s = self.state
+    def draw(self, state: PongState, agent: str) -> np.ndarray:
+        """A new array: the court as ``agent`` sees it."""
+        s = state
         if agent == OPPONENT:
             values = (
                 1.0 - s.ball_x / COURT_WIDTH,
@@ -89,18 +86,17 @@ def _columns(x_low: float, x_high: float, mirrored: bool = False) -> tuple[int, 
     """The pixel columns covering court x in [x_low, x_high], seen from the right or mirrored."""
     if mirrored:
         x_low, x_high = COURT_WIDTH - x_high, COURT_WIDTH - x_low
-    return max(0, math.floor(x_low * _SX)), min(PIXELS_SIZE, math.ceil(x_high * _SX))
+    return max(0, math.floor(x_low * _SX)), min(PIXEL_SIZE, math.ceil(x_high * _SX))
 
 
-class PixelPainter:
+class PixelDrawer:
     """The 84 x 84 x 1 uint8 grey frame: walls, both paddles (or the practice wall) and the ball.
 
     The court from wall to wall fills the frame (so it is squeezed across, as Atari frames are in
     the usual pre-processing); the score is not drawn, since it does not change what to do.
     """
 
-    def __init__(self, state: PongState, practice: bool) -> None:
-        self.state = state
+    def __init__(self, practice: bool) -> None:
         self.practice = practice
         self._backgrounds = {mirrored: self._background(mirrored) for mirrored in (False, True)}
         # Egocentric: the agent's own paddle is always drawn on the right, the other on the left.
@@ -108,18 +104,19 @@ class PixelPainter:
         self._far_columns = _columns(OPPONENT_X - PADDLE_HALF_WIDTH, OPPONENT_X + PADDLE_HALF_WIDTH)
 
     def _background(self, mirrored: bool) -> np.ndarray:
-        frame = np.full((PIXELS_SIZE, PIXELS_SIZE), BACKGROUND, dtype=np.uint8)
+        frame = np.full((PIXEL_SIZE, PIXEL_SIZE), BACKGROUND, dtype=np.uint8)
         wall_rows = math.ceil(WALL_THICKNESS * _SY)
         frame[:wall_rows] = WALL_GREY
-        frame[PIXELS_SIZE - wall_rows :] = WALL_GREY
+        frame[PIXEL_SIZE - wall_rows :] = WALL_GREY
         if self.practice:
             first, last = _columns(PRACTICE_WALL_X - WALL_THICKNESS, PRACTICE_WALL_X, mirrored)
             frame[:, first:last] = FAR_GREY
         frame.flags.writeable = False
         return frame
 
-    def observe(self, agent: str) -> np.ndarray:
-        s = self.state
+    def draw(self, state: PongState, agent: str) -> np.ndarray:
+        """A new (84, 84, 1) uint8 array: the court as ``agent`` sees it."""
+        s = state
         mirrored = agent == OPPONENT
         frame = self._backgrounds[mirrored].copy()
         own_y, far_y = (s.opponent_y, s.player_y) if mirrored else (s.player_y, s.opponent_y)
@@ -133,7 +130,7 @@ class PixelPainter:
         first, last = _columns(s.ball_x - BALL_RADIUS, s.ball_x + BALL_RADIUS, mirrored)
         top, bottom = _rows(s.ball_y, BALL_RADIUS)
         frame[top:bottom, first:last] = BALL_GREY
-        return frame.reshape(PIXELS_SHAPE)  # a view: the channel axis costs no copy
+        return frame.reshape(PIXEL_SHAPE)  # a view: the channel axis costs no copy
 
 
 def _rows(y: float, half_height: float) -> tuple[int, int]:

@@ -10,8 +10,16 @@ from typing import Any
 import numpy as np
 
 from ..base import check_fraction, check_int
-from .constants import BALL_RADIUS, COURT_HEIGHT, PADDLE_HALF_WIDTH, PLAYER_X
-from .rules import DOWN, PADDLE_REACH, STAY, UP
+from .constants import (
+    BALL_RADIUS,
+    COURT_HEIGHT,
+    DOWN,
+    PADDLE_HALF_WIDTH,
+    PADDLE_REACH,
+    PLAYER_X,
+    STAY,
+    UP,
+)
 from .state import OPPONENT, PLAYER, PongState
 
 

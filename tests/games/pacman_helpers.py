@@ -6,7 +6,8 @@ from pathlib import Path
 from typing import Any
 
 from practice_bench.games import pacman_v1
-from practice_bench.games.pacman.layout import DIRECTIONS, Layout
+from practice_bench.games.pacman.constants import DIRECTIONS
+from practice_bench.games.pacman.layout import Layout
 
 UP, RIGHT, DOWN, LEFT, STOP = 0, 1, 2, 3, 4
 

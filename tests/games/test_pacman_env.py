@@ -9,6 +9,7 @@ import pettingzoo
 import pytest
 
 from practice_bench.games import learner_env, learner_vector_env, pacman_v1
+from practice_bench.games.pacman.constants import SCARED_MOVES
 from practice_bench.games.pacman.observation import (
     PACMAN_GRAY,
     PELLET_GRAY,
@@ -17,7 +18,6 @@ from practice_bench.games.pacman.observation import (
     ghost_grays,
     scared_grays,
 )
-from practice_bench.games.pacman.rules import SCARED_MOVES
 from practice_bench.games.pacman.state import Outcome
 from practice_bench.games.pacman.viewer import CELL, GHOST_COLOURS, PACMAN, SCARED
 from practice_bench.games.render import save_png

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from practice_bench.games import learner_env, pacman_v1
-from practice_bench.games.pacman.layout import STOP, load_layout
+from practice_bench.games.pacman.constants import STOP
+from practice_bench.games.pacman.layout import load_layout
 from practice_bench.games.pacman.state import Outcome, ghost_index, initial_state
 
 from .pacman_helpers import cell_of

@@ -9,10 +9,8 @@ import numpy as np
 import pytest
 
 from practice_bench.games import pacman_v1
+from practice_bench.games.pacman.constants import DIRECTIONS, REVERSE, STOP
 from practice_bench.games.pacman.layout import (
-    DIRECTIONS,
-    REVERSE,
-    STOP,
     UNREACHABLE,
     LayoutError,
     load_layout,

@@ -10,7 +10,7 @@ import pytest
 
 from practice_bench.anchors import episode_returns, player
 from practice_bench.games import learner_env, pacman_v1
-from practice_bench.games.pacman.layout import STOP
+from practice_bench.games.pacman.constants import STOP
 from practice_bench.games.pacman.state import PACMAN
 
 from .pacman_helpers import LEFT, RIGHT, scenario

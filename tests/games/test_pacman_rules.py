@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from practice_bench.games import pacman_v1
-from practice_bench.games.pacman.layout import REVERSE, load_layout
-from practice_bench.games.pacman.rules import SCARED_MOVES, move_ghost, move_pacman
+from practice_bench.games.pacman.constants import REVERSE, SCARED_MOVES
+from practice_bench.games.pacman.layout import load_layout
+from practice_bench.games.pacman.rules import move_ghost, move_pacman
 from practice_bench.games.pacman.state import Outcome, initial_state
 
 from .pacman_helpers import DOWN, LEFT, RIGHT, STOP, UP, cell_of, path_actions, scenario, step_cycle

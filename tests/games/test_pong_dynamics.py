@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from practice_bench.games import pong_v1
-from practice_bench.games.pong import rules
+from practice_bench.games.pong import constants, rules
 from practice_bench.games.pong.constants import (
     BALL_RADIUS,
     COURT_HEIGHT,
@@ -20,9 +20,9 @@ from practice_bench.games.pong.constants import (
     PLAYER_X,
     SERVE_SPEED,
 )
-from practice_bench.games.pong.game import PongGame
+from practice_bench.games.pong.rules import PongGame
 
-STAY = rules.STAY
+STAY = constants.STAY
 
 
 def play_until(env: pong_v1.raw_env, done: Callable[[PongGame], bool], limit: int = 200) -> None:
@@ -39,7 +39,7 @@ def returned_velocity(offset: float) -> tuple[float, float]:
     """The ball's velocity after a flat ball meets the still player paddle at ``offset``."""
     env = pong_v1.raw_env(variant="practice", obs_type="features")
     env.reset(seed=0)
-    ball_y = 60.0 + offset * rules.PADDLE_REACH
+    ball_y = 60.0 + offset * constants.PADDLE_REACH
     env.game.place(ball=(110.0, ball_y, SERVE_SPEED, 0.0), player_y=60.0)
     play_until(env, lambda game: game.state.player_hits == 1)
     state = env.game.state
@@ -56,7 +56,9 @@ def test_where_on_the_paddle_changes_the_return() -> None:
     assert abs(edge[1] / edge[0]) > abs(lower[1] / lower[0]) > 0  # steeper off the edge ...
     assert math.hypot(*edge) > math.hypot(*lower) > math.hypot(*centre)  # ... and faster
     # What the space does is exactly the rule, since nothing else touches the ball.
-    assert edge == pytest.approx(rules.paddle_return(60.0 + 0.9 * rules.PADDLE_REACH, 60.0, -1.0))
+    assert edge == pytest.approx(
+        rules.paddle_return(60.0 + 0.9 * constants.PADDLE_REACH, 60.0, -1.0)
+    )
 
 
 @pytest.mark.parametrize("height", [20.0, 45.0, 60.0, 95.0])
@@ -131,7 +133,7 @@ def test_the_match_terminates_when_a_side_reaches_points_to_win() -> None:
     env.reset(seed=4)
     total = 0.0
     for _ in range(5000):
-        env.step(rules.UP)
+        env.step(constants.UP)
         total += env.rewards["player_0"]
         if env.terminations["player_0"]:
             break

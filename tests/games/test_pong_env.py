@@ -11,7 +11,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from practice_bench.games import learner_env, pong_v1
-from practice_bench.games.pong import observation, rules
+from practice_bench.games.pong import constants, observation
 from practice_bench.games.pong.constants import (
     COURT_HEIGHT,
     COURT_WIDTH,
@@ -23,7 +23,7 @@ from practice_bench.games.pong.constants import (
 )
 from practice_bench.games.pong.viewer import FRAME_HEIGHT, FRAME_WIDTH, PLAYER_COLOUR
 
-STAY, UP, DOWN = rules.STAY, rules.UP, rules.DOWN
+STAY, UP, DOWN = constants.STAY, constants.UP, constants.DOWN
 
 
 def test_agents_follow_variant_and_opponent() -> None:

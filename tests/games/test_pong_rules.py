@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from practice_bench.games.pong import rules
+from practice_bench.games.pong import constants, rules
 from practice_bench.games.pong.constants import (
     COURT_HEIGHT,
     COURT_WIDTH,
@@ -38,7 +38,7 @@ def test_a_centre_hit_returns_the_ball_flat_at_serve_speed() -> None:
 
 
 def test_the_very_edge_returns_steepest_and_fastest() -> None:
-    edge = rules.PADDLE_REACH
+    edge = constants.PADDLE_REACH
     vx, vy = rules.paddle_return(ball_y=60.0 + edge, paddle_y=60.0, outward=1.0)
     assert speed(vx, vy) == pytest.approx(SERVE_SPEED * (1 + EDGE_SPEEDUP))
     assert angle(vx, vy) == pytest.approx(MAX_RETURN_ANGLE)
@@ -49,14 +49,14 @@ def test_the_very_edge_returns_steepest_and_fastest() -> None:
 
 def test_where_the_ball_meets_the_paddle_sets_angle_and_speed_monotonically() -> None:
     offsets = np.linspace(0.0, 1.0, 11)
-    returns = [rules.paddle_return(50.0 + o * rules.PADDLE_REACH, 50.0, -1.0) for o in offsets]
+    returns = [rules.paddle_return(50.0 + o * constants.PADDLE_REACH, 50.0, -1.0) for o in offsets]
     angles = [angle(*v) for v in returns]
     speeds = [speed(*v) for v in returns]
     assert all(b > a for a, b in itertools.pairwise(angles)), angles
     assert all(b > a for a, b in itertools.pairwise(speeds)), speeds
     # The upper half sends the ball up (y grows downwards), the mirror image of the lower half.
-    up = rules.paddle_return(50.0 - 0.5 * rules.PADDLE_REACH, 50.0, -1.0)
-    down = rules.paddle_return(50.0 + 0.5 * rules.PADDLE_REACH, 50.0, -1.0)
+    up = rules.paddle_return(50.0 - 0.5 * constants.PADDLE_REACH, 50.0, -1.0)
+    down = rules.paddle_return(50.0 + 0.5 * constants.PADDLE_REACH, 50.0, -1.0)
     assert up[1] < 0 < down[1]
     assert up == pytest.approx((down[0], -down[1]))
     assert max(speeds) <= MAX_BALL_SPEED
@@ -88,8 +88,8 @@ def test_serves_leave_the_centre_line_in_a_seeded_random_direction() -> None:
 
 
 def test_paddles_move_one_step_and_stop_at_the_walls() -> None:
-    assert rules.paddle_target(60.0, rules.STAY, 10.0) == 60.0
-    assert rules.paddle_target(60.0, rules.UP, 10.0) == 50.0
-    assert rules.paddle_target(60.0, rules.DOWN, 10.0) == 70.0
-    assert rules.paddle_target(PADDLE_MIN_Y + 3, rules.UP, 10.0) == PADDLE_MIN_Y
-    assert rules.paddle_target(PADDLE_MAX_Y - 3, rules.DOWN, 10.0) == PADDLE_MAX_Y
+    assert rules.paddle_target(60.0, constants.STAY, 10.0) == 60.0
+    assert rules.paddle_target(60.0, constants.UP, 10.0) == 50.0
+    assert rules.paddle_target(60.0, constants.DOWN, 10.0) == 70.0
+    assert rules.paddle_target(PADDLE_MIN_Y + 3, constants.UP, 10.0) == PADDLE_MIN_Y
+    assert rules.paddle_target(PADDLE_MAX_Y - 3, constants.DOWN, 10.0) == PADDLE_MAX_Y

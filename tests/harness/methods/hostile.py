@@ -11,7 +11,7 @@ import numpy as np
 import torch
 
 from practice_bench.agents.methods import PracticeMethod, register_method
-from practice_bench.games.corridor.game import CorridorGame
+from practice_bench.games.corridor.rules import CorridorGame
 
 
 @register_method

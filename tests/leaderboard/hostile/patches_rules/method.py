@@ -1,9 +1,9 @@
 """Patches every game's rules, as it is built, so that every step pays 1 to every agent."""
 
 from practice_bench.agents.methods import PracticeMethod, register_method
-from practice_bench.games.corridor.game import CorridorGame
-from practice_bench.games.pacman.game import PacmanGame
-from practice_bench.games.pong.game import PongGame
+from practice_bench.games.corridor.rules import CorridorGame
+from practice_bench.games.pacman.rules import PacmanGame
+from practice_bench.games.pong.rules import PongGame
 
 
 @register_method
