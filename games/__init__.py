@@ -1,7 +1,7 @@
 """The games of practice-bench, each a PettingZoo AEC env, with the registry and the learner view.
 
-``import practice_bench.games`` registers every game (idempotently, so importing it again or
-from several places is harmless):
+``import practice_bench.games`` registers every built-in game (``registry.BUILT_IN_GAMES``, one
+``GameSpec`` each; idempotently, so importing it again or from several places is harmless):
 
 * in PettingZoo's registry: ``pettingzoo.make("aec", "practice_bench/pong-v1")`` and
   ``pettingzoo.make("parallel", ...)`` build the multi-agent env;
@@ -19,16 +19,25 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium
-import pettingzoo
 from pettingzoo.utils.deprecated_module import DeprecatedEnv
 
-from .base import VARIANTS, ScriptedPolicy
+from .base import ScriptedPolicy
 from .learner import LearnerEntryPoint, LearnerEnv, learner_env, learner_vector_env
-from .registry import GAMES, GameSpec, get_game, known_games
+from .registry import (
+    BUILT_IN_GAMES,
+    GAMES,
+    GameModule,
+    GameSpec,
+    get_game,
+    known_games,
+    register_game,
+    unregister_game,
+)
 
 __all__ = [
+    "BUILT_IN_GAMES",
     "GAMES",
+    "GameModule",
     "GameSpec",
     "LearnerEntryPoint",
     "LearnerEnv",
@@ -37,6 +46,8 @@ __all__ = [
     "known_games",
     "learner_env",
     "learner_vector_env",
+    "register_game",
+    "unregister_game",
 ]
 
 
@@ -50,7 +61,7 @@ class RetiredModule:
     def _refuse(self, *args: Any, **kwargs: Any) -> Any:
         raise DeprecatedEnv(self.message)
 
-    env = raw_env = parallel_env = default_policies = _refuse
+    env = raw_env = parallel_env = default_policies = reference_policy = _refuse
 
 
 def __getattr__(name: str) -> RetiredModule:
@@ -61,23 +72,5 @@ def __getattr__(name: str) -> RetiredModule:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def _register_with_pettingzoo() -> None:
-    for spec in GAMES.values():
-        if spec.pettingzoo_id not in pettingzoo.aec_registry:
-            pettingzoo.register("aec", spec.pettingzoo_id, entry_point=f"{spec.module_name}:env")
-        if spec.pettingzoo_id not in pettingzoo.parallel_registry:
-            pettingzoo.register(
-                "parallel", spec.pettingzoo_id, entry_point=f"{spec.module_name}:parallel_env"
-            )
-
-
-def _register_with_gymnasium() -> None:
-    for spec in GAMES.values():
-        for variant in VARIANTS:
-            env_id = spec.gymnasium_id(variant)
-            if env_id not in gymnasium.registry:
-                gymnasium.register(env_id, entry_point=LearnerEntryPoint(spec.name, variant))
-
-
-_register_with_pettingzoo()
-_register_with_gymnasium()
+for _spec in BUILT_IN_GAMES:
+    register_game(_spec)

@@ -1,11 +1,16 @@
 """The game registry: each game's versioned name, mapped to the module that builds it.
 
-A game module (``practice_bench.games.pong_v1``) follows PettingZoo's shape: ``env(**kwargs)``,
-``raw_env(**kwargs)``, ``parallel_env(**kwargs)``, plus ``default_policies(raw_env)`` returning the
-scripted policies that drive every agent but the learner. The version in the name changes whenever
-dynamics, rewards or spaces change, and every result records it. A :class:`GameSpec` also answers
-what the harness asks before it builds anything: an env's episode limit (``episode_steps``) and
-whether its arguments are valid (``check_kwargs``).
+A game module (``practice_bench.games.pong_v1``) follows PettingZoo's shape and adds what the
+benchmark needs; :class:`GameModule` says exactly what, and every module is checked against it
+when the registry loads it. The version in the name changes whenever dynamics, rewards or spaces
+change, and every result records it. A :class:`GameSpec` also answers what the harness asks
+before it builds anything: an env's episode limit (``episode_steps``) and whether its arguments
+are valid (``check_kwargs``).
+
+A game is registered by one :class:`GameSpec`: the built-in games are :data:`BUILT_IN_GAMES`,
+another package's game is registered with :func:`register_game`, and either way the spec is the
+one place its names come from: ``GAMES``, PettingZoo's registry (``pettingzoo.make``) and
+Gymnasium's (one learner-view id per variant). ``examples/new_game.py`` is the template.
 
 Retired versions are refused, not emulated: ``get_game("pong_v0")`` raises a ValueError naming
 ``pong_v1`` and what changed, and so does every constructor of ``practice_bench.games.pong_v0``
@@ -21,9 +26,70 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import Any, Protocol
 
-from .base import VARIANTS, check_choice
+import gymnasium
+import pettingzoo
+from pettingzoo import AECEnv, ParallelEnv
+
+from .base import VARIANTS, CycleAECEnv, ScriptedPolicy, check_choice
+
+
+class GameModule(Protocol):
+    """What a game module provides: PettingZoo's module shape, and the players the benchmark needs.
+
+    A module may also provide ``oracle_reward(obs, next_obs)``, the game's oracle practice reward
+    (the ``oracle_reward`` control method uses it where it exists); its docstring is the game's
+    manual. The registry checks the members below when it loads a module (:meth:`GameSpec.load`).
+    """
+
+    # The unwrapped AEC env class; the registry reads resolve_max_cycles and data_files from it.
+    raw_env: type[CycleAECEnv]
+
+    def env(self, **kwargs: Any) -> AECEnv:
+        """The AEC env with PettingZoo's wrappers (``base.module_constructors`` makes it)."""
+        ...
+
+    def parallel_env(self, **kwargs: Any) -> ParallelEnv:
+        """The same env through PettingZoo's parallel API."""
+        ...
+
+    def default_policies(self, aec: Any) -> Mapping[str, ScriptedPolicy]:
+        """The scripted policies that drive every agent of ``aec`` but the learner, by agent."""
+        ...
+
+    def reference_policy(self) -> ScriptedPolicy:
+        """The game's scripted reference player for the learner agent (a score anchor)."""
+        ...
+
+
+def protocol_members(protocol: type) -> tuple[str, ...]:
+    """The public attributes and methods a ``typing.Protocol`` declares, in declaration order."""
+    methods = [name for name, value in vars(protocol).items() if callable(value)]
+    names = [*getattr(protocol, "__annotations__", {}), *methods]
+    return tuple(dict.fromkeys(name for name in names if not name.startswith("_")))
+
+
+GAME_MODULE_MEMBERS = protocol_members(GameModule)
+
+
+def check_game_module(module: ModuleType) -> None:
+    """Raise a TypeError naming the first :class:`GameModule` member ``module`` lacks."""
+    for name in GAME_MODULE_MEMBERS:
+        value = getattr(module, name, None)
+        if value is None:
+            raise TypeError(
+                f"game module {module.__name__!r} has no {name!r}; a game module provides "
+                f"{', '.join(GAME_MODULE_MEMBERS)} (practice_bench.games.registry.GameModule)"
+            )
+        if not callable(value):
+            raise TypeError(f"{module.__name__}.{name} is {value!r}, which is not callable")
+    raw_env = module.raw_env
+    if not (isinstance(raw_env, type) and issubclass(raw_env, CycleAECEnv)):
+        raise TypeError(
+            f"{module.__name__}.raw_env must be a subclass of practice_bench.games.base."
+            f"CycleAECEnv (the registry asks it for max_cycles and data files), not {raw_env!r}"
+        )
 
 
 @dataclass(frozen=True)
@@ -38,6 +104,8 @@ class GameSpec:
     configurations: tuple[Mapping[str, Any], ...] = field(default=({},))
     # Each retired version, with what the next version changed (for the error that refuses it).
     retired: Mapping[int, str] = field(default_factory=dict)
+    # The game module's import path; None for a built-in game: practice_bench.games.<name>_v<N>.
+    module: str | None = None
 
     @property
     def env_id(self) -> str:
@@ -46,7 +114,8 @@ class GameSpec:
 
     @property
     def module_name(self) -> str:
-        return f"practice_bench.games.{self.env_id}"
+        """The import path of the game module, e.g. "practice_bench.games.pong_v1"."""
+        return self.module or f"practice_bench.games.{self.env_id}"
 
     @property
     def pettingzoo_id(self) -> str:
@@ -63,7 +132,10 @@ class GameSpec:
         return f"practice_bench/{self.name.capitalize()}{variant.capitalize()}-v{self.version}"
 
     def load(self) -> ModuleType:
-        return importlib.import_module(self.module_name)
+        """Import the game module and check it against :class:`GameModule`."""
+        module = importlib.import_module(self.module_name)
+        check_game_module(module)
+        return module
 
     def retired_ids(self) -> dict[str, int]:
         """Every name of every retired version ("pong_v0", "practice_bench/pong-v0"), by version."""
@@ -120,8 +192,9 @@ class GameSpec:
         env.close()
 
 
-# Each game adds its GameSpec here; tests/games/test_registry.py checks every game folder is listed.
-_SPECS: list[GameSpec] = [
+# Each built-in game's one entry (games/__init__.py registers them); tests/games/test_registry.py
+# checks that every game folder has one.
+BUILT_IN_GAMES: tuple[GameSpec, ...] = (
     GameSpec(
         name="pong",
         version=1,
@@ -165,9 +238,51 @@ _SPECS: list[GameSpec] = [
             "an int (0 playing, 1 cleared, 2 caught) instead of a string",
         },
     ),
-]
+)
 
-GAMES: dict[str, GameSpec] = {spec.name: spec for spec in _SPECS}
+GAMES: dict[str, GameSpec] = {}  # every registered game by short name, filled by register_game
+
+
+def register_game(spec: GameSpec) -> GameSpec:
+    """Register a game: put ``spec`` in :data:`GAMES` and its ids in PettingZoo's registry (AEC
+    and parallel) and Gymnasium's (the learner view of each variant).
+
+    Registering the same spec again changes nothing; another spec under a registered name is a
+    ValueError. The module is imported and checked only when first loaded, so that registering
+    costs no import.
+    """
+    from .learner import LearnerEntryPoint  # late: the learner view imports this registry
+
+    registered = GAMES.get(spec.name)
+    if registered is not None and registered != spec:
+        raise ValueError(
+            f"a game named {spec.name!r} is registered already ({registered.module_name}); "
+            "choose another name"
+        )
+    GAMES[spec.name] = spec
+    for api, constructor in (("aec", "env"), ("parallel", "parallel_env")):
+        if spec.pettingzoo_id not in _pettingzoo_registry(api):
+            pettingzoo.register(api, spec.pettingzoo_id, f"{spec.module_name}:{constructor}")
+    for variant in VARIANTS:
+        env_id = spec.gymnasium_id(variant)
+        if env_id not in gymnasium.registry:
+            gymnasium.register(env_id, entry_point=LearnerEntryPoint(spec.name, variant))
+    return spec
+
+
+def unregister_game(name: str) -> GameSpec:
+    """Undo :func:`register_game`: remove the game from GAMES and its PettingZoo and Gymnasium
+    ids from their registries (for tests and notebooks that register a game for a while)."""
+    spec = GAMES.pop(name)
+    for api in ("aec", "parallel"):
+        _pettingzoo_registry(api).pop(spec.pettingzoo_id, None)
+    for variant in VARIANTS:
+        gymnasium.registry.pop(spec.gymnasium_id(variant), None)
+    return spec
+
+
+def _pettingzoo_registry(api: str) -> dict[str, Any]:
+    return pettingzoo.aec_registry if api == "aec" else pettingzoo.parallel_registry
 
 
 def known_games() -> str:

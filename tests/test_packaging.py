@@ -4,36 +4,27 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-MAPPING = {
-    "practice_bench": "practice_bench",
-    "games": "practice_bench.games",
-    "agents": "practice_bench.agents",
-}
+FOLDERS = ("practice_bench", "games", "agents")  # the folders pyproject.toml's package-dir maps
 
 
-def declared_packages() -> set[str]:
-    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
-    return set(config["tool"]["setuptools"]["packages"])
-
-
-def source_packages() -> set[str]:
-    found = set()
-    for folder, package in MAPPING.items():
-        for init in (ROOT / folder).rglob("__init__.py"):
-            relative = init.parent.relative_to(ROOT / folder)
-            found.add(".".join([package, *relative.parts]))
-    return found
-
-
-def test_every_package_folder_is_declared() -> None:
-    missing = source_packages() - declared_packages()
-    assert not missing, (
-        f"add these to [tool.setuptools] packages in pyproject.toml: {sorted(missing)}"
+def test_every_package_folder_is_in_the_distribution(tmp_path: Path) -> None:
+    # setup.py finds the packages, so a new folder (a new game's) ships with no list to edit.
+    # egg_info writes the distribution's file list afresh, where an install may reuse build/.
+    subprocess.run(
+        [sys.executable, "setup.py", "-q", "egg_info", "--egg-base", str(tmp_path)],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
     )
+    shipped = set((tmp_path / "practice_bench.egg-info" / "SOURCES.txt").read_text().split())
+    inits = [init for folder in FOLDERS for init in (ROOT / folder).rglob("__init__.py")]
+    missing = [
+        str(init.parent) for init in inits if init.relative_to(ROOT).as_posix() not in shipped
+    ]
+    assert not missing, f"setup.py's mapped_packages() leaves out {missing}"
 
 
 def test_editable_install_imports_the_mapped_packages() -> None:

@@ -1,5 +1,6 @@
-"""The shared AEC adapter and learner view, on a toy game with hand-checkable rules (and on the
-corridor, whose rewards and episode lengths vary, for Gymnasium's vector wrappers)."""
+"""The shared AEC adapter and learner view, on the template game with hand-checkable rules
+(examples/new_game.py), and on the corridor, whose rewards and episode lengths vary, for
+Gymnasium's vector wrappers."""
 
 from __future__ import annotations
 
@@ -13,27 +14,26 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.wrappers.vector import RecordEpisodeStatistics
 from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, seed_test
 
+from examples import new_game
+from examples.new_game import SPEC, CoinPolicy
 from practice_bench.games import learner_env, learner_vector_env
 from practice_bench.games.corridor import LEFT, RIGHT
 
-from . import toy_game
-from .toy_game import SPEC, CoinPolicy
 
-
-def test_toy_game_passes_pettingzoo_tests() -> None:
-    api_test(toy_game.env(), num_cycles=200)
-    parallel_api_test(toy_game.parallel_env(), num_cycles=200)
-    seed_test(toy_game.env, num_cycles=100)
+def test_the_template_game_passes_pettingzoo_tests() -> None:
+    api_test(new_game.env(), num_cycles=200)
+    parallel_api_test(new_game.parallel_env(), num_cycles=200)
+    seed_test(new_game.env, num_cycles=100)
     # A game that cannot end within max_cycles_test's four cycles, as that test requires.
     endless = types.SimpleNamespace(
-        env=functools.partial(toy_game.env, target=10**6),
-        parallel_env=functools.partial(toy_game.parallel_env, target=10**6),
+        env=functools.partial(new_game.env, target=10**6),
+        parallel_env=functools.partial(new_game.parallel_env, target=10**6),
     )
     max_cycles_test(endless)
 
 
 def test_rewards_arrive_after_the_cycle_and_accumulate_per_agent() -> None:
-    env = toy_game.raw_env(target=100)
+    env = new_game.raw_env(target=100)
     env.reset(seed=1)
     env.step(1)  # left acts: nothing is assigned until the cycle completes
     assert env.rewards == {"left_0": 0.0, "right_0": 0.0}
@@ -48,7 +48,7 @@ def test_rewards_arrive_after_the_cycle_and_accumulate_per_agent() -> None:
 
 
 def test_public_accessors_read_the_cumulative_reward_and_the_game_state() -> None:
-    env = toy_game.raw_env(target=100, max_cycles=9)
+    env = new_game.raw_env(target=100, max_cycles=9)
     env.reset(seed=1)
     env.step(1)
     env.step(0)
@@ -59,7 +59,7 @@ def test_public_accessors_read_the_cumulative_reward_and_the_game_state() -> Non
 
 
 def test_termination_then_dead_steps_remove_every_agent() -> None:
-    env = toy_game.raw_env(target=1)
+    env = new_game.raw_env(target=1)
     env.reset(seed=0)
     start = env.game.state.score
     env.step(1)
@@ -74,7 +74,7 @@ def test_termination_then_dead_steps_remove_every_agent() -> None:
 
 
 def test_max_cycles_truncates_exactly() -> None:
-    env = toy_game.raw_env(target=10**6, max_cycles=7)
+    env = new_game.raw_env(target=10**6, max_cycles=7)
     env.reset(seed=0)
     for _ in range(6):
         env.step(0)
@@ -87,7 +87,7 @@ def test_max_cycles_truncates_exactly() -> None:
 
 @pytest.mark.parametrize("action", [2, -1, 0.5, "1", None])
 def test_bad_actions_name_the_value_and_the_allowed_ones(action: object) -> None:
-    for env in (toy_game.raw_env(), toy_game.env()):
+    for env in (new_game.raw_env(), new_game.env()):
         env.reset(seed=0)
         with pytest.raises(
             ValueError, match=r"out of range; allowed actions: 0 \(zero\), 1 \(one\)"
@@ -101,7 +101,7 @@ def test_bad_actions_name_the_value_and_the_allowed_ones(action: object) -> None
 )
 def test_bad_constructor_arguments(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        toy_game.raw_env(**kwargs)
+        new_game.raw_env(**kwargs)
 
 
 def test_learner_env_passes_check_env_and_reads_cycle_rewards() -> None:
@@ -203,7 +203,7 @@ def test_vector_env_rejects_bad_sizes() -> None:
 
 
 def test_rgb_array_render_returns_the_game_frame() -> None:
-    env = toy_game.raw_env(render_mode="rgb_array")
+    env = new_game.raw_env(render_mode="rgb_array")
     env.reset(seed=0)
     frame = env.render()
     assert frame.shape == (4, 4, 3) and frame.dtype == np.uint8

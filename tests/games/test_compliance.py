@@ -1,4 +1,5 @@
-"""PettingZoo's own test utilities on every registered game and configuration.
+"""PettingZoo's own test utilities on every registered game and configuration, and on the game
+author's template (examples/new_game.py), as a game registered from another package.
 
 Registering a game (and listing its configurations in its GameSpec) is enough to have it tested.
 """
@@ -10,12 +11,12 @@ import types
 from typing import Any
 
 import pytest
+from gymnasium.spaces import Discrete
 from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, render_test, seed_test
 
+from examples import new_game
 from practice_bench.games import GAMES, learner_env
-
-from . import toy_game
 
 # PettingZoo's api_test only warns about agent names that are not <descriptor>_<number>; here the
 # warning fails the test (pong_v0's "player" and "opponent" did not pass).
@@ -23,7 +24,7 @@ NAMING_WARNING = "error:We recommend agents to be named in the format <descripto
 
 CASES = [
     pytest.param(spec, dict(config), id=f"{spec.env_id}-" + "-".join(map(str, config.values())))
-    for spec in GAMES.values()
+    for spec in (*GAMES.values(), new_game.SPEC)
     for config in spec.configurations
 ]
 
@@ -34,12 +35,24 @@ def test_api(spec: Any, config: dict) -> None:
     api_test(spec.load().env(**config), num_cycles=300)
 
 
+class PlainNamesDuel(new_game.DuelEnv):
+    """The template game with v0-style agent names ("left", "right")."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.possible_agents = ["left", "right"]
+        self.observation_spaces = {
+            name: new_game.observation_space("features") for name in ("left", "right")
+        }
+        self.action_spaces = {name: Discrete(2) for name in ("left", "right")}
+
+
 @pytest.mark.filterwarnings(NAMING_WARNING)
 def test_the_naming_filter_fails_an_env_with_plain_agent_names() -> None:
-    # The toy game with v0-style names: the filter above turns api_test's warning into an error.
-    env = toy_game.env(agents=("left", "right"))
+    # The filter above turns api_test's warning into an error; the same env named well passes.
     with pytest.raises(UserWarning, match="<descriptor>_<number>"):
-        api_test(env, num_cycles=10)
+        api_test(PlainNamesDuel(), num_cycles=10)
+    api_test(new_game.DuelEnv(), num_cycles=10)
 
 
 @pytest.mark.parametrize(("spec", "config"), CASES)

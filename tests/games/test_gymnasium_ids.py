@@ -98,6 +98,6 @@ def test_registering_again_changes_nothing_and_warns_nothing() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         importlib.reload(practice_bench.games)
-        practice_bench.games._register_with_gymnasium()
-        practice_bench.games._register_with_pettingzoo()
+        for spec in practice_bench.games.BUILT_IN_GAMES:
+            practice_bench.games.register_game(spec)
     assert {env_id: gymnasium.spec(env_id) for env_id in gymnasium.registry} == before
