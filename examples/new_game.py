@@ -275,7 +275,7 @@ def main(episodes: int = 3, seed: int = 0) -> dict[str, Any]:
     import gymnasium
     import pettingzoo
 
-    from practice_bench.games import register_game
+    from practice_bench.games import LearnerEnv, register_game
     from practice_bench.games.base import reset_policies
 
     register_game(SPEC)
@@ -288,6 +288,8 @@ def main(episodes: int = 3, seed: int = 0) -> dict[str, Any]:
         done = terminated or truncated
         aec.step(None if done else players[agent](aec.unwrapped.game_state, agent))
     learner = gymnasium.make(SPEC.gymnasium_id("match"))
+    view = learner.unwrapped
+    assert isinstance(view, LearnerEnv)  # what every game's Gymnasium id builds
     player = reference_policy()
     returns = []
     for episode in range(episodes):
@@ -295,7 +297,7 @@ def main(episodes: int = 3, seed: int = 0) -> dict[str, Any]:
         player.reset(np.random.default_rng(seed + episode))
         total, done = 0.0, False
         while not done:
-            action = player(learner.unwrapped.aec.game_state, LEFT)
+            action = player(view.aec.game_state, LEFT)
             _, reward, terminated, truncated, _ = learner.step(action)
             total += float(reward)
             done = terminated or truncated

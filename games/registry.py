@@ -192,8 +192,8 @@ class GameSpec:
         env.close()
 
 
-# Each built-in game's one entry (games/__init__.py registers them); tests/games/test_registry.py
-# checks that every game folder has one.
+# tests/games/test_registry.py checks that every game folder has an entry here.
+#: Each built-in game's one entry; ``import practice_bench.games`` registers them all.
 BUILT_IN_GAMES: tuple[GameSpec, ...] = (
     GameSpec(
         name="pong",
@@ -240,7 +240,8 @@ BUILT_IN_GAMES: tuple[GameSpec, ...] = (
     ),
 )
 
-GAMES: dict[str, GameSpec] = {}  # every registered game by short name, filled by register_game
+#: Every registered game by short name, filled by :func:`register_game`.
+GAMES: dict[str, GameSpec] = {}
 
 
 def register_game(spec: GameSpec) -> GameSpec:

@@ -1,5 +1,5 @@
 """PacMan's fixed numbers: the directions, the actions, the Berkeley scores, the arguments'
-defaults. The mazes are data (layouts/*.txt), read by layout.py."""
+defaults. The mazes are data (``layouts/*.txt``), read by layout.py."""
 
 from __future__ import annotations
 
