@@ -60,24 +60,23 @@ class FeatureDrawer:
 
     def draw(self, state: PongState, agent: str) -> np.ndarray:
         """A new array: the court as ``agent`` sees it."""
-        s = state
         if agent == OPPONENT:
             values = (
-                1.0 - s.ball_x / COURT_WIDTH,
-                s.ball_y / COURT_HEIGHT,
-                -s.ball_vx / MAX_BALL_SPEED,
-                s.ball_vy / MAX_BALL_SPEED,
-                s.opponent_y / COURT_HEIGHT,
-                s.player_y / COURT_HEIGHT,
+                1.0 - state.ball_x / COURT_WIDTH,
+                state.ball_y / COURT_HEIGHT,
+                -state.ball_vx / MAX_BALL_SPEED,
+                state.ball_vy / MAX_BALL_SPEED,
+                state.opponent_y / COURT_HEIGHT,
+                state.player_y / COURT_HEIGHT,
             )
         else:
             values = (
-                s.ball_x / COURT_WIDTH,
-                s.ball_y / COURT_HEIGHT,
-                s.ball_vx / MAX_BALL_SPEED,
-                s.ball_vy / MAX_BALL_SPEED,
-                s.player_y / COURT_HEIGHT,
-                s.opponent_y / COURT_HEIGHT,
+                state.ball_x / COURT_WIDTH,
+                state.ball_y / COURT_HEIGHT,
+                state.ball_vx / MAX_BALL_SPEED,
+                state.ball_vy / MAX_BALL_SPEED,
+                state.player_y / COURT_HEIGHT,
+                state.opponent_y / COURT_HEIGHT,
             )
         return np.array(values, dtype=np.float32)
 
@@ -116,10 +115,11 @@ class PixelDrawer:
 
     def draw(self, state: PongState, agent: str) -> np.ndarray:
         """A new (84, 84, 1) uint8 array: the court as ``agent`` sees it."""
-        s = state
         mirrored = agent == OPPONENT
         frame = self._backgrounds[mirrored].copy()
-        own_y, far_y = (s.opponent_y, s.player_y) if mirrored else (s.player_y, s.opponent_y)
+        own_y, far_y = (
+            (state.opponent_y, state.player_y) if mirrored else (state.player_y, state.opponent_y)
+        )
         first, last = self._own_columns
         top, bottom = _rows(own_y, PADDLE_HALF_HEIGHT)
         frame[top:bottom, first:last] = OWN_GREY
@@ -127,8 +127,8 @@ class PixelDrawer:
             first, last = self._far_columns
             top, bottom = _rows(far_y, PADDLE_HALF_HEIGHT)
             frame[top:bottom, first:last] = FAR_GREY
-        first, last = _columns(s.ball_x - BALL_RADIUS, s.ball_x + BALL_RADIUS, mirrored)
-        top, bottom = _rows(s.ball_y, BALL_RADIUS)
+        first, last = _columns(state.ball_x - BALL_RADIUS, state.ball_x + BALL_RADIUS, mirrored)
+        top, bottom = _rows(state.ball_y, BALL_RADIUS)
         frame[top:bottom, first:last] = BALL_GREY
         return frame.reshape(PIXEL_SHAPE)  # a view: the channel axis costs no copy
 
