@@ -765,6 +765,31 @@ def demo(
         console.print(f"  saved {path}")
 
 
+results_commands = typer.Typer(
+    help="Results directories: pack a finished study into its lean form.", no_args_is_help=True
+)
+app.add_typer(results_commands, name="results")
+
+
+@results_commands.command("pack")
+def results_pack(
+    results_dir: Annotated[Path, typer.Argument(help="A results directory of practice-bench run.")],
+) -> None:
+    """Pack a results directory's run folders into results.parquet (every complete run's
+    matches) and runs.parquet (every run's config and record), check that they load exactly as
+    the folders did, then remove the folders."""
+    from practice_bench.results import pack_results
+
+    try:
+        packed = pack_results(results_dir)
+    except ValueError as error:
+        raise fail(str(error)) from None
+    typer.echo(
+        f"packed {results_dir}: {packed['runs']} runs ({packed['complete']} complete), "
+        f"{packed['matches']:,} matches"
+    )
+
+
 experiment = typer.Typer(
     help="Experiments beyond the sweeps (practice_bench/experiments/).", no_args_is_help=True
 )

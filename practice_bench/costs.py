@@ -38,15 +38,19 @@ ENTRY_SOURCES: Mapping[str, Path] = {
 
 
 def derive(folder: Path) -> dict[str, Any]:
-    """The costs of the complete runs under ``folder`` (a sweep's results directory)."""
+    """The costs of the complete runs under ``folder`` (a sweep's results directory, or a study
+    packed from one)."""
+    from practice_bench.results import load_runs
+
     identity = json.loads((folder / "suite.json").read_text())["identity"]
     seconds: dict[str, dict[str, list[float]]] = {}
     machines: Counter[str] = Counter()
     dates = []
     matches: dict[str, int] = {}
-    for complete in sorted(folder.glob("*/*/seed_*/complete.json")):
-        game, method = complete.parts[-4], complete.parts[-3]
-        record = json.loads(complete.read_text())
+    for run in load_runs(folder):
+        if run.status != "complete":
+            continue
+        game, method, record = run.game, run.method, run.record
         worker = record["worker"]
         seconds.setdefault(game, {}).setdefault(method, []).append(worker["cpu_seconds"])
         machine = worker.get("machine")  # runs before 2026-12-20 did not record it

@@ -29,10 +29,12 @@ from practice_bench.backends import Backend, Job, Outcome, ProgressFn
 from practice_bench.backends.limits import RunLimits
 from practice_bench.provenance import library_versions
 from practice_bench.results import (
+    RUNS_FILE,
     SUITE_FILE,
     ResultsError,
     check_writable,
     clear_run,
+    is_packed,
     mark_complete,
     mark_failed,
     read_config,
@@ -253,14 +255,19 @@ SHOWN_RUNS = 10  # runs an error or note names one by one before it gives only a
 
 
 def check_results_directory(out: Path, suite: Suite) -> None:
-    """Refuse a results directory that holds another suite's results, is not a directory or
-    cannot be written."""
+    """Refuse a results directory that holds another suite's results or a packed study, is not a
+    directory or cannot be written."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ResultsError(f"--out {str(out)!r} is a file, not a results directory")
     check_writable(out, "--out")
     if not out.exists():
         return
+    if is_packed(out):
+        raise ResultsError(
+            f"{out} is a packed study ({RUNS_FILE}: practice-bench results pack), finished: a "
+            "sweep writes run folders, never into a pack; use another --out"
+        )
     record = read_suite_record(out)
     if record is None:
         if run_folders(out):
