@@ -790,8 +790,34 @@ def results_pack(
     )
 
 
+# The experiments' code is the studies' (notebooks/study/tools/), not the installed package's.
+STUDY_TOOLS = Path(__file__).resolve().parents[1] / "notebooks" / "study" / "tools"
+
+
+def study_tool(name: str) -> Any:
+    """The module notebooks/study/tools/NAME.py, imported by its path (once: it is kept in
+    sys.modules under NAME); a clear error outside a clone of the repository."""
+    import importlib.util
+
+    path = STUDY_TOOLS / f"{name}.py"
+    loaded = sys.modules.get(name)
+    if loaded is not None and Path(getattr(loaded, "__file__", "")) == path:
+        return loaded
+    if not path.is_file():
+        raise fail(
+            f"{path} is missing: `practice-bench experiment` runs the study tools of a clone of "
+            "the repository (notebooks/study/tools/), which an installed package does not hold"
+        )
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None  # a .py file always has both
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
 experiment = typer.Typer(
-    help="Experiments beyond the sweeps (practice_bench/experiments/).", no_args_is_help=True
+    help="Experiments beyond the sweeps (notebooks/study/tools/).", no_args_is_help=True
 )
 app.add_typer(experiment, name="experiment")
 
@@ -813,7 +839,7 @@ def corridor_reward_maps(
 ) -> None:
     """Map the corridor's learned practice reward at points of learning (the paper's procedure:
     pause the policy, let η converge)."""
-    from practice_bench.experiments.corridor_reward_maps import map_rewards
+    map_rewards = study_tool("corridor_reward_maps").map_rewards
 
     try:
         seed_list = parse_seeds(seeds)
@@ -846,7 +872,7 @@ def corridor_finals(
     last: Annotated[int, typer.Option(min=0, help="Last match of the final range.")] = 199,
 ) -> None:
     """Each method's mean match return over matches FIRST..LAST, per seed, and the curves."""
-    from practice_bench.experiments.corridor_finals import print_finals
+    print_finals = study_tool("corridor_finals").print_finals
 
     try:
         lines = print_finals(results_dir, out, x, window, first, last)
@@ -869,7 +895,7 @@ def pacman_matches_command(
 ) -> None:
     """A suite's PacMan runs with each match's pellets eaten and outcome; the final-window means
     (score, match length, pellets) per seed and over the seeds."""
-    from practice_bench.experiments.pacman_matches import pacman_matches
+    pacman_matches = study_tool("pacman_matches").pacman_matches
     from practice_bench.suites import get_suite
 
     try:

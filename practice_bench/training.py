@@ -175,7 +175,7 @@ class Session:
     """A run in progress: its two envs, the learner and the method, played block by block.
 
     ``run`` drives a session through the schedule; the corridor's reward-map experiment pauses
-    its learner and keeps playing blocks (practice_bench/experiments/corridor_reward_maps.py).
+    its learner and keeps playing blocks (notebooks/study/tools/corridor_reward_maps.py).
     """
 
     def __init__(

@@ -8,13 +8,13 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from practice_bench.cli import app
-from practice_bench.experiments import pacman_matches as experiment
+from practice_bench.cli import app, study_tool
 from practice_bench.runner import make_run_config
 from practice_bench.suites import get_suite
 from practice_bench.training import run
 
 runner = CliRunner()
+experiment = study_tool("pacman_matches")  # notebooks/study/tools/, as the command imports it
 
 
 @pytest.mark.parametrize("method", ["match_only", "random_reward"])

@@ -10,15 +10,17 @@ import pandas as pd
 import pytest
 import torch
 
-from practice_bench.experiments.corridor_reward_maps import (
-    converged_reward_map,
-    map_rewards,
-    plot_reward_maps,
-    reward_map,
-)
+from practice_bench.cli import study_tool
 from practice_bench.plots import learning_curves, plot_learning_curves
 from practice_bench.suites import paper_schedule
 from practice_bench.training import RunConfig, Session
+
+# A study tool (notebooks/study/tools/), as `practice-bench experiment` imports it.
+reward_maps = study_tool("corridor_reward_maps")
+converged_reward_map = reward_maps.converged_reward_map
+map_rewards = reward_maps.map_rewards
+plot_reward_maps = reward_maps.plot_reward_maps
+reward_map = reward_maps.reward_map
 
 
 def fake_results() -> pd.DataFrame:
