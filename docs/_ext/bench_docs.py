@@ -136,7 +136,7 @@ TABLES: Mapping[str, tuple[str, str, tuple[Column, ...]]] = {
     "pong-160-diagnostics": (f"{STUDY}/pong_160", "pong", _DIAGNOSTICS),
     "corridor-tuned-early": (f"{STUDY}/corridor_tuned", "corridor", _CORRIDOR),
     "corridor-literal-early": (f"{STUDY}/corridor_literal", "corridor", _CORRIDOR),
-    "quick-v5-corridor": (f"{STUDY}/quick_v5", "corridor", _CORRIDOR_BENCH),
+    "quick-v6-corridor": (f"{STUDY}/quick_v6", "corridor", _CORRIDOR_BENCH),
     "alignment-pong": (f"{STUDY}/alignment/pong", "pong", _alignment(640)),
     "alignment-pacman": (f"{STUDY}/alignment/pacman_1000", "pacman", _alignment(1000)),
     "quick-v6-pong-seeds": (
