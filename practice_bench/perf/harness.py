@@ -349,7 +349,7 @@ def main(
 ) -> None:
     """Print the harness figures for a sweep of SUITE (default: the quick suite's corridor);
     with --sandboxed, the sandbox's cost on it instead."""
-    from practice_bench.cli import parse_names, parse_seeds
+    from practice_bench.cli.parsing import parse_names, parse_seeds
 
     if sandboxed:
         cost = measure_sandbox(

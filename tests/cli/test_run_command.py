@@ -10,7 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 import practice_bench
-from practice_bench.cli import app, parse_method_options, parse_seeds
+from practice_bench.cli import app
+from practice_bench.cli.parsing import parse_method_options, parse_seeds
 from practice_bench.results import ResultsError, load_results
 from practice_bench.suites import Suite, get_suite
 

@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from practice_bench.cli import app, study_tool
+from practice_bench.cli import app
+from practice_bench.cli.experiments import study_tool
 from practice_bench.runner import make_run_config
 from practice_bench.suites import get_suite
 from practice_bench.training import run

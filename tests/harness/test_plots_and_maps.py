@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import torch
 
-from practice_bench.cli import study_tool
+from practice_bench.cli.experiments import study_tool
 from practice_bench.plots import learning_curves, plot_learning_curves
 from practice_bench.suites import paper_schedule
 from practice_bench.training import RunConfig, Session

@@ -273,6 +273,6 @@ def test_a_suite_file_is_validated_whole(tmp_path: Path, change, message: str) -
 
 
 def test_the_clis_help_names_every_shipped_suite() -> None:
-    from practice_bench.cli import SUITE_NAMES
+    from practice_bench.cli.parsing import SUITE_NAMES
 
     assert ", ".join(known_suites()) == SUITE_NAMES

@@ -354,11 +354,11 @@ def test_a_sweep_in_a_log_shows_each_tenth_of_a_run(
     not at the tenths), so that runs of seconds print none."""
     from types import SimpleNamespace
 
-    from practice_bench import cli
+    from practice_bench.cli.display import SweepDisplay
 
     clock = iter(range(0, 10_000, 30))  # each report comes 30 s after the one before
     monkeypatch.setattr("time.monotonic", lambda: float(next(clock)))
-    display = cli.SweepDisplay(SimpleNamespace(total=2, jobs=(1, 2), complete=()))
+    display = SweepDisplay(SimpleNamespace(total=2, jobs=(1, 2), complete=()))
     for done in (0, 40, 110, 120, 210, 350, 360, 1_000):
         display.on_progress("pong/match_only/seed_0", done, 1_000)
     for done in (0, 5, 10, 45):
