@@ -17,7 +17,7 @@ SPHINX := $(BIN)/sphinx-build -W --keep-going -n -E -q -b html docs $(DOCS_OUT)
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: bench docs notebooks test test-slow test-examples lint format install install-dev clean
+.PHONY: bench docs notebooks test test-integration test-slow test-examples lint format install install-dev clean
 
 # The quick suite (CPU, about 4 h 40 min on 2 cores); rerunning resumes. The report and figures are
 # made even when some runs failed, and then make fails with the run's exit code.
@@ -28,18 +28,25 @@ bench: $(VENV)/.installed-bench
 		--plots $(BENCH_OUT)/$(BENCH_SUITE)/plots > $(BENCH_OUT)/$(BENCH_SUITE)/report.md \
 		&& cat $(BENCH_OUT)/$(BENCH_SUITE)/report.md; exit $$((status || $$?))
 
+# The fast layers: every unit and in-process test, lint and the docs; `make test-integration`
+# runs the end-to-end ones (fresh processes, sandboxes, kernels, installs), and CI runs both.
 test: $(VENV)/.installed-dev
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/python -m pytest -m "not slow" -n 2
+	$(BIN)/python -m pytest -m "not slow and not integration" -n 2 --durations=20
 	$(SPHINX)
+
+test-integration: $(VENV)/.installed-dev
+	$(BIN)/python -m pytest -m "integration and not slow" -n 2 --durations=20
 
 # The documentation site (docs/): MyST pages, autodoc, the CLI and results tables generated.
 docs: $(VENV)/.installed-docs
 	$(SPHINX)
 
+# The learning tests that take minutes each (and the end-to-end ones, so that one target runs
+# everything make test leaves out, but the examples' libraries).
 test-slow: $(VENV)/.installed-dev
-	$(BIN)/python -m pytest -m "slow and not examples"
+	$(BIN)/python -m pytest -m "(slow or integration) and not examples" --durations=20
 
 # examples/ with the libraries they train with (the [examples] extra: SB3, SuperSuit, RLlib's
 # dependencies, TorchRL, BenchMARL; some 200 MB over install-dev), a few thousand steps each,

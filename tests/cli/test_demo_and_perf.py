@@ -117,6 +117,7 @@ def test_the_harness_figures_are_ratios_of_the_sweeps() -> None:
     assert [f.met for f in slow[:2]] == [False, False]
 
 
+@pytest.mark.integration  # minutes of fresh processes: `make test-integration`
 def test_the_fresh_process_benchmark_on_a_tiny_plan(tmp_path: Path) -> None:
     from practice_bench.backends import LocalBackend
     from practice_bench.perf.harness import fresh_process_figures, measure_fresh_process

@@ -14,6 +14,9 @@ import pytest
 
 from practice_bench.games.pacman.layout import LayoutError, load_layout
 
+# End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
+pytestmark = pytest.mark.integration
+
 CLI = [sys.executable, "-c", "from practice_bench.cli import main; main()"]
 
 

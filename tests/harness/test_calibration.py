@@ -75,6 +75,7 @@ def test_an_estimate_stays_unscaled_and_says_why_where_the_calibration_fails(
     assert kept.basis.endswith("not scaled to this machine: calibration on pong failed: no pymunk")
 
 
+@pytest.mark.integration  # minutes of fresh processes: `make test-integration`
 def test_the_workload_runs_and_the_reference_names_its_machine() -> None:
     seconds = calibration.measure()
     assert 0.1 < seconds < 120

@@ -9,9 +9,14 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from practice_bench.results import load_results, load_status
 
 from .processes import alive, descendants
+
+# End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
+pytestmark = pytest.mark.integration
 
 
 def _terminal_signals() -> None:

@@ -19,6 +19,9 @@ from tests.reference.metrics import HERE as REFERENCE
 
 from .processes import alive, descendants
 
+# End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
+pytestmark = pytest.mark.integration
+
 HOSTILE = Path(__file__).parent / "methods" / "hostile.py"
 CLI = [sys.executable, "-c", "from practice_bench.cli import app; app()"]
 

@@ -16,6 +16,9 @@ import pytest
 
 from practice_bench.results import load_results
 
+# End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
+pytestmark = pytest.mark.integration
+
 NOVELTY = Path(__file__).parent / "methods" / "novelty.py"
 CLI = [sys.executable, "-c", "from practice_bench.cli import main; main()"]
 

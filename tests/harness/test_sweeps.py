@@ -28,6 +28,9 @@ from practice_bench.training import RunConfig, run
 
 from .stand_ins import dies_on_seed_1, raises_on_seed_1
 
+# End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
+pytestmark = pytest.mark.integration
+
 METHODS = ["match_only", "random_reward", "meta_gradient"]
 GAMES = ["corridor", "pong", "pacman"]  # REINFORCE, and A2C on its env copies
 

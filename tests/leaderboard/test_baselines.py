@@ -31,6 +31,9 @@ from practice_bench.suites import get_suite
 from .boards import Made, make_entry
 from .pages import assert_fits
 
+# End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
+pytestmark = pytest.mark.integration
+
 SANDBOX, SANDBOX_NOTE = find_sandbox()
 CHROMIUM, CHROMIUM_NOTE = find_chromium()
 SHIPPED = BASELINES / f"{TRIAL_SUITE}-v{get_suite(TRIAL_SUITE).version}"

@@ -25,7 +25,8 @@ from .boards import HELD_OUT, MADE, make_board, suite_file
 from .pages import assert_fits
 
 CHROMIUM, CHROMIUM_NOTE = find_chromium()
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason=CHROMIUM_NOTE)
+# End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
+pytestmark = [pytest.mark.integration, pytest.mark.skipif(CHROMIUM is None, reason=CHROMIUM_NOTE)]
 
 # Each table's rows as the page shows them: entry, and per cell its key, text and sort value.
 ROWS = """

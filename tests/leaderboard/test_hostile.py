@@ -33,7 +33,8 @@ from practice_bench.leaderboard.verify import verify
 
 HOSTILE = Path(__file__).parent / "hostile"
 SANDBOX, SANDBOX_NOTE = find_sandbox()
-pytestmark = pytest.mark.skipif(SANDBOX is None, reason=SANDBOX_NOTE)
+# End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
+pytestmark = [pytest.mark.integration, pytest.mark.skipif(SANDBOX is None, reason=SANDBOX_NOTE)]
 BOARD = "smoke-v3"
 
 

@@ -24,6 +24,9 @@ from practice_bench.leaderboard.submission import (
 from practice_bench.leaderboard.verify import verify
 from practice_bench.suites import get_suite
 
+# End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
+pytestmark = pytest.mark.integration
+
 SANDBOX, SANDBOX_NOTE = find_sandbox()
 needs_sandbox = pytest.mark.skipif(SANDBOX is None, reason=SANDBOX_NOTE)
 TOML = """name = "{name}"
