@@ -349,12 +349,12 @@ def run(
 ) -> Iterator[MatchRecord]:
     """Run ``config``'s schedule with its learner and method; yield one record per match.
 
-        ``checks`` is how hooks that change the policy are caught
-    (agents.learner_interface.PolicyGuard):
-        "versions" (free) or "checksum" (the leaderboard's). With ``actions``, every action the
-        learner takes in the match env (and, where replays need it, the practice env) is recorded
-        there, for the leaderboard's replay (practice_bench/match_replay.py); with ``integrity``,
-        what no method may change is checked around every hook (agents/integrity.py).
+    ``checks`` is how hooks that change the policy are caught
+    (agents.learner_interface.PolicyGuard): "versions" (free) or "checksum" (the
+    leaderboard's). With ``actions``, every action the learner takes in the match env (and,
+    where replays need it, the practice env) is recorded there, for the leaderboard's replay
+    (practice_bench/match_replay.py); with ``integrity``, what no method may change is checked
+    around every hook (agents/integrity.py).
     """
     session = Session(config, checks, actions, integrity)
     try:

@@ -1,16 +1,16 @@
 """The `practice-bench` command line: one module per command group, the app they register on
-(:mod:`.app`), the parsing of their values (:mod:`.parsing`) and the sweep's progress display
-(:mod:`.display`).
+(``app``), the parsing of their values (``parsing``) and the sweep's progress display
+(``display``).
 
-=================  ==========================================================================
-module             commands
-=================  ==========================================================================
-:mod:`.sweeps`     ``list``, ``run``
-:mod:`.results`    ``report``, ``results pack``
-:mod:`.tools`      ``anchors``, ``perf``, ``demo``
-:mod:`.experiments`  ``experiment ...`` (the studies' tools, from a clone)
-:mod:`.leaderboard`  ``leaderboard ...`` (score, rescore, build, baselines, held-out, verify)
-=================  ==========================================================================
+===============  ============================================================================
+module           commands
+===============  ============================================================================
+``sweeps``       ``list``, ``run``
+``results``      ``report``, ``results pack``
+``tools``        ``anchors``, ``perf``, ``demo``
+``experiments``  ``experiment ...`` (the studies' tools, from a clone)
+``leaderboard``  ``leaderboard ...`` (score, rescore, build, baselines, held-out, verify)
+===============  ============================================================================
 """
 
 from __future__ import annotations

@@ -33,9 +33,9 @@ differs, and which records the overrides, so such results are never mixed with t
 A suite can also be read from a JSON file (``--suite my_suite.json``) in the format of
 ``Suite.to_json()`` (``practice-bench list --suite quick`` prints one).
 
-**Layout.** :mod:`.model` (Suite, GameEntry), :mod:`.schedules` (the paper's schedules and the
-pieces every catalogue shares), one catalogue per shipped suite (:mod:`.smoke`, :mod:`.quick`,
-:mod:`.paper`, :mod:`.repro`: each the one place its suite's numbers live) and :mod:`.released`
+**Layout.** ``model`` (Suite, GameEntry), ``schedules`` (the paper's schedules and the
+pieces every catalogue shares), one catalogue per shipped suite (``smoke``, ``quick``,
+``paper``, ``repro``: each the one place its suite's numbers live) and ``released``
 (each suite's released digest and score anchors). Changing a catalogue changes the suite's
 digest: bump its version and record the new digest in ``RELEASED`` (the test says which).
 """
