@@ -50,7 +50,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from practice_bench.games.base import (
+from practice_bench.games.aec_env import (
     MAX_CYCLES,
     OBS_TYPES,
     VARIANTS,
@@ -97,7 +97,7 @@ def gain(left: int, right: int) -> int:
 
 
 class DuelGame:
-    """One episode: the :class:`~practice_bench.games.base.Game` of duel_v0.
+    """One episode: the :class:`~practice_bench.games.aec_env.Game` of duel_v0.
 
     ``act`` only records an action, so both players act on the same state; ``advance`` applies
     the cycle once every agent has acted, which is when CycleAECEnv assigns rewards.
@@ -276,7 +276,7 @@ def main(episodes: int = 3, seed: int = 0) -> dict[str, Any]:
     import pettingzoo
 
     from practice_bench.games import LearnerEnv, register_game
-    from practice_bench.games.base import reset_policies
+    from practice_bench.games.aec_env import reset_policies
 
     register_game(SPEC)
     aec = pettingzoo.make("aec", SPEC.pettingzoo_id)

@@ -21,8 +21,8 @@ from typing import Any
 
 from pettingzoo.utils.deprecated_module import DeprecatedEnv
 
-from .base import ScriptedPolicy
-from .learner import LearnerEntryPoint, LearnerEnv, learner_env, learner_vector_env
+from .aec_env import ScriptedPolicy
+from .learner_view import LearnerEntryPoint, LearnerEnv, learner_env, learner_vector_env
 from .registry import (
     BUILT_IN_GAMES,
     GAMES,

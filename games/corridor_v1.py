@@ -75,7 +75,7 @@ Version history:
 
 from __future__ import annotations
 
-from .base import VARIANTS, module_constructors
+from .aec_env import VARIANTS, module_constructors
 from .corridor import CorridorEnv, Shuttle, default_policies, oracle_reward, reference_policy
 
 raw_env = CorridorEnv

@@ -121,7 +121,7 @@ prob_attack=0.8, prob_scared_flee=0.8, distance="maze")`` takes, with probabilit
 ``prob_attack``, a direction whose next cell is nearest pacman (farthest while scared, with
 ``prob_scared_flee``) and otherwise a uniformly random legal one; ``distance`` is "maze" (fewest
 moves, precomputed for the layout) or "manhattan" (as Berkeley). Both are
-:class:`~practice_bench.games.base.ScriptedPolicy` objects: ``policy.reset(rng)``, then
+:class:`~practice_bench.games.aec_env.ScriptedPolicy` objects: ``policy.reset(rng)``, then
 ``policy(state, "ghost_0")``, where ``state`` is ``raw_env.game_state``, a :class:`PacmanState`
 (its fields are documented in :mod:`practice_bench.games.pacman.state`). They draw randomness only
 from the generator given to ``reset``. ``default_policies(env)`` gives a DirectionalGhost per
@@ -165,7 +165,7 @@ Version history
 
 from __future__ import annotations
 
-from .base import VARIANTS, module_constructors
+from .aec_env import VARIANTS, module_constructors
 from .pacman import (
     DirectionalGhost,
     GreedyPacman,

@@ -162,7 +162,7 @@ Version history
 
 from __future__ import annotations
 
-from .base import VARIANTS, module_constructors
+from .aec_env import VARIANTS, module_constructors
 from .pong import (
     AimingPlayer,
     PongEnv,

@@ -32,7 +32,7 @@ import gymnasium
 import pettingzoo
 from pettingzoo import AECEnv, ParallelEnv
 
-from .base import VARIANTS, CycleAECEnv, ScriptedPolicy, check_choice
+from .aec_env import VARIANTS, CycleAECEnv, ScriptedPolicy, check_choice
 
 
 class GameModule(Protocol):
@@ -87,7 +87,7 @@ def check_game_module(module: ModuleType) -> None:
     raw_env = module.raw_env
     if not (isinstance(raw_env, type) and issubclass(raw_env, CycleAECEnv)):
         raise TypeError(
-            f"{module.__name__}.raw_env must be a subclass of practice_bench.games.base."
+            f"{module.__name__}.raw_env must be a subclass of practice_bench.games.aec_env."
             f"CycleAECEnv (the registry asks it for max_cycles and data files), not {raw_env!r}"
         )
 
@@ -252,7 +252,7 @@ def register_game(spec: GameSpec) -> GameSpec:
     ValueError. The module is imported and checked only when first loaded, so that registering
     costs no import.
     """
-    from .learner import LearnerEntryPoint  # late: the learner view imports this registry
+    from .learner_view import LearnerEntryPoint  # late: the learner view imports this registry
 
     registered = GAMES.get(spec.name)
     if registered is not None and registered != spec:

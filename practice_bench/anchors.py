@@ -18,7 +18,7 @@ How an anchor is measured, for a suite, a game and a player:
   the learner's rewards (the match return the results record: the game's score, not clipped),
   rounded to :data:`DECIMALS` decimals.
 
-The random player is :class:`~practice_bench.games.base.UniformRandomPlayer` over the learner's
+The random player is :class:`~practice_bench.games.aec_env.UniformRandomPlayer` over the learner's
 whole action space (PacMan's stop and moves into walls included); the reference player is the
 game module's ``reference_policy()`` (Pong's AimingPlayer, the corridor's Shuttle, PacMan's
 GreedyPacman). A learner's final score as a fraction of the gap between them is
@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from practice_bench.games import learner_env
-from practice_bench.games.base import ScriptedPolicy, UniformRandomPlayer
+from practice_bench.games.aec_env import ScriptedPolicy, UniformRandomPlayer
 from practice_bench.games.registry import get_game
 from practice_bench.suites import GameEntry, Suite
 

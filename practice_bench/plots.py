@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from practice_bench.games.base import check_int
+from practice_bench.games.aec_env import check_int
 
 X_AXES = ("match", "env_steps")
 # The order methods are listed and drawn in: the baseline first, the paper's method last.

@@ -2,7 +2,7 @@
 episode with a length drawn from the env's seeded generator.
 
 Everything else (agent selection, dead steps, reward accumulation, max_cycles) is the shared
-:class:`~practice_bench.games.base.CycleAECEnv`; the manual is the docstring of
+:class:`~practice_bench.games.aec_env.CycleAECEnv`; the manual is the docstring of
 :mod:`practice_bench.games.corridor_v1`.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ..base import MAX_CYCLES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
+from ..aec_env import MAX_CYCLES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
 from .constants import ACTION_MEANINGS, DEFAULT_MAX_LENGTH, DEFAULT_MIN_LENGTH
 from .observation import observation_space
 from .rules import CorridorGame

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..base import ScriptedPolicy
+from ..aec_env import ScriptedPolicy
 from .constants import BIN_X, LEFT, RIGHT, TRASH_X
 from .state import AGENT, CorridorState
 

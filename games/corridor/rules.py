@@ -31,8 +31,8 @@ def next_state(state: CorridorState, action: int) -> tuple[CorridorState, bool]:
 
 
 class CorridorGame:
-    """One corridor episode, the :class:`~practice_bench.games.base.Game` of corridor_v1: ``length``
-    steps (drawn by the env), reward +1 per delivery in a match."""
+    """One corridor episode, the :class:`~practice_bench.games.aec_env.Game` of corridor_v1:
+    ``length`` steps (drawn by the env), reward +1 per delivery in a match."""
 
     agents: tuple[str, ...] = (AGENT,)
 

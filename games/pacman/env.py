@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from ..base import OBS_TYPES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
+from ..aec_env import OBS_TYPES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
 from .constants import (
     DEFAULT_LAYOUT,
     DEFAULT_MAX_CYCLES,

@@ -2,7 +2,7 @@
 ghosts, the policies ``learner_env`` gives the ghosts by default, and :class:`GreedyPacman`, the
 game's reference player (``reference_policy``).
 
-Both ghosts follow :class:`practice_bench.games.base.ScriptedPolicy`: ``reset(rng)`` at the start
+Both ghosts follow :class:`practice_bench.games.aec_env.ScriptedPolicy`: ``reset(rng)`` at the start
 of every episode, then ``policy(state, "ghost_i") -> action``. They draw randomness only from the
 generator given to ``reset``, so a seeded episode replays exactly. They only ever choose legal
 directions (never stop, never reverse except at a dead end).
@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..base import check_choice, check_fraction, check_int
+from ..aec_env import check_choice, check_fraction, check_int
 from .constants import STOP
 from .layout import UNREACHABLE
 from .state import PACMAN, PacmanState, ghost_index

@@ -5,10 +5,10 @@ Each move function applies one agent's move to the :class:`~.state.PacmanState` 
 checks collisions right after it (so that pacman and a ghost can never pass through each other),
 and returns the change in the match score it caused. Nothing else is read or written.
 
-:class:`PacmanGame` is the :class:`practice_bench.games.base.Game` the AEC adapter drives: ``act``
-applies each agent's move at once, collisions included; ``advance`` closes the cycle and turns
-the score the cycle made into rewards: pacman's reward is the change in the match score, each
-ghost's its negative; in practice every reward is 0.
+:class:`PacmanGame` is the :class:`practice_bench.games.aec_env.Game` the AEC adapter drives:
+``act`` applies each agent's move at once, collisions included; ``advance`` closes the cycle and
+turns the score the cycle made into rewards: pacman's reward is the change in the match score,
+each ghost's its negative; in practice every reward is 0.
 """
 
 from __future__ import annotations

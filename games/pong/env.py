@@ -1,7 +1,7 @@
 """Pong's AEC adapter: validates the arguments, declares the spaces, builds a game per episode.
 
 Everything else (agent selection, dead steps, reward accumulation, max_cycles) is the shared
-:class:`~practice_bench.games.base.CycleAECEnv`; the rules are in games/pong/rules.py.
+:class:`~practice_bench.games.aec_env.CycleAECEnv`; the rules are in games/pong/rules.py.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from ..base import OBS_TYPES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
+from ..aec_env import OBS_TYPES, VARIANTS, CycleAECEnv, check_choice, check_int, env_metadata
 from .constants import (
     ACTION_MEANINGS,
     DEFAULT_MATCH_MAX_CYCLES,

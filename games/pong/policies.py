@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..base import check_fraction, check_int
+from ..aec_env import check_fraction, check_int
 from .constants import (
     BALL_RADIUS,
     COURT_HEIGHT,

@@ -121,7 +121,7 @@ _REACH = 2 * COURT_WIDTH  # walls and goal lines run well past the court, so not
 
 
 class PongGame:
-    """One episode of Pong: the :class:`~practice_bench.games.base.Game` of pong_v1.
+    """One episode of Pong: the :class:`~practice_bench.games.aec_env.Game` of pong_v1.
 
     ``act`` records an agent's action; ``advance`` plays the decision: it moves the paddles
     (the CPU's too, with opponent="cpu"), runs ``frame_skip`` physics frames, scores points and

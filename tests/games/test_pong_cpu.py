@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from practice_bench.games import learner_env, pong_v1
-from practice_bench.games.base import ScriptedPolicy, UniformRandomPlayer
+from practice_bench.games.aec_env import ScriptedPolicy, UniformRandomPlayer
 from practice_bench.games.pong import AimingPlayer, ScriptedCPU
 from practice_bench.games.pong.constants import DOWN, STAY, UP
 from practice_bench.games.pong.state import PLAYER, PongState

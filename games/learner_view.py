@@ -23,7 +23,7 @@ import gymnasium
 import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
-from .base import VARIANTS, ScriptedPolicy, check_int, reset_policies
+from .aec_env import VARIANTS, ScriptedPolicy, check_int, reset_policies
 from .registry import GameSpec, get_game
 
 
