@@ -282,6 +282,17 @@ def read_metrics(directory: Path) -> pd.DataFrame:
     return frame
 
 
+def _check_same_suite(
+    where: object, config: Mapping[str, Any], identity: Mapping[str, Any] | None
+) -> None:
+    """Refuse a run whose config names another suite than the directory's (both forms read it)."""
+    if identity is not None and config.get("suite") != dict(identity):
+        raise ResultsError(
+            f"{where} is a run of suite {config.get('suite')}, not of this directory's "
+            f"{dict(identity)}; runs of other suites are never mixed in"
+        )
+
+
 def check_run(
     directory: Path, identity: Mapping[str, Any] | None = None
 ) -> tuple[dict[str, Any], pd.DataFrame]:
@@ -303,11 +314,7 @@ def check_run(
             f"{directory / CONFIG_FILE} says game {game!r}, method {label!r}, seed {seed!r}, "
             f"but the folder is {'/'.join(named)}; the run was moved or its config edited"
         )
-    if identity is not None and config.get("suite") != dict(identity):
-        raise ResultsError(
-            f"{directory} is a run of suite {config.get('suite')}, not of this directory's "
-            f"{dict(identity)}; runs of other suites are never mixed in"
-        )
+    _check_same_suite(directory, config, identity)
     if len(frame) != matches:
         raise ResultsError(f"{directory} has {len(frame)} matches; its schedule has {matches}")
     return config, frame
@@ -560,11 +567,7 @@ def _load_packed(root: Path) -> pd.DataFrame:
                 f"{where}: its config says game {named[0]!r}, method {named[1]!r}, seed "
                 f"{named[2]!r}; the run was renamed or its config edited"
             )
-        if identity is not None and config.get("suite") != dict(identity):
-            raise ResultsError(
-                f"{where} is a run of suite {config.get('suite')}, not of this directory's "
-                f"{dict(identity)}; runs of other suites are never mixed in"
-            )
+        _check_same_suite(where, config, identity)
         rows = counts.get((run.game, run.method, run.seed), 0)
         if not rows == matches == run.record.get("rows"):
             raise ResultsError(

@@ -88,7 +88,9 @@ def test_the_learner_protocol_is_what_a_method_is_given() -> None:
 def test_every_learners_practice_update_offers_what_its_protocol_declares(
     update: type, protocol: type
 ) -> None:
-    for name in members(protocol):
+    declared = members(protocol)
+    assert {"meta_gradient", "reward_gradient"} <= declared  # what every method may call
+    for name in declared:
         assert hasattr(update, name), f"{update.__name__} has no {name} ({protocol.__name__})"
     # reward_gradient takes the outer loss's choice (what meta_gradient passes) in every learner.
     assert "how" in inspect.signature(update.reward_gradient).parameters

@@ -231,3 +231,18 @@ def test_a_sweep_refuses_a_packed_study_as_its_out(packed: Path) -> None:
     suite = get_suite("smoke").with_overrides(matches=20)
     with pytest.raises(ResultsError, match="is a packed study"):
         plan_sweep(suite, packed, ["corridor"], ["match_only"], [3])
+
+
+@pytest.mark.parametrize("form", ["folders", "packed"])
+def test_runs_of_another_suite_than_the_directory_s_are_refused_in_both_forms(
+    smoke_results: Path, tmp_path: Path, form: str
+) -> None:
+    study = tmp_path / "study"
+    shutil.copytree(smoke_results, study)
+    if form == "packed":
+        pack_results(study)
+    record = json.loads((study / "suite.json").read_text())
+    record["identity"] = {**record["identity"], "version": record["identity"]["version"] + 1}
+    (study / "suite.json").write_text(json.dumps(record))
+    with pytest.raises(ResultsError, match="runs of other suites are never mixed in"):
+        load_results(study)
