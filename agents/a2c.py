@@ -104,6 +104,10 @@ class A2CConfig:
     # (rows, columns) either side of the centre that the centred grid keeps (a crop: fewer
     # inputs); None keeps all of it (2H - 1 x 2W - 1).
     grid_window: tuple[Annotated[int, Ge(0)], Annotated[int, Ge(0)]] | None = None
+    # (rows, columns) of blocks the whole centred grid is averaged over, each channel, and read
+    # beside the window's cells (networks.overview_inputs): where the pellets and ghosts beyond a
+    # small window lie. None reads the window alone; needs grid_centre and no grid_conv.
+    grid_overview: tuple[Annotated[int, Ge(1)], Annotated[int, Ge(1)]] | None = None
     # Match rewards are multiplied by this before they are clipped: 1 is the paper's Appendix;
     # below 1 it keeps large rewards apart once clipped (PacMan's caught -500 against a pellet's
     # +10 - 1 at 1/100).
@@ -153,6 +157,7 @@ class A2C(LearnerBase):
             config.grid_centre,
             config.grid_window,
             config.practice_value_head,
+            config.grid_overview,
         )
         self.params = dict(self.network.named_parameters())
         self.rmsprop = optimizers.RMSPropState.initial(self.params)
@@ -186,6 +191,7 @@ class A2C(LearnerBase):
             config.grid_conv,
             config.grid_centre,
             config.grid_window,
+            config.grid_overview,
         )
 
     @property

@@ -81,10 +81,11 @@ class ActorCritic(_Functional):
         grid_centre: int | None = None,
         grid_window: tuple[int, int] | None = None,
         practice_value_head: bool = False,
+        grid_overview: tuple[int, int] | None = None,
     ):
         super().__init__()
         self.body = FlaggedTrunk(
-            make_trunk(space, hidden_sizes, grid_conv, grid_centre, grid_window)
+            make_trunk(space, hidden_sizes, grid_conv, grid_centre, grid_window, grid_overview)
         )
         self.policy_head = orthogonal(nn.Linear(self.body.width, n_actions), 0.01)
         self.value_head = orthogonal(nn.Linear(self.body.width, 1), 1.0)
@@ -164,12 +165,13 @@ class FlaggedNetwork(_Functional):
         grid_conv: Sequence[int] = (),
         grid_centre: int | None = None,
         grid_window: tuple[int, int] | None = None,
+        grid_overview: tuple[int, int] | None = None,
     ) -> None:
         super().__init__()
         if squash not in (None, "tanh"):
             raise ValueError(f"squash={squash!r} is not allowed; choose None or 'tanh'")
         self.body = FlaggedTrunk(
-            make_trunk(space, hidden_sizes, grid_conv, grid_centre, grid_window)
+            make_trunk(space, hidden_sizes, grid_conv, grid_centre, grid_window, grid_overview)
         )
         self.head = orthogonal(nn.Linear(self.body.width, out_size), 1.0)
         self.squash = squash
@@ -275,7 +277,10 @@ class GridActing:
         self.policy, self.value, self.practice_value = _heads(network, view)
         self.obs_shape = trunk.obs_shape
         self.centre, self.centred = trunk.centre, trunk.prepared_shape != trunk.obs_shape
-        if self.centred:
+        # An overview's block averages are torch's pooling, so the view calls the trunk's own
+        # preparation for them (the same ops, the same bits).
+        self.prepare = trunk.prepare if trunk.overview is not None else None
+        if self.centred and self.prepare is None:
             assert trunk.centre is not None
             _, height, width = trunk.obs_shape
             rows, columns = trunk.prepared_shape[1] // 2, trunk.prepared_shape[2] // 2
@@ -291,7 +296,9 @@ class GridActing:
                 f"{obs.dtype} {list(obs.shape)}"
             )
         batch, depth = obs.shape[:2]
-        if self.centred:
+        if self.prepare is not None:
+            obs = self.prepare(torch.from_numpy(obs)).numpy()
+        elif self.centred:
             flat = obs.reshape(batch, depth, -1)
             where = flat[:, self.centre].argmax(1)  # the first hottest cell, as torch's argmax
             picked = np.take_along_axis(flat, self.cells[where][:, None, :], 2)

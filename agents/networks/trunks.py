@@ -264,6 +264,21 @@ def centre_grid(
     return centred.view(batch, channels, 2 * rows + 1, 2 * columns + 1)
 
 
+def overview_inputs(
+    obs: torch.Tensor, channel: int, window: tuple[int, int] | None, blocks: tuple[int, int]
+) -> torch.Tensor:
+    """``obs`` [B, C, H, W] centred on ``channel``'s cell (:func:`centre_grid`), as [B, C
+    window cells + C blocks]: the window's cells, then the whole centred grid averaged over
+    ``blocks`` (rows, columns) of about equal size (adaptive average pooling), which says how
+    much of each channel (pellets, ghosts) lies in each direction beyond the window."""
+    _, _, height, width = obs.shape
+    centred = centre_grid(obs, channel)  # one gather; the window is a slice of it (exact)
+    rows, columns = (height - 1, width - 1) if window is None else window
+    near = centred[:, :, height - 1 - rows : height + rows, width - 1 - columns : width + columns]
+    far = F.adaptive_avg_pool2d(centred, blocks)
+    return torch.cat((near.flatten(1), far.flatten(1)), 1)
+
+
 class GridTrunk(nn.Module):
     """Hidden ReLU layers over a grid of feature maps, after same-size 3x3 convolutions if any,
     on the grid as it is or centred on one channel's cell.
@@ -273,8 +288,11 @@ class GridTrunk(nn.Module):
     channel's cell is always at the centre (:func:`centre_grid`): what lies next to pacman is
     then always at the same inputs, where on the flat grid the network must learn it once for
     every cell; ``window`` (rows, columns) keeps only that many either side of the centre,
-    fewer inputs to learn from. Every conv has 3x3 filters, stride 1 and padding 1: it keeps the
-    grid's size and reads a cell's neighbourhood the same way anywhere. The values are used as
+    fewer inputs to learn from, and ``overview`` (rows, columns of blocks) adds the whole centred
+    grid averaged over that many blocks, each channel, so that a small window still tells which
+    way the pellets and ghosts beyond it lie (no convs then). Every conv has 3x3 filters, stride
+    1 and padding 1: it keeps the grid's size and reads a cell's neighbourhood the same way
+    anywhere. The values are used as
     they are ([0, 1] for PacMan), so zeros (the padding, the centred grid's margins) read as
     empty cells. The centring has no parameters: the derivatives see the centred grid as the
     observation.
@@ -287,6 +305,7 @@ class GridTrunk(nn.Module):
         hidden_sizes: Sequence[int],
         centre: int | None = None,
         window: tuple[int, int] | None = None,
+        overview: tuple[int, int] | None = None,
     ) -> None:
         super().__init__()
         if len(space.shape) != 3:
@@ -311,13 +330,29 @@ class GridTrunk(nn.Module):
                     "either side of the centre fit on a grid of this size"
                 )
         self.window = window
+        if overview is not None:
+            if centre is None or channels:
+                raise ValueError(
+                    f"overview={overview!r} averages a centred grid into blocks beside the "
+                    "layers' inputs: give a centre and no conv channels"
+                )
+            blocks = (2 * height - 1, 2 * width - 1)
+            if not all(1 <= n <= most for n, most in zip(overview, blocks, strict=True)):
+                raise ValueError(
+                    f"overview={overview!r}: 1 to {blocks} blocks of rows and columns fit on "
+                    "the centred grid"
+                )
+        self.overview = overview
         if centre is not None:
             rows, columns = (height - 1, width - 1) if window is None else window
             height, width = 2 * rows + 1, 2 * columns + 1
         # What :meth:`prepare` makes: the centred grid, or the observation as it is when the two
-        # shapes are the same (then a centred grid could not be told from one to centre).
+        # shapes are the same (then a centred grid could not be told from one to centre); with
+        # an overview, the window's cells and the blocks' averages as one flat vector.
         centred = (depth, height, width)
         self.prepared_shape = self.obs_shape if centred == self.obs_shape else centred
+        if overview is not None:
+            self.prepared_shape = (depth * (height * width + overview[0] * overview[1]),)
         self.convs = nn.ModuleList()
         for out in channels:
             self.convs.append(
@@ -325,7 +360,7 @@ class GridTrunk(nn.Module):
             )
             depth = int(out)
         self.layers = nn.ModuleList()
-        size = depth * height * width
+        size = depth * height * width if overview is None else self.prepared_shape[0]
         for hidden in hidden_sizes:
             self.layers.append(orthogonal(nn.Linear(size, int(hidden)), math.sqrt(2)))
             size = int(hidden)
@@ -342,7 +377,9 @@ class GridTrunk(nn.Module):
         if self.prepared_shape == self.obs_shape:
             return obs
         assert self.centre is not None
-        return centre_grid(obs, self.centre, self.window)
+        if self.overview is None:
+            return centre_grid(obs, self.centre, self.window)
+        return overview_inputs(obs, self.centre, self.window, self.overview)
 
     def functional_saving(
         self, params: Params, prefix: str, obs: torch.Tensor
@@ -358,7 +395,11 @@ class GridTrunk(nn.Module):
             )
         x = obs.to(params[prefix + "layers.0.weight"].dtype)
         if self.centre is not None and shape == self.obs_shape:
-            x = centre_grid(x, self.centre, self.window)
+            # Not prepare: where the centred grid has the observation's shape, it is centred here.
+            if self.overview is None:
+                x = centre_grid(x, self.centre, self.window)
+            else:
+                x = overview_inputs(x, self.centre, self.window, self.overview)
         saved = [x]
         for i in range(len(self.convs)):
             weight, bias = params[f"{prefix}convs.{i}.weight"], params[f"{prefix}convs.{i}.bias"]
@@ -432,21 +473,23 @@ def make_trunk(
     grid_conv: Sequence[int] = (),
     grid_centre: int | None = None,
     grid_window: tuple[int, int] | None = None,
+    grid_overview: tuple[int, int] | None = None,
 ) -> Trunk:
     """The paper's conv trunk for frames (:func:`is_pixels`); for features, a :class:`GridTrunk`
     when ``grid_conv`` channels or a ``grid_centre`` channel are given (``grid_window`` crops the
-    centred grid), an MLP trunk otherwise."""
+    centred grid, ``grid_overview`` adds its block averages), an MLP trunk otherwise."""
     grid = bool(grid_conv) or grid_centre is not None or grid_window is not None
+    grid = grid or grid_overview is not None
     if is_pixels(space):
         if grid:
             raise ValueError(
                 f"grid_conv={tuple(grid_conv)!r}, grid_centre={grid_centre!r}, grid_window="
-                f"{grid_window!r} are for feature grids; pixel observations get the paper's conv "
-                "trunk (leave them unset)"
+                f"{grid_window!r}, grid_overview={grid_overview!r} are for feature grids; pixel "
+                "observations get the paper's conv trunk (leave them unset)"
             )
         return ConvTrunk(space.shape)
     if grid:
-        return GridTrunk(space, grid_conv, hidden_sizes, grid_centre, grid_window)
+        return GridTrunk(space, grid_conv, hidden_sizes, grid_centre, grid_window, grid_overview)
     return MLPTrunk(space, hidden_sizes)
 
 

@@ -17,7 +17,7 @@ from practice_bench.agents.maths.losses import standardised
 from practice_bench.agents.methods import PracticeMethod
 from practice_bench.agents.methods.registry import get_method, make_options
 from practice_bench.agents.networks import ActorCritic, GridActing, GridTrunk, NumpyActorCritic
-from practice_bench.agents.networks.trunks import centre_grid
+from practice_bench.agents.networks.trunks import centre_grid, overview_inputs
 from practice_bench.agents.rollout import Rollout
 from practice_bench.schedule import Budget
 
@@ -356,6 +356,7 @@ def test_normalize_advantages_standardises_match_advantages_and_leaves_practice_
         {"grid_centre": 3},
         {"grid_conv": (4, 2), "grid_centre": 3},
         {"grid_centre": 3, "grid_window": (4, 6)},
+        {"grid_centre": 3, "grid_window": (2, 4), "grid_overview": (3, 3)},
     ],
     ids=lambda trunk: "-".join(f"{k}={v}" for k, v in trunk.items()),
 )
@@ -379,6 +380,10 @@ def test_grid_trunks_change_the_network_and_what_it_learns(trunk: dict) -> None:
     if "grid_window" in trunk:  # the crop alone changes the shape too
         assert reward.body.trunk.window == trunk["grid_window"]
         assert parameters_after("pacman", pacman, grid_centre=3).shape != changed.shape
+    if "grid_overview" in trunk:  # the blocks alone change the shape too
+        assert reward.body.trunk.overview == trunk["grid_overview"]
+        window = {"grid_centre": 3, "grid_window": trunk["grid_window"]}
+        assert parameters_after("pacman", pacman, **window).shape != changed.shape
 
 
 def test_centring_shifts_the_grid_onto_the_channels_cell() -> None:
@@ -395,6 +400,23 @@ def test_centring_shifts_the_grid_onto_the_channels_cell() -> None:
     cropped = centre_grid(obs, 0, (1, 2))  # one row and two columns either side of the centre
     assert cropped.shape == (2, 2, 3, 5)
     assert torch.equal(cropped, centred[:, :, 1:4, 1:6])
+
+
+def test_the_overview_is_the_window_and_the_centred_grids_block_averages() -> None:
+    obs = torch.zeros(2, 2, 3, 4)
+    obs[:, 1] = torch.arange(12.0).view(3, 4)
+    obs[0, 0, 1, 2] = obs[1, 0, 0, 0] = 1.0
+    inputs = overview_inputs(obs, 0, (1, 2), (1, 2))
+    window = centre_grid(obs, 0, (1, 2))
+    assert inputs.shape == (2, 2 * 3 * 5 + 2 * 1 * 2)
+    assert torch.equal(inputs[:, : 2 * 15], window.flatten(1))
+    centred = centre_grid(obs, 0)  # 5 x 7: the blocks are columns 0-3 and 3-6, every row
+    blocks = inputs[:, 30:].view(2, 2, 2)
+    assert torch.allclose(blocks[..., 0], centred[..., :4].mean((2, 3)))
+    assert torch.allclose(blocks[..., 1], centred[..., 3:].mean((2, 3)))
+    # Centred on cell (0, 0), the grid lies right of the centre: the right-hand block holds all
+    # of it (66 over 20 cells), the left one its first column only (0 + 4 + 8).
+    assert blocks[1, 1].tolist() == pytest.approx([12 / 20, 66 / 20])
 
 
 def test_centring_matches_a_cell_by_cell_shift() -> None:
@@ -498,6 +520,14 @@ def test_bad_settings_are_named() -> None:
         learner_and_env("pacman", features, grid_window=(2, 2))
     with pytest.raises(ValueError, match=r"window=\(11, 2\): at most \(10, 19\) rows"):
         learner_and_env("pacman", features, grid_centre=3, grid_window=(11, 2))
+    with pytest.raises(ValueError, match=r"overview=\(2, 2\) averages a centred grid"):
+        learner_and_env("pacman", features, grid_overview=(2, 2))
+    with pytest.raises(ValueError, match=r"give a centre and no conv channels"):
+        learner_and_env("pacman", features, grid_centre=3, grid_conv=(4,), grid_overview=(2, 2))
+    with pytest.raises(ValueError, match=r"overview=\(22, 2\): 1 to \(21, 39\) blocks"):
+        learner_and_env("pacman", features, grid_centre=3, grid_overview=(22, 2))
+    with pytest.raises(ValueError, match="grid_overview"):
+        A2CConfig(grid_overview=(0, 2))
 
 
 def test_the_numpy_view_computes_the_network_and_follows_in_place_updates() -> None:
@@ -525,6 +555,7 @@ def test_the_numpy_view_computes_the_network_and_follows_in_place_updates() -> N
         {"grid_centre": 3, "grid_window": (4, 6), "practice_value_head": True},
         {"grid_conv": (4, 2), "grid_centre": 3},
         {"grid_conv": (16, 16), "grid_centre": 3, "grid_window": (5, 9), "hidden_sizes": (64,)},
+        {"grid_centre": 3, "grid_window": (2, 4), "grid_overview": (3, 5)},
     ],
     ids=lambda trunk: "-".join(f"{k}={v}" for k, v in trunk.items()),
 )

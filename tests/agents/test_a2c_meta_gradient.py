@@ -85,6 +85,7 @@ SPACES = {
     "centred grid": GRID,
     "centred grid conv": GRID,
     "windowed grid": GRID,
+    "grid overview": GRID,
     "features, practice value head": gymnasium.spaces.Box(-1.0, 1.0, (5,), np.float32),
 }
 # Each kind's trunk options (grid_conv, grid_centre, grid_window): the MLP, the paper's conv trunk
@@ -96,8 +97,11 @@ TRUNKS = {
     "centred grid": ((), 1, None),
     "centred grid conv": ((4,), 1, None),
     "windowed grid": ((3,), 1, (2, 3)),
+    "grid overview": ((), 1, (1, 2)),
     "features, practice value head": ((), None, None),
 }
+# Kinds whose grid trunk adds the centred grid's block averages (A2C's grid_overview).
+OVERVIEWS = {"grid overview": (2, 3)}
 KINDS = list(SPACES)
 # Kinds whose actor-critic has a value head of its own for practice (A2C's practice_value_head).
 PRACTICE_VALUE_HEAD = {"features, practice value head"}
@@ -105,7 +109,12 @@ PRACTICE_VALUE_HEAD = {"features, practice value head"}
 
 def _actor_critic(kind: str, hidden: tuple[int, ...]) -> ActorCritic:
     return ActorCritic(
-        SPACES[kind], 4, hidden, *TRUNKS[kind], practice_value_head=kind in PRACTICE_VALUE_HEAD
+        SPACES[kind],
+        4,
+        hidden,
+        *TRUNKS[kind],
+        practice_value_head=kind in PRACTICE_VALUE_HEAD,
+        grid_overview=OVERVIEWS.get(kind),
     )
 
 
@@ -126,7 +135,9 @@ def _problem(  # type: ignore[no-untyped-def]
     torch.manual_seed(seed)
     space = SPACES[kind]
     network = _actor_critic(kind, (16, 16)).double()
-    reward = FlaggedNetwork(space, 1, (8,), "tanh", *TRUNKS[kind]).double()
+    reward = FlaggedNetwork(
+        space, 1, (8,), "tanh", *TRUNKS[kind], grid_overview=OVERVIEWS.get(kind)
+    ).double()
 
     def forward(params, obs, practice):  # type: ignore[no-untyped-def]
         """The reference's forward: the module itself, its parameters swapped by functional_call."""
@@ -286,7 +297,9 @@ def test_the_reward_networks_vjp_is_autograds(
 ) -> None:
     """FlaggedNetwork.vjp (reverse mode by hand, from a saved pass) against torch.autograd."""
     torch.manual_seed(5)
-    network = FlaggedNetwork(SPACES[kind], 3, hidden, squash, *TRUNKS[kind]).to(dtype)
+    network = FlaggedNetwork(
+        SPACES[kind], 3, hidden, squash, *TRUNKS[kind], grid_overview=OVERVIEWS.get(kind)
+    ).to(dtype)
     generator = torch.Generator().manual_seed(5)
     obs = _observations(kind, 11, generator)
     if kind != "pixels":
