@@ -14,6 +14,7 @@ from practice_bench.agents import NonFiniteLossError
 from practice_bench.agents.methods import PracticeMethod, register_method
 from practice_bench.agents.methods.meta_gradient import ReplayMetaGradient
 from practice_bench.agents.methods.registry import METHODS, get_method, make_options
+from practice_bench.agents.methods.reward_prediction import RunningMoments, correlation
 from practice_bench.agents.replay import ReplayBuffer
 from practice_bench.agents.rollout import Rollout
 from practice_bench.schedule import Budget, EnvConfig, Schedule
@@ -361,7 +362,10 @@ def test_meta_gradient_stores_pacmans_grids_centred() -> None:
     assert network.body.trunk.prepared_shape == (7, 11, 19)
 
 
-def test_reward_prediction_learns_the_match_reward_and_rewards_practice_with_it() -> None:
+@pytest.mark.parametrize("targets", ["clipped", "standardised"])
+def test_reward_prediction_learns_the_match_reward_and_rewards_practice_with_it(
+    targets: str,
+) -> None:
     # PacMan's rewards depend on the move: predict them from (s, a) on a match, after training.
     schedule = Schedule(
         match_env=EnvConfig("pacman", {"obs_type": "features"}),
@@ -369,7 +373,8 @@ def test_reward_prediction_learns_the_match_reward_and_rewards_practice_with_it(
         matches=16,
         practice_after=Budget(1, "steps"),
     )
-    config = RunConfig(schedule, "reward_prediction", 0, {"learning_rate": 0.01}, "a2c")
+    options = {"learning_rate": 0.01, "targets": targets}
+    config = RunConfig(schedule, "reward_prediction", 0, options, "a2c")
     session = Session(config)
     seen: list[Rollout] = []
     learn = session.method.learn_from_match
@@ -379,18 +384,66 @@ def test_reward_prediction_learns_the_match_reward_and_rewards_practice_with_it(
         learn(match)
 
     session.method.learn_from_match = spy  # type: ignore[method-assign]
-    session.play_block(0)
+    records = session.play_block(0)
     first, last = seen[0], seen[-1]
     predictor = session.method
+    block = records[0].diagnostics
+    assert set(block) == set(predictor.DIAGNOSTICS)
+    assert -1 <= block["prediction_correlation"] <= 1
+    moments = predictor.moments
+    seen_rewards = torch.cat([match.rewards for match in seen]).double()
+    if targets == "standardised":  # every match reward seen is in the running moments
+        assert moments.count == seen_rewards.numel()
+        assert moments.mean == pytest.approx(float(seen_rewards.mean()))
+        assert moments.std == pytest.approx(float(seen_rewards.std(correction=0)))
+    else:
+        assert moments.count == 0
 
     def error(rollout: Rollout) -> float:
+        target = rollout.rewards.clamp(-1, 1)
+        if targets == "standardised":
+            target = (target - moments.mean) / moments.std
         with torch.no_grad():
-            return float(((predictor._predict(rollout) - rollout.rewards.clamp(-1, 1)) ** 2).mean())
+            return float(((predictor._predict(rollout) - target) ** 2).mean())
 
     assert error(last) < error(first) * 0.8 or error(first) < 0.05
     practice_reward = predictor.practice_reward(first)
     assert practice_reward.shape == (first.steps,) and (practice_reward.abs() <= 1).all()
+    if targets == "standardised":  # the predicted departure from the mean, in reward units
+        with torch.no_grad():
+            departure = predictor._predict(first) * moments.std
+        assert torch.equal(practice_reward, departure.clamp(-1, 1))
     session.close()
+
+
+def test_reward_predictions_practice_diagnostics_read_the_oracle() -> None:
+    """Practice rewards that are the oracle's correlate 1 with it; NaN blocks measure nothing."""
+    session, _ = a2c_session("reward_prediction")
+    method = session.method
+    assert set(method.diagnostics()) == set(method.DIAGNOSTICS)
+    assert all(math.isnan(value) for value in method.diagnostics().values())
+    practice = object()  # what the two stand-ins below read of it: nothing
+    method.oracle = lambda rollout: torch.tensor([0.0, 1.0, 0.0, 2.0])
+    method._predict = lambda rollout: torch.tensor([0.0, 0.5, 0.0, 1.0])
+    method.practice_reward(practice)
+    measured = method.diagnostics()
+    assert measured["practice_oracle_correlation"] == pytest.approx(1.0)
+    assert math.isnan(measured["prediction_correlation"])  # no match window in this block
+    session.close()
+
+
+def test_running_moments_merge_batches_as_one() -> None:
+    values = torch.randn(1000, generator=torch.Generator().manual_seed(0)) * 3 + 2
+    moments = RunningMoments()
+    for piece in values.split([1, 10, 389, 600]):
+        moments.add(piece)
+    moments.add(torch.zeros(0))
+    assert moments.count == 1000
+    assert moments.mean == pytest.approx(float(values.double().mean()), abs=1e-12)
+    assert moments.std == pytest.approx(float(values.double().std(correction=0)), abs=1e-12)
+    assert RunningMoments().std == 0.0
+    assert math.isnan(correlation(torch.ones(3), torch.arange(3.0)))
+    assert correlation(torch.arange(3.0), -torch.arange(3.0)) == pytest.approx(-1.0)
 
 
 def test_extra_matches_spend_the_practice_steps_on_matches() -> None:
@@ -443,6 +496,7 @@ def test_non_finite_losses_stop_every_learner_naming_method_update_and_quantity(
         ("meta_gradient", {"buffer_size": 25}),
         ("meta_gradient", {"learning_rate": 0.01}),
         ("reward_prediction", {"learning_rate": 0.05}),
+        ("reward_prediction", {"targets": "standardised"}),
     ],
     ids=lambda value: str(value),
 )
