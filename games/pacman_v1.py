@@ -18,8 +18,8 @@ Agents and spaces
 ==============  ===============  ==========================================  =====================
 agent           variant          action space                                observation space
 ==============  ===============  ==========================================  =====================
-``pacman_0``    match, practice  Discrete(5): 0 up, 1 right, 2 down,         pixels or features
-                                 3 left, 4 stop
+``pacman_0``    match, practice  Discrete(5): 0 up, 1 right, 2 down,         pixels, features or
+                                 3 left, 4 stop                              directions
 ``ghost_i``     match only,      Discrete(4): 0 up, 1 right, 2 down, 3 left  the same as pacman's
                 i < num_ghosts   (ghosts cannot stop)
 ==============  ===============  ==========================================  =====================
@@ -43,7 +43,13 @@ channel    contents
 4 + G      scared ghosts: scared moves left / 40 at each scared ghost's cell
 =========  ==================================================================================
 
-The drawing of both is documented in :mod:`practice_bench.games.pacman.observation`. Infos of
+``obs_type="directions"`` is a ``Box(0, 1, (22,), float32)`` vector of what lies each way pacman
+can move (open or not, and 1 / (1 + the maze distance) to the nearest pellet, power pellet, ghost
+and scared ghost from the cell the move reaches), then the fraction of pellets left and the scared
+moves left / 40: the kind of features Berkeley's approximate Q-learning reads, on which a small
+network learns in a fraction of the matches a grid needs.
+
+The drawing of all three is documented in :mod:`practice_bench.games.pacman.observation`. Infos of
 every agent carry ``action_mask`` (int8, 1 on the legal actions: pacman's open directions and
 stop; a ghost's directions that hit no wall and do not reverse, unless at a dead end; a ghost
 that pacman's move sends home has its mask updated at once, before it acts), ``pellets_eaten``,

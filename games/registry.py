@@ -230,7 +230,7 @@ BUILT_IN_GAMES: tuple[GameSpec, ...] = (
         configurations=tuple(
             {"variant": variant, "obs_type": obs_type}
             for variant in ("match", "practice")
-            for obs_type in ("pixels", "features")
+            for obs_type in ("pixels", "features", "directions")
         ),
         retired={
             0: "agent renamed pacman -> pacman_0; pixel observations (42, 75) -> (42, 75, 1); "

@@ -24,12 +24,14 @@ from .constants import (
     PACMAN_ACTIONS,
 )
 from .layout import load_layout, registered_layouts
-from .observation import FeatureDrawer, PixelDrawer, observation_space
+from .observation import DirectionDrawer, FeatureDrawer, PixelDrawer, observation_space
 from .rules import PacmanGame
 from .state import PACMAN, ghost_names
 
 PACMAN_MEANINGS = tuple(DIRECTION_NAMES[action] for action in PACMAN_ACTIONS)
 GHOST_MEANINGS = tuple(DIRECTION_NAMES[action] for action in GHOST_ACTIONS)
+# PacMan's own observation beside the games' two: the features each move leads to.
+PACMAN_OBS_TYPES = (*OBS_TYPES, "directions")
 
 
 class PacmanEnv(CycleAECEnv):
@@ -58,7 +60,7 @@ class PacmanEnv(CycleAECEnv):
         render_mode: str | None = None,
     ) -> None:
         check_choice("variant", variant, VARIANTS)
-        check_choice("obs_type", obs_type, OBS_TYPES)
+        check_choice("obs_type", obs_type, PACMAN_OBS_TYPES)
         self.variant = variant
         self.obs_type = obs_type
         self.layout = load_layout(layout)
@@ -84,8 +86,8 @@ class PacmanEnv(CycleAECEnv):
             render_mode=render_mode,
         )
         self.possible_agents = [PACMAN, *ghost_names(self.num_ghosts)]
-        drawer = PixelDrawer if obs_type == "pixels" else FeatureDrawer
-        self._drawer: PixelDrawer | FeatureDrawer = drawer(self.layout)
+        drawers = {"pixels": PixelDrawer, "features": FeatureDrawer, "directions": DirectionDrawer}
+        self._drawer: PixelDrawer | FeatureDrawer | DirectionDrawer = drawers[obs_type](self.layout)
         # One space object per agent, so that seeding one agent's space leaves the others alone.
         self.observation_spaces = {
             agent: observation_space(obs_type, self.layout) for agent in self.possible_agents

@@ -23,7 +23,25 @@ pellets, 3 pacman, 4 .. 3+G ghost i (1 at its cell, scared or not; 0 everywhere 
 play), 4+G the scared ghosts (their scared moves left / 40 at their cells, the larger where two
 meet). Every value is in [0, 1]. (pacman_v0 put the channels first: (5 + G, rows, columns).)
 
-Both drawers keep a per-episode layer of the walls and the pellets not yet eaten, erased as
+Directions (``obs_type="directions"``): a float32 vector of 22 values in [0, 1], what lies each
+way pacman can move, as the feature extractors of Berkeley's approximate Q-learning read a maze
+(nearest food, nearby ghosts). For each direction d in (up, right, down, left), at 5 d + k:
+
+=====  ===================================================================================
+k      contents
+=====  ===================================================================================
+0      1 if the move leaves pacman's cell (no wall in the way), else 0
+1      1 / (1 + the maze distance from the cell the move reaches to the nearest pellet)
+2      the same for the nearest power pellet
+3      the same for the nearest ghost that is not scared
+4      the same for the nearest scared ghost
+=====  ===================================================================================
+
+Each is 0 where the move is blocked or nothing of its kind is left (every ghost value in
+practice). Then 20: the pellets and power pellets left, as a fraction of the maze's; 21: the most
+scared moves any ghost has left / 40. Every agent sees pacman's vector.
+
+The two grid drawers keep a per-episode layer of the walls and the pellets not yet eaten, erased as
 ``state.eaten`` grows, so a frame costs one copy and a few assignments.
 """
 
@@ -34,7 +52,7 @@ import functools
 import numpy as np
 from gymnasium import spaces
 
-from .constants import SCARED_MOVES
+from .constants import DIRECTIONS, SCARED_MOVES
 from .layout import Layout
 from .state import PacmanState
 
@@ -64,10 +82,17 @@ def feature_shape(layout: Layout) -> tuple[int, int, int]:
     return (layout.height, layout.width, 5 + len(layout.ghost_starts))
 
 
+DIRECTION_FEATURES = 5  # open, pellet, power pellet, ghost, scared ghost: per direction
+DIRECTIONS_SHAPE = (len(DIRECTIONS) * DIRECTION_FEATURES + 2,)
+
+
 def observation_space(obs_type: str, layout: Layout) -> spaces.Box:
-    """An agent's space: the (42, 75, 1) uint8 image, or the layout's feature grid in [0, 1]."""
+    """An agent's space: the (42, 75, 1) uint8 image, the layout's feature grid in [0, 1], or the
+    22 direction features in [0, 1]."""
     if obs_type == "pixels":
         return spaces.Box(0, 255, PIXEL_SHAPE, dtype=np.uint8)
+    if obs_type == "directions":
+        return spaces.Box(0.0, 1.0, DIRECTIONS_SHAPE, dtype=np.float32)
     return spaces.Box(0.0, 1.0, feature_shape(layout), dtype=np.float32)
 
 
@@ -205,6 +230,59 @@ class FeatureDrawer(_EatenLayer):
                 at = cell * channels + scared_channel
                 frame[at] = max(frame[at], scared / SCARED_MOVES)
         return frame.reshape(self.shape)
+
+
+class DirectionDrawer:
+    """Encodes a state as the 22 direction features (the module docstring).
+
+    Maze distances come from the layout's breadth-first rows (``layout.distance``), kept here as
+    int arrays for the cells pacman's moves reach, the latest ROWS_KEPT of them.
+    """
+
+    ROWS_KEPT = 1024
+
+    def __init__(self, layout: Layout) -> None:
+        self.layout = layout
+        self.shape = DIRECTIONS_SHAPE
+        self._total = max(1, len(layout.pellets) + len(layout.power_pellets))
+        self._rows: dict[int, np.ndarray] = {}
+
+    def _distances(self, cell: int) -> np.ndarray:
+        row = self._rows.get(cell)
+        if row is None:
+            if len(self._rows) >= self.ROWS_KEPT:
+                self._rows.pop(next(iter(self._rows)))
+            row = self._rows[cell] = np.asarray(self.layout.distance[cell], dtype=np.int64)
+        return row
+
+    @staticmethod
+    def _closeness(distances: np.ndarray, cells: list[int]) -> float:
+        """1 / (1 + the least distance to one of ``cells``); 0 when there are none."""
+        if not cells:
+            return 0.0
+        return 1.0 / (1.0 + float(distances[cells].min()))
+
+    def draw(self, state: PacmanState, agent: str) -> np.ndarray:
+        """A new float32 array of 22; every agent sees pacman's, so ``agent`` is not read."""
+        features = np.zeros(self.shape, dtype=np.float32)
+        pellets, power = list(state.pellets), list(state.power_pellets)
+        ghosts = [cell for cell, moves in zip(state.ghosts, state.scared, strict=True) if not moves]
+        scared = [cell for cell, moves in zip(state.ghosts, state.scared, strict=True) if moves]
+        here = state.pacman
+        for direction in DIRECTIONS:
+            reached = self.layout.step[here][direction]
+            if reached == here:
+                continue  # a wall: nothing lies this way
+            distances = self._distances(reached)
+            at = direction * DIRECTION_FEATURES
+            features[at] = 1.0
+            features[at + 1] = self._closeness(distances, pellets)
+            features[at + 2] = self._closeness(distances, power)
+            features[at + 3] = self._closeness(distances, ghosts)
+            features[at + 4] = self._closeness(distances, scared)
+        features[-2] = (len(pellets) + len(power)) / self._total
+        features[-1] = max(state.scared, default=0) / SCARED_MOVES
+        return features
 
 
 def pellets_eaten(obs: np.ndarray, next_obs: np.ndarray) -> np.ndarray:

@@ -30,7 +30,7 @@ from .constants import (
     TIME_PENALTY,
 )
 from .layout import Layout
-from .observation import FeatureDrawer, PixelDrawer
+from .observation import DirectionDrawer, FeatureDrawer, PixelDrawer
 from .state import CAUGHT, CLEARED, PACMAN, PLAYING, PacmanState, ghost_names, initial_state
 
 
@@ -157,7 +157,11 @@ class PacmanGame:
     """The rules core of one episode; built fresh by the env on every reset."""
 
     def __init__(
-        self, layout: Layout, num_ghosts: int, practice: bool, drawer: PixelDrawer | FeatureDrawer
+        self,
+        layout: Layout,
+        num_ghosts: int,
+        practice: bool,
+        drawer: PixelDrawer | FeatureDrawer | DirectionDrawer,
     ) -> None:
         ghosts = ghost_names(num_ghosts)
         self.agents: tuple[str, ...] = (PACMAN, *ghosts)

@@ -102,6 +102,34 @@ def test_features_encode_every_channel() -> None:
         assert expected > 0 and grid[6].flat[state.ghosts[index]] == pytest.approx(expected)
 
 
+def test_directions_say_what_lies_each_way_pacman_can_move(tmp_path: Path) -> None:
+    # Row 1: pacman between a power pellet (left) and a pellet two moves to the right, the ghost
+    # beyond it; below pacman a dead end with a pellet.
+    env = scenario(
+        tmp_path, "%%%%%%%%%\n%oP .G  %\n%%.%%%%%%\n%%%%%%%%%", num_ghosts=1, obs_type="directions"
+    )
+    observed = env.observe("ghost_0")
+    assert env.observation_space("pacman_0").contains(observed) and observed.shape == (22,)
+    np.testing.assert_array_equal(observed, env.observe("pacman_0"))  # pacman's, for everyone
+    up, right, down, left = (observed[5 * d : 5 * d + 5] for d in (UP, RIGHT, 2, LEFT))
+    np.testing.assert_array_equal(up, np.zeros(5))  # a wall
+    # Right reaches (1, 3): the pellet 1 further, the power pellet 2 back, the ghost 2 on.
+    assert right.tolist() == pytest.approx([1.0, 1 / 2, 1 / 3, 1 / 3, 0.0])
+    # Down reaches the dead end's pellet (distance 0); left the power pellet.
+    assert down.tolist() == pytest.approx([1.0, 1.0, 1 / 3, 1 / 5, 0.0])
+    assert left.tolist() == pytest.approx([1.0, 1 / 3, 1.0, 1 / 5, 0.0])
+    assert observed[20] == 1.0 and observed[21] == 0.0  # everything left; no ghost scared
+    step_cycle(env, LEFT, LEFT)  # the power pellet: the ghost (now 3 right of pacman) is scared
+    observed = env.observe("pacman_0")
+    right = observed[5 * RIGHT : 5 * RIGHT + 5]
+    assert right[3] == 0.0 and right[4] == pytest.approx(1 / 3) and right[2] == 0.0
+    assert observed[20] == pytest.approx(2 / 3)
+    assert observed[21] == pytest.approx((SCARED_MOVES - 1) / SCARED_MOVES)
+    practice = scenario(tmp_path, "%%%%%\n%P .%\n%%%%%", variant="practice", obs_type="directions")
+    seen = practice.observe("pacman_0")
+    assert seen[5 * RIGHT + 3] == 0.0 and seen[5 * RIGHT + 1] == pytest.approx(1 / 2)
+
+
 def test_infos_give_fresh_action_masks_of_the_legal_moves() -> None:
     env = pacman_v1.raw_env()
     env.reset(seed=0)

@@ -3,7 +3,8 @@
     python notebooks/study/v7_screen/trial.py NAME METHOD SEED GAME '{"learner": {...}}'
 
 The JSON may hold ``learner`` (learner options), ``method`` (the method's options), ``matches``,
-``practice_after`` ([amount, unit]) and ``practice_env`` (practice env kwargs). Appends one JSON
+``practice_after`` ([amount, unit]), ``practice_env`` (practice env kwargs) and ``both_envs``
+(kwargs of the match and practice envs both, e.g. ``{"obs_type": "directions"}``). Appends one JSON
 line to trials.jsonl beside this file: CPU seconds, env steps, the final (the mean of the last
 10 % of matches), its normalised value against anchors measured on seeds 100-102 in the same
 match env, and the curve at 10 / 30 / 50 / 75 / 100 % of the run. Tuning seeds only.
@@ -46,6 +47,16 @@ def changed_entry(game: str, changes: dict[str, Any]) -> Any:
         env = schedule.practice_env
         schedule = schedule.replace(
             practice_env=EnvConfig(env.game, {**env.kwargs, **changes["practice_env"]})
+        )
+    if "both_envs" in changes:  # kwargs of the match env and the practice env alike
+        schedule = schedule.replace(
+            **{
+                name: EnvConfig(env.game, {**env.kwargs, **changes["both_envs"]})
+                for name, env in (
+                    ("match_env", schedule.match_env),
+                    ("practice_env", schedule.practice_env),
+                )
+            }
         )
     methods = {name: dict(values) for name, values in entry.method_options.items()}
     for name, values in changes.get("methods", {}).items():
