@@ -235,8 +235,10 @@ class FeatureDrawer(_EatenLayer):
 class DirectionDrawer:
     """Encodes a state as the 22 direction features (the module docstring).
 
-    Maze distances come from the layout's breadth-first rows (``layout.distance``), kept here as
-    int arrays for the cells pacman's moves reach, the latest ROWS_KEPT of them.
+    For each cell pacman stands on, the maze distances from the four cells its moves reach are
+    one [4, cells] table (from the layout's breadth-first rows), kept for the latest ROWS_KEPT
+    cells; a draw is then a few lookups in it. The cells still holding pellets are made again
+    only when one has been eaten.
     """
 
     ROWS_KEPT = 1024
@@ -245,44 +247,53 @@ class DirectionDrawer:
         self.layout = layout
         self.shape = DIRECTIONS_SHAPE
         self._total = max(1, len(layout.pellets) + len(layout.power_pellets))
-        self._rows: dict[int, np.ndarray] = {}
+        self._tables: dict[int, tuple[list[bool], np.ndarray, list[tuple[int, ...]]]] = {}
+        self._state: PacmanState | None = None  # the state, and its pellets, drawn last
+        self._eaten = 0
+        self._pellets = np.zeros(0, dtype=np.int64)
 
-    def _distances(self, cell: int) -> np.ndarray:
-        row = self._rows.get(cell)
-        if row is None:
-            if len(self._rows) >= self.ROWS_KEPT:
-                self._rows.pop(next(iter(self._rows)))
-            row = self._rows[cell] = np.asarray(self.layout.distance[cell], dtype=np.int64)
-        return row
+    def _table(self, cell: int) -> tuple[list[bool], np.ndarray, list[tuple[int, ...]]]:
+        """Whether each of the four moves leaves ``cell``, and the maze distances from where
+        they lead: [4, cells] (for the pellets) and as the layout's rows (for the few others)."""
+        table = self._tables.get(cell)
+        if table is None:
+            if len(self._tables) >= self.ROWS_KEPT:
+                self._tables.pop(next(iter(self._tables)))
+            reached = [self.layout.step[cell][direction] for direction in DIRECTIONS]
+            rows = [self.layout.distance[to] for to in reached]
+            table = ([to != cell for to in reached], np.array(rows, dtype=np.float64), rows)
+            self._tables[cell] = table
+        return table
 
-    @staticmethod
-    def _closeness(distances: np.ndarray, cells: list[int]) -> float:
-        """1 / (1 + the least distance to one of ``cells``); 0 when there are none."""
-        if not cells:
-            return 0.0
-        return 1.0 / (1.0 + float(distances[cells].min()))
+    def _pellets_left(self, state: PacmanState) -> np.ndarray:
+        if state is not self._state or len(state.eaten) != self._eaten:
+            self._state, self._eaten = state, len(state.eaten)
+            self._pellets = np.fromiter(state.pellets, dtype=np.int64, count=len(state.pellets))
+        return self._pellets
 
     def draw(self, state: PacmanState, agent: str) -> np.ndarray:
         """A new float32 array of 22; every agent sees pacman's, so ``agent`` is not read."""
-        features = np.zeros(self.shape, dtype=np.float32)
-        pellets, power = list(state.pellets), list(state.power_pellets)
+        opens, table, rows = self._table(state.pacman)
+        pellets = self._pellets_left(state)
+        # numpy for the pellets (up to hundreds of cells), Python for the handful of others:
+        # a numpy call costs a microsecond or two whatever its size.
+        nearest_pellet = (1.0 / (1.0 + table[:, pellets].min(1))).tolist() if len(pellets) else None
         ghosts = [cell for cell, moves in zip(state.ghosts, state.scared, strict=True) if not moves]
         scared = [cell for cell, moves in zip(state.ghosts, state.scared, strict=True) if moves]
-        here = state.pacman
+        power = state.power_pellets
+        values: list[float] = []
         for direction in DIRECTIONS:
-            reached = self.layout.step[here][direction]
-            if reached == here:
-                continue  # a wall: nothing lies this way
-            distances = self._distances(reached)
-            at = direction * DIRECTION_FEATURES
-            features[at] = 1.0
-            features[at + 1] = self._closeness(distances, pellets)
-            features[at + 2] = self._closeness(distances, power)
-            features[at + 3] = self._closeness(distances, ghosts)
-            features[at + 4] = self._closeness(distances, scared)
-        features[-2] = (len(pellets) + len(power)) / self._total
-        features[-1] = max(state.scared, default=0) / SCARED_MOVES
-        return features
+            if not opens[direction]:
+                values += (0.0,) * DIRECTION_FEATURES  # a wall: nothing lies this way
+                continue
+            row = rows[direction]
+            values.append(1.0)
+            values.append(nearest_pellet[direction] if nearest_pellet else 0.0)
+            for cells in (power, ghosts, scared):
+                values.append(1.0 / (1.0 + min(row[c] for c in cells)) if cells else 0.0)
+        values.append((len(state.pellets) + len(power)) / self._total)
+        values.append(max(state.scared, default=0) / SCARED_MOVES)
+        return np.array(values, dtype=np.float32)
 
 
 def pellets_eaten(obs: np.ndarray, next_obs: np.ndarray) -> np.ndarray:
