@@ -21,6 +21,7 @@ import sys
 import time
 from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -28,11 +29,25 @@ HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE.parent / "v7_screen"))
 from trial import changed_entry  # noqa: E402  (the screen's way of changing quick v6)
 
-RUNS = HERE / "runs.jsonl"
-SEEDS = (100, 101, 102)
 SETTINGS = 3
 GAMES = ("corridor", "pong", "pacman")
 CURVE_POINTS = 20
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A sweep: where its runs go, its seeds, the candidate's changes to quick v6 per game, and
+    the settings match_only and each practice method sweep."""
+
+    runs: Path
+    seeds: tuple[int, ...]
+    candidate: Mapping[str, Mapping[str, Any]]
+    learner_sweep: Mapping[str, list[dict[str, Any]]]
+    method_sweeps: Mapping[str, Mapping[str, list[dict[str, Any]]]]
+    # The seeds of the random and reference players' matches that normalise the finals (None:
+    # the plan's seeds).
+    anchor_seeds: tuple[int, ...] | None = None
+
 
 # The candidate's changes to quick v6, chosen for cost on tuning seeds 100-102
 # (../v7_screen/README.md): PacMan's A2C without convolutions, on a window of 2 rows and 4
@@ -85,11 +100,11 @@ METHOD_SWEEPS: Mapping[str, Mapping[str, list[dict[str, Any]]]] = {
 }
 
 
-def candidate_entry(game: str, learner: Mapping[str, Any] = {}) -> Any:
-    """Quick v6's entry for ``game`` with CANDIDATE's changes and ``learner`` options over it."""
-    changes = dict(CANDIDATE[game])
+def candidate_changes(plan: Plan, game: str, learner: Mapping[str, Any] = {}) -> dict[str, Any]:
+    """The plan's changes to quick v6's entry for ``game``, with ``learner`` options over them."""
+    changes = dict(plan.candidate[game])
     changes["learner"] = {**changes.get("learner", {}), **learner}
-    return changed_entry(game, changes)
+    return changes
 
 
 def setting_of(line: Mapping[str, Any]) -> tuple[str, str, str, str]:
@@ -108,11 +123,11 @@ def key(line: Mapping[str, Any]) -> str:
     return json.dumps(parts, sort_keys=True)
 
 
-def done() -> list[dict[str, Any]]:
+def done(plan: Plan) -> list[dict[str, Any]]:
     """The runs finished so far."""
-    if not RUNS.exists():
+    if not plan.runs.exists():
         return []
-    return [json.loads(text) for text in RUNS.read_text().splitlines() if text.strip()]
+    return [json.loads(text) for text in plan.runs.read_text().splitlines() if text.strip()]
 
 
 def play(task: dict[str, Any]) -> dict[str, Any]:
@@ -127,7 +142,7 @@ def play(task: dict[str, Any]) -> dict[str, Any]:
 
     keep_freed_memory()
     set_torch_threads()
-    entry = candidate_entry(task["game"], task["learner"])
+    entry = changed_entry(task["game"], task["changes"])
     config = make_run_config(entry, task["method"], task["seed"], task["options"])
     started = time.process_time()
     records = list(run(config))
@@ -136,8 +151,9 @@ def play(task: dict[str, Any]) -> dict[str, Any]:
     low, high = task["anchors"]
     final = float(returns[-max(1, len(returns) // 10) :].mean())
     host = machine()
+    kept = {name: value for name, value in task.items() if name != "changes"}
     return {
-        **task,
+        **kept,
         "cpu_s": round(spent, 1),
         "env_steps": int(sum(r.match_env_steps + r.practice_env_steps for r in records)),
         "final": round(final, 3),
@@ -149,11 +165,16 @@ def play(task: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def anchors() -> dict[str, list[float]]:
-    """Each game's random and reference scores in the candidate's match env on SEEDS."""
+def anchors(plan: Plan) -> dict[str, list[float]]:
+    """Each game's random and reference scores in the candidate's match env on the seeds."""
     from practice_bench.anchors import measure_entry
 
-    measured = {game: measure_entry(candidate_entry(game), SEEDS) for game in GAMES}
+    measured = {
+        game: measure_entry(
+            changed_entry(game, candidate_changes(plan, game)), plan.anchor_seeds or plan.seeds
+        )
+        for game in GAMES
+    }
     return {game: [a.random_score, a.reference_score] for game, a in measured.items()}
 
 
@@ -171,7 +192,9 @@ def normalised_auc(line: Mapping[str, Any]) -> float:
     return (line["auc"] - low) / (high - low)
 
 
-def choices(lines: list[dict[str, Any]]) -> dict[tuple[str, str], tuple[str, str, str, str]]:
+def choices(
+    plan: Plan, lines: list[dict[str, Any]]
+) -> dict[tuple[str, str], tuple[str, str, str, str]]:
     """Each (game, method)'s chosen setting, once every setting of its sweep has run on every
     seed: the best tuning score, ties (the corridor's finals saturate) to the best mean
     normalised AUC, so that a setting that learns sooner wins."""
@@ -180,7 +203,7 @@ def choices(lines: list[dict[str, Any]]) -> dict[tuple[str, str], tuple[str, str
         runs.setdefault(setting_of(line), []).append(line)
     ready: dict[tuple[str, str], list[tuple[str, str, str, str]]] = {}
     for setting, done_runs in runs.items():
-        if len(done_runs) == len(SEEDS):
+        if len(done_runs) == len(plan.seeds):
             ready.setdefault(setting[:2], []).append(setting)
 
     def rank(setting: tuple[str, str, str, str]) -> tuple[float, float]:
@@ -191,38 +214,41 @@ def choices(lines: list[dict[str, Any]]) -> dict[tuple[str, str], tuple[str, str
 
     chosen = {}
     for (game, method), settings in ready.items():
-        sweep = LEARNER_SWEEP[game] if method == "match_only" else METHOD_SWEEPS[method][game]
+        sweep = (
+            plan.learner_sweep[game] if method == "match_only" else plan.method_sweeps[method][game]
+        )
         if len(settings) == len(sweep):
             chosen[game, method] = max(settings, key=rank)
     return chosen
 
 
-def chosen_learner(lines: list[dict[str, Any]], game: str) -> dict[str, Any]:
+def chosen_learner(plan: Plan, lines: list[dict[str, Any]], game: str) -> dict[str, Any]:
     """match_only's best learner setting on ``game`` (all its seeds run), or an error."""
-    chosen = choices([line for line in lines if line["stage"] == "learner"])
+    chosen = choices(plan, [line for line in lines if line["stage"] == "learner"])
     if (game, "match_only") not in chosen:
         raise SystemExit(f"{game}: match_only's learner sweep is not finished; run stage learner")
     return json.loads(chosen[game, "match_only"][2])
 
 
-def tasks(stage: str, lines: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The stage's runs not yet in runs.jsonl, costliest games first."""
-    measured = anchors()
+def tasks(plan: Plan, stage: str, lines: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The stage's runs not yet in the plan's runs, costliest games first."""
+    measured = anchors(plan)
     wanted = []
     for game in ("pacman", "pong", "corridor"):
         if stage == "learner":
-            settings = [("match_only", learner, {}) for learner in LEARNER_SWEEP[game]]
+            settings = [("match_only", learner, {}) for learner in plan.learner_sweep[game]]
         else:
-            learner = chosen_learner(lines, game)
+            learner = chosen_learner(plan, lines, game)
             settings = [
                 (method, learner, options)
-                for method, sweeps in METHOD_SWEEPS.items()
+                for method, sweeps in plan.method_sweeps.items()
                 for options in sweeps[game]
             ]
         for method, learner, options in settings:
-            for seed in SEEDS:
+            for seed in plan.seeds:
                 wanted.append(
                     {
+                        "changes": candidate_changes(plan, game, learner),
                         "stage": stage,
                         "game": game,
                         "method": method,
@@ -236,13 +262,13 @@ def tasks(stage: str, lines: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return [task for task in wanted if key(task) not in finished]
 
 
-def sweep(stage: str, workers: int = 2) -> None:
-    """Run the stage's missing runs, appending each to runs.jsonl as it ends."""
-    todo = tasks(stage, done())
+def sweep(plan: Plan, stage: str, workers: int = 2) -> None:
+    """Run the stage's missing runs, appending each to the plan's runs as it ends."""
+    todo = tasks(plan, stage, done(plan))
     print(f"{stage}: {len(todo)} runs to go", flush=True)
     with ProcessPoolExecutor(workers, max_tasks_per_child=1) as pool:
         for line in pool.map(play, todo):
-            with RUNS.open("a") as out:
+            with plan.runs.open("a") as out:
                 out.write(json.dumps(line, sort_keys=True) + "\n")
             print(
                 f"{line['game']:8s} {line['method']:17s} {json.dumps(line['learner'])} "
@@ -252,7 +278,7 @@ def sweep(stage: str, workers: int = 2) -> None:
             )
 
 
-def table(lines: list[dict[str, Any]]) -> str:
+def table(plan: Plan, lines: list[dict[str, Any]]) -> str:
     """Markdown: every setting tried, its tuning score, its normalised AUC (the tie-break) and
     CPU seconds (with the machine they ran on), the chosen marked."""
     rows = [
@@ -261,7 +287,7 @@ def table(lines: list[dict[str, Any]]) -> str:
     ]
     rows.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     grouped = scores(lines)
-    chosen = set(choices(lines).values())
+    chosen = set(choices(plan, lines).values())
     runs: dict[tuple[str, str, str, str], list[dict[str, Any]]] = {}
     for line in lines:
         runs.setdefault(setting_of(line), []).append(line)
@@ -281,10 +307,10 @@ def table(lines: list[dict[str, Any]]) -> str:
     return "\n".join(rows)
 
 
-def chosen_settings(lines: list[dict[str, Any]]) -> str:
+def chosen_settings(plan: Plan, lines: list[dict[str, Any]]) -> str:
     """The chosen settings as the suite takes them: each game's learner options and each
     practice method's options."""
-    picked = choices(lines)
+    picked = choices(plan, lines)
     made: dict[str, dict[str, Any]] = {}
     for (game, method), setting in sorted(picked.items()):
         if method == "match_only":
@@ -294,17 +320,25 @@ def chosen_settings(lines: list[dict[str, Any]]) -> str:
     return json.dumps(made, indent=2, sort_keys=True)
 
 
-def main() -> None:
+def main(plan: Plan) -> None:
     stage = sys.argv[1] if len(sys.argv) > 1 else ""
     if stage in ("learner", "methods"):
-        sweep(stage)
+        sweep(plan, stage)
     elif stage == "table":
-        print(table(done()))
+        print(table(plan, done(plan)))
     elif stage == "chosen":
-        print(chosen_settings(done()))
+        print(chosen_settings(plan, done(plan)))
     else:
         raise SystemExit("usage: sweep.py learner | methods | table | chosen")
 
 
 if __name__ == "__main__":
-    main()
+    main(
+        Plan(
+            runs=HERE / "runs.jsonl",
+            seeds=(100, 101, 102),
+            candidate=CANDIDATE,
+            learner_sweep=LEARNER_SWEEP,
+            method_sweeps=METHOD_SWEEPS,
+        )
+    )
