@@ -7,7 +7,6 @@ from types import MappingProxyType
 from typing import Any
 
 from .model import ALL_METHODS, GameEntry, Suite
-from .quick import QUICK_BUDGETS
 from .released import _anchored
 from .schedules import (
     SCALED_PRACTICE_REWARDS,
@@ -38,13 +37,15 @@ REPRO_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
 
 
 REPRO_METHODS = (*ALL_METHODS, "zero_reward", "oracle_reward")
+# Matches a run: the quick suite's up to version 6, when the study was frozen.
+REPRO_MATCHES: Mapping[str, int] = MappingProxyType({"corridor": 200, "pong": 640, "pacman": 5000})
 
 
 def suite() -> Suite:
     """The quick suite's games on features with the paper's practice budgets (3,000 Pong steps
     and 3 PacMan episodes after every match) and the study's tuned settings
     (REPRO_LEARNER_OPTIONS, SCALED_PRACTICE_REWARDS)."""
-    matches = {game: budgets["matches"] for game, budgets in QUICK_BUDGETS.items()}
+    matches = REPRO_MATCHES
     return Suite(
         name="repro",
         version=1,

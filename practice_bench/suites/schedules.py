@@ -83,14 +83,15 @@ SCALED_PRACTICE_REWARDS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
 )
 
 
-def _features(schedule: Schedule, **budgets: Any) -> Schedule:
-    """``schedule`` on features observations, with some budgets changed."""
+def _features(schedule: Schedule, obs_type: str = "features", **budgets: Any) -> Schedule:
+    """``schedule`` on features observations (or another ``obs_type`` of its game's: PacMan's
+    "directions"), with some budgets changed."""
     return schedule.replace(
         match_env=EnvConfig(
-            schedule.match_env.game, {**schedule.match_env.kwargs, "obs_type": "features"}
+            schedule.match_env.game, {**schedule.match_env.kwargs, "obs_type": obs_type}
         ),
         practice_env=EnvConfig(
-            schedule.practice_env.game, {**schedule.practice_env.kwargs, "obs_type": "features"}
+            schedule.practice_env.game, {**schedule.practice_env.kwargs, "obs_type": obs_type}
         ),
         **budgets,
     )
