@@ -2,6 +2,7 @@
 is its output).
 
     python notebooks/study/v7_candidate/checks.py > notebooks/study/v7_candidate/checks.md
+    python notebooks/study/v7_candidate/checks.py DIR   # another evaluation's folder
 
 1. match_only ends at least halfway from the random to the reference player in Pong and PacMan:
    the whole 95 % interval of the mean normalised final (0 = the random player's mean match
@@ -28,17 +29,19 @@ HALFWAY = 0.5
 V6_SEPARATED = (("pacman", "extra_matches", "above"), ("pacman", "random_reward", "below"))
 
 
-def main() -> int:
-    results = load_results(HERE)
+def main(argv: list[str]) -> int:
+    folder = Path(argv[0]) if argv else HERE
+    results = load_results(folder)
     # The candidate as its sweep ran it (the harness keeps the suite with its results).
-    suite = Suite.from_dict(read_suite_record(HERE)["suite"])
+    suite = Suite.from_dict(read_suite_record(folder)["suite"])
     versions = set(results["suite_version"])
     if versions != {suite.version}:
-        raise SystemExit(f"{HERE} holds quick v{sorted(versions)}, not v{suite.version}")
+        raise SystemExit(f"{folder} holds quick v{sorted(versions)}, not v{suite.version}")
     scores = run_scores(results)
     lines = [
-        f"Checks of quick v{suite.version} on seeds {', '.join(map(str, suite.seeds))} "
-        "(`python notebooks/study/v7_candidate/checks.py`).",
+        f"Checks of quick v{suite.version} (digest {suite.digest}) on seeds "
+        f"{', '.join(map(str, suite.seeds))} (`python notebooks/study/v7_candidate/checks.py"
+        f"{' ' + argv[0] if argv else ''}`).",
         "",
         "| check | figure [95 % CI] | needed | met |",
         "| --- | --- | --- | --- |",
@@ -71,4 +74,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))
