@@ -131,6 +131,35 @@ def _alignment(matches: int) -> tuple[Column, ...]:
     )
 
 
+def _prediction(matches: int) -> tuple[Column, ...]:
+    """Issue 38's reward_prediction targets, over a run of ``matches``: how its predictions
+    follow the match rewards, and its practice rewards the pellets eaten in practice, by fifths."""
+    fifth = matches // 5
+    windows = [(f"matches {k * fifth:,}–{(k + 1) * fifth - 1:,}", k * fifth) for k in (0, 3, 4)]
+    columns = [
+        Column(
+            f"predictions ~ match rewards, {label}",
+            "diag_prediction_correlation",
+            first,
+            first + fifth - 1,
+        )
+        for label, first in windows
+    ]
+    columns += [
+        Column(
+            f"practice rewards ~ pellets, {label}",
+            "diag_practice_oracle_correlation",
+            first,
+            first + fifth - 1,
+        )
+        for label, first in windows
+    ]
+    return (
+        *columns,
+        Column("practice rewards' spread, last fifth", "practice_reward_std", 4 * fifth),
+    )
+
+
 # name -> (study folder, the game whose runs it shows, the table's columns).
 TABLES: Mapping[str, tuple[str, str, tuple[Column, ...]]] = {
     "pong-160-diagnostics": (f"{STUDY}/pong_160", "pong", _DIAGNOSTICS),
@@ -139,6 +168,11 @@ TABLES: Mapping[str, tuple[str, str, tuple[Column, ...]]] = {
     "quick-v6-corridor": (f"{STUDY}/quick_v6", "corridor", _CORRIDOR_BENCH),
     "alignment-pong": (f"{STUDY}/alignment/pong", "pong", _alignment(640)),
     "alignment-pacman": (f"{STUDY}/alignment/pacman_1000", "pacman", _alignment(1000)),
+    "prediction-pacman": (
+        f"{STUDY}/reward_prediction_targets/pacman_1000",
+        "pacman",
+        _prediction(1000),
+    ),
     "quick-v6-pong-seeds": (
         f"{STUDY}/quick_v6",
         "pong",
