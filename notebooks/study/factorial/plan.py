@@ -1,0 +1,299 @@
+"""Issue 38's pre-registered factorial (docs/study/factorial.md): its tuning, its runs and its
+verdict, each step resumable.
+
+    python notebooks/study/factorial/plan.py tune [GAME]      # seeds 100-102, every setting
+    python notebooks/study/factorial/plan.py tuned            # the tuning table and choices
+    python notebooks/study/factorial/plan.py run [GAME]       # seeds 200-209, the chosen settings
+    python notebooks/study/factorial/plan.py verdict          # the criterion, cell by cell
+
+Every step is `practice-bench run` on the repro suite, one results folder per suite variant
+(a learner option makes one: match_only's learning rates, practice_value_head) under
+tuning/ and runs/ beside this file; method options are labelled variants sharing a folder. The
+harness resumes what a folder misses, so a step stopped half-way goes on where it was. `run`
+refuses until every setting of `tune` is complete on its seeds, and reads the choices from
+the tuning runs themselves (the best mean AUC by matches, ties to the lower step size).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).parent
+GAMES = ("pong", "pacman")
+TUNING_SEEDS = "100-102"
+SEEDS = "200-209"
+THRESHOLD = 0.75  # P(improvement) the criterion asks for, beside the interval above 0.5
+# The repro suite's learning rates (REPRO_LEARNER_OPTIONS) and match_only's sweep around them.
+LEARNING_RATES: Mapping[str, tuple[float, ...]] = {
+    "pong": (0.001, 0.0014, 0.002),
+    "pacman": (0.0014, 0.002, 0.0028),
+}
+ETA_STEPS = (0.00023, 0.0007, 0.0021)  # meta_gradient's learning_rate: η's step size
+PREDICTOR_STEPS = (0.0003, 0.001, 0.003)  # reward_prediction's learning_rate
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A method with options (``swept``: the option whose values tuning tries, if any)."""
+
+    label: str
+    method: str
+    options: Mapping[str, Any] = field(default_factory=dict)
+    learner: Mapping[str, Any] = field(default_factory=dict)
+    swept: tuple[str, tuple[float, ...]] | None = None
+
+
+CELLS = (
+    Cell(
+        "mg_s1_full",
+        "meta_gradient",
+        {"reward_scale": 1.0, "objective": "full"},
+        swept=("learning_rate", ETA_STEPS),
+    ),
+    Cell(
+        "mg_s1_policy",
+        "meta_gradient",
+        {"reward_scale": 1.0, "objective": "policy"},
+        swept=("learning_rate", ETA_STEPS),
+    ),
+    Cell(
+        "mg_s001_full",
+        "meta_gradient",
+        {"reward_scale": 0.01, "objective": "full"},
+        swept=("learning_rate", ETA_STEPS),
+    ),
+    Cell(
+        "mg_s001_policy",
+        "meta_gradient",
+        {"reward_scale": 0.01, "objective": "policy"},
+        swept=("learning_rate", ETA_STEPS),
+    ),
+    Cell(
+        "mg_s001_vhead",
+        "meta_gradient",
+        {"reward_scale": 0.01, "objective": "full"},
+        {"practice_value_head": True},
+        swept=("learning_rate", ETA_STEPS),
+    ),
+    Cell("match_only", "match_only"),
+    Cell("rr_s1", "random_reward", {"reward_scale": 1.0}),
+    Cell("rr_s001", "random_reward", {"reward_scale": 0.01}),
+    Cell("zero_reward", "zero_reward"),
+    Cell(
+        "rp_std",
+        "reward_prediction",
+        {"targets": "standardised"},
+        swept=("learning_rate", PREDICTOR_STEPS),
+    ),
+)
+PRIMARY = "mg_s1_full"
+# Each meta_gradient cell's controls: match_only, zero_reward and its scale's random twin.
+CONTROLS = {
+    cell.label: (
+        "match_only",
+        "zero_reward",
+        "rr_s1" if cell.options["reward_scale"] == 1 else "rr_s001",
+    )
+    for cell in CELLS
+    if cell.method == "meta_gradient"
+}
+
+
+def folder(root: str, game: str, learner: Mapping[str, Any]) -> Path:
+    """The results folder of one suite variant: its learner options name it."""
+    name = "_".join(f"{key}={value}" for key, value in sorted(learner.items())) or "plain"
+    return HERE / root / game / name
+
+
+def command(
+    game: str,
+    seeds: str,
+    out: Path,
+    method: str,
+    label: str,
+    options: Mapping[str, Any],
+    learner: Mapping[str, Any],
+) -> list[str]:
+    """The `practice-bench run` of one labelled variant on one suite variant."""
+    made = [str(Path(sys.executable).parent / "practice-bench"), "run", "--suite", "repro"]
+    made += ["--games", game, "--methods", method, "--seeds", seeds, "--out", str(out)]
+    for key, value in sorted(learner.items()):
+        made += ["--learner-option", f"{key}={json.dumps(value)}"]
+    if options:
+        made += ["--label", label]
+        for key, value in sorted(options.items()):
+            made += ["--method-option", f"{method}.{key}={json.dumps(value)}"]
+    return made
+
+
+def tuning_steps(game: str) -> list[tuple[Cell, str, Mapping[str, Any], Mapping[str, Any]]]:
+    """(cell, label, method options, learner options) of every tuning run set on ``game``."""
+    steps = []
+    for rate in LEARNING_RATES[game]:
+        steps.append((CELLS[5], f"match_only_lr{rate:g}", {}, {"learning_rate": rate}))
+    for cell in CELLS:
+        if cell.swept is None:
+            continue
+        name, values = cell.swept
+        for value in values:
+            options = {**cell.options, name: value}
+            steps.append((cell, f"{cell.label}_{name}{value:g}", options, dict(cell.learner)))
+    return steps
+
+
+def run_all(commands: Sequence[list[str]]) -> None:
+    for made in commands:
+        print("$", " ".join(made[1:]), flush=True)
+        subprocess.run(made, check=True)
+
+
+def auc_means(root: str, game: str) -> dict[tuple[str, str], tuple[float, int]]:
+    """(suite variant folder, label) -> (mean AUC by matches over its seeds, seeds)."""
+    from practice_bench.report import run_scores
+    from practice_bench.results import load_results
+
+    means = {}
+    base = HERE / root / game
+    for variant in sorted(base.glob("*")) if base.exists() else []:
+        scores = run_scores(load_results(variant))
+        for label, rows in scores.groupby("method"):
+            means[variant.name, str(label)] = (float(rows["auc"].mean()), len(rows))
+    return means
+
+
+def choices(game: str) -> dict[str, tuple[Mapping[str, Any], Mapping[str, Any]]]:
+    """Each cell's chosen (method options, learner options) on ``game``, from the tuning runs:
+    every setting complete on the three seeds, the best mean AUC by matches, ties to the lower
+    step. match_only's learning rate is every cell's."""
+    means = auc_means("tuning", game)
+
+    def score(learner: Mapping[str, Any], label: str) -> float:
+        found = means.get((folder("tuning", game, learner).name, label))
+        if found is None or found[1] < 3:
+            raise SystemExit(
+                f"{game}: tuning of {label} is not complete; run `plan.py tune {game}`"
+            )
+        return found[0]
+
+    rates = LEARNING_RATES[game]
+    rate = max(rates, key=lambda r: (score({"learning_rate": r}, "match_only"), -r))
+    chosen: dict[str, tuple[Mapping[str, Any], Mapping[str, Any]]] = {}
+    for cell in CELLS:
+        learner = {"learning_rate": rate, **cell.learner}
+        if cell.swept is None:
+            chosen[cell.label] = (dict(cell.options), learner)
+            continue
+        name, values = cell.swept
+
+        def cell_score(value: float, cell: Cell = cell, name: str = name) -> tuple[float, float]:
+            return score(dict(cell.learner), f"{cell.label}_{name}{value:g}"), -value
+
+        best = max(values, key=cell_score)
+        chosen[cell.label] = ({**cell.options, name: best}, learner)
+    return chosen
+
+
+def main(argv: list[str]) -> int:
+    step = argv[0] if argv else ""
+    games = argv[1:] or list(GAMES)
+    if step == "tune":
+        run_all(
+            [
+                command(
+                    game,
+                    TUNING_SEEDS,
+                    folder("tuning", game, learner),
+                    "match_only" if cell.label == "match_only" else cell.method,
+                    label,
+                    options,
+                    learner,
+                )
+                for game in games
+                for cell, label, options, learner in tuning_steps(game)
+            ]
+        )
+    elif step == "tuned":
+        for game in games:
+            for (variant, label), (mean, seeds) in sorted(auc_means("tuning", game).items()):
+                print(f"{game}\t{variant}\t{label}\t{mean:.3f}\t{seeds} seeds")
+            print(
+                json.dumps(
+                    {label: list(map(dict, pair)) for label, pair in choices(game).items()},
+                    indent=1,
+                    sort_keys=True,
+                )
+            )
+    elif step == "run":
+        run_all(
+            [
+                command(
+                    game,
+                    SEEDS,
+                    folder("runs", game, learner),
+                    cell.method,
+                    cell.label,
+                    options,
+                    learner,
+                )
+                for game in games
+                for cell in CELLS
+                for options, learner in [choices(game)[cell.label]]
+            ]
+        )
+    elif step == "verdict":
+        print(verdict())
+    else:
+        print(__doc__, file=sys.stderr)
+        return 2
+    return 0
+
+
+def verdict() -> str:
+    """The pre-registered criterion, per game and meta_gradient cell, as Markdown."""
+    import pandas as pd
+
+    from practice_bench.bootstrap import probability_of_improvement
+    from practice_bench.report import run_scores
+    from practice_bench.results import load_results
+
+    lines = [
+        "| game | cell | control | P(cell > control) [95 % CI] | beats it |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for game in GAMES:
+        base = HERE / "runs" / game
+        frames = [run_scores(load_results(variant)) for variant in sorted(base.glob("*"))]
+        if not frames:
+            continue
+        scores = pd.concat(frames)
+        auc = {label: rows["auc"].to_numpy() for label, rows in scores.groupby("method")}
+        for cell, controls in CONTROLS.items():
+            met = []
+            for control in controls:
+                if cell not in auc or control not in auc:
+                    met.append(False)
+                    lines.append(f"| {game} | {cell} | {control} | not run yet | — |")
+                    continue
+                estimate = probability_of_improvement([auc[cell]], [auc[control]])
+                beats = estimate.value >= THRESHOLD and estimate.low > 0.5
+                met.append(beats)
+                lines.append(
+                    f"| {game} | {cell}{' (primary)' if cell == PRIMARY else ''} | {control} | "
+                    f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}] "
+                    f"({len(auc[cell])} against {len(auc[control])} seeds) | "
+                    f"{'yes' if beats else 'no'} |"
+                )
+            lines.append(
+                f"| {game} | {cell} | **all three** | | **{'met' if all(met) else 'not met'}** |"
+            )
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
