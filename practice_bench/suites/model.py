@@ -326,6 +326,18 @@ class Suite:
             raise SuiteError(f"a suite file must be JSON: {error}") from None
         if not isinstance(data, Mapping):
             raise SuiteError("a suite file must hold one JSON object")
+        if "identity" in data and "suite" in data:  # the suite.json a results directory keeps
+            suite = cls.from_dict(data["suite"])
+            identity = data["identity"]
+            found = {"name": suite.name, "version": suite.version, "digest": suite.digest}
+            if not isinstance(identity, Mapping) or any(
+                identity.get(key) != value for key, value in found.items()
+            ):
+                raise SuiteError(
+                    f"a results directory's suite record whose identity {identity!r} does not "
+                    f"match its suite ({found}): the record was changed after its runs"
+                )
+            return suite
         return cls.from_dict(data)
 
 

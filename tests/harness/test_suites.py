@@ -176,6 +176,21 @@ def test_a_suite_file_runs_like_a_shipped_one(tmp_path: Path) -> None:
     assert mine.games == get_suite("smoke").games
 
 
+def test_a_results_directorys_suite_record_runs_as_its_suite(tmp_path: Path) -> None:
+    """The suite.json a sweep keeps beside its runs is a suite file too, checked against the
+    identity it records."""
+    smoke = get_suite("smoke")
+    record = {"created": "then", "identity": smoke.identity(), "suite": smoke.to_dict()}
+    path = tmp_path / "suite.json"
+    path.write_text(json.dumps(record, default=dict))
+    again = get_suite(str(path))
+    assert again.digest == smoke.digest and again.games == smoke.games
+    record["suite"] = {**json.loads(smoke.to_json()), "seeds": [5]}  # changed after its runs
+    path.write_text(json.dumps(record, default=dict))
+    with pytest.raises(SuiteError, match="does not match its suite"):
+        get_suite(str(path))
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [
