@@ -35,7 +35,7 @@ QUICK_BUDGETS: Mapping[str, Mapping[str, int]] = MappingProxyType(
 # (notebooks/study/v7_directions/README.md has every setting tried and its score).
 QUICK_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
-        "corridor": {"learning_rate": 0.014},
+        "corridor": {"learning_rate": 0.01},
         "pong": {"learning_rate": 0.0028},
         "pacman": {
             "discount": 0.95,
@@ -60,9 +60,9 @@ QUICK_LEARNER_OPTIONS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
 QUICK_METHOD_OPTIONS: Mapping[str, Mapping[str, Mapping[str, Any]]] = MappingProxyType(
     {
         "corridor": {
-            "meta_gradient": {"learning_rate": 0.01},
-            "random_reward": {"reward_scale": 0.03},
-            "reward_prediction": {"learning_rate": 0.003},
+            "meta_gradient": {"learning_rate": 0.03},
+            "random_reward": {"reward_scale": 0.003},
+            "reward_prediction": {"learning_rate": 0.001},
         },
         "pong": {
             "meta_gradient": {"learning_rate": 0.00023, "reward_scale": PRACTICE_REWARD_SCALE},
@@ -73,11 +73,11 @@ QUICK_METHOD_OPTIONS: Mapping[str, Mapping[str, Mapping[str, Any]]] = MappingPro
             "meta_gradient": {
                 "batch_size": 250,
                 "diagnostics_every": 50,
-                "learning_rate": 0.00023,
+                "learning_rate": 0.0007,
                 "reward_scale": PRACTICE_REWARD_SCALE,
             },
             "random_reward": {"reward_scale": 0.003},
-            "reward_prediction": {"learning_rate": 0.003},
+            "reward_prediction": {"learning_rate": 0.001},
         },
     }
 )
