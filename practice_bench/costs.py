@@ -29,7 +29,7 @@ REPOSITORY = Path(__file__).resolve().parents[1]
 # The committed runs each shipped suite's costs are read from: study folders (sweeps' results)
 # and, for the smoke suite, the built-in methods' leaderboard entries that ship with the project.
 SOURCES: Mapping[str, Path] = {
-    "quick": REPOSITORY / "notebooks" / "study" / "quick_v6",
+    "quick": REPOSITORY / "notebooks" / "study" / "quick_v7",
     "repro": REPOSITORY / "notebooks" / "study" / "repro",
 }
 ENTRY_SOURCES: Mapping[str, Path] = {

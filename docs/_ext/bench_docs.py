@@ -20,6 +20,7 @@ its ``headline`` markers), which tests/docs/test_readme.py holds to what this mo
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
@@ -316,10 +317,28 @@ def bench_cost() -> str:
         return f"The quick suite v{suite.version} has no measured costs yet.\n"
     runs = [cost for costs in known["runs"].values() for cost in costs.values()]
     every = [cost for cost in runs for _ in suite.seeds]
-    return (
+    text = (
         f"The quick suite v{suite.version}'s {len(every)} runs took {sum(every):,.0f} s of CPU, "
         f"about {duration(makespan(every, 2))} of wall time with two runs at a time (measured on "
         f"{known['machine']}, {known['measured']}).\n"
+    )
+    folder = f"{STUDY}/quick_v{suite.version}"
+    side_by_side = ROOT / folder / "suite_cost.json"
+    if not side_by_side.is_file():
+        return text
+    measured = json.loads(side_by_side.read_text())
+    sample = (
+        "whole runs"
+        if measured["seconds"] >= 100
+        else f"the first {measured['seconds']:g} % of every run's blocks"
+    )
+    return text + (
+        f"Side by side with version 6 on one machine ({measured['machine']}, "
+        f"{measured['measured']}; {sample} of one seed of every game × method of both suites, "
+        f"scaled to the whole suites: `python notebooks/study/v7_candidate/suite_cost.py "
+        f"{measured['seconds']:g} {folder}`): version 6 {measured['suite_cost_v6_cpu_s']:,.0f} s "
+        f"of CPU, version {suite.version} {measured['suite_cost_current_cpu_s']:,.0f} s, "
+        f"{measured['suite_cost_ratio']:.3f} of version 6's.\n"
     )
 
 

@@ -51,7 +51,7 @@ def _anchored(suite: str, games: Mapping[str, GameEntry]) -> dict[str, GameEntry
 RELEASED: Mapping[str, tuple[int, str]] = MappingProxyType(
     {
         "smoke": (3, "2658eb8d39e141d4"),
-        "quick": (6, "0ede8a5e0352e708"),
+        "quick": (7, "0df89ee7d5265f58"),
         "paper": (3, "f971ec96a8d9ce9a"),
         "repro": (1, "9d4478152d4abb4b"),
     }

@@ -17,7 +17,7 @@ def test_the_stored_costs_are_what_the_committed_runs_give() -> None:
     quick = costs.stored()["quick"]
     suite = get_suite("quick")
     assert (quick["version"], quick["digest"]) == (suite.version, suite.digest)
-    assert quick["machine"] == "AMD EPYC, AVX2"
+    assert quick["machine"] == "AMD EPYC, AVX512"
     assert set(quick["runs"]["pacman"]) == set(get_suite("quick").methods)
 
 

@@ -46,9 +46,10 @@ def test_what_each_suite_is() -> None:
         assert set(suite.games) == {"corridor", "pong", "pacman"}
         assert suite.methods == ALL_METHODS
     assert len(quick.seeds) == 5 and len(paper.seeds) == 10
-    for game in ("pong", "pacman"):
+    # Version 7's PacMan reads the direction features, Pong the features.
+    for game, observations in (("pong", "features"), ("pacman", "directions")):
         for side in ("match_env", "practice_env"):
-            assert getattr(quick.games[game].schedule, side).kwargs["obs_type"] == "features"
+            assert getattr(quick.games[game].schedule, side).kwargs["obs_type"] == observations
             assert getattr(paper.games[game].schedule, side).kwargs["obs_type"] == "pixels"
         assert paper.games[game].learner == quick.games[game].learner == "a2c"
     # The paper's practice budgets and buffers (Appendix).
@@ -75,16 +76,21 @@ def test_the_repro_suite_is_the_quick_games_with_the_papers_practice_and_the_tun
     None
 ):
     """The study's frozen suite: what the study's protocol (docs/study/index.md) says it is."""
-    repro, quick, paper = (get_suite(name) for name in ("repro", "quick", "paper"))
+    repro, paper = (get_suite(name) for name in ("repro", "paper"))
     assert repro.seeds == tuple(range(10))
     assert repro.methods == (*ALL_METHODS, "zero_reward", "oracle_reward")
+    # The quick suite's matches and envs up to its version 6, when the study was frozen.
+    matches = {"corridor": 200, "pong": 640, "pacman": 5000}
     for game in ("corridor", "pong", "pacman"):
         entry = repro.games[game].schedule
         assert entry.practice_after == paper.games[game].schedule.practice_after, game
         assert entry.practice_before == paper.games[game].schedule.practice_before, game
-        assert entry.matches == quick.games[game].schedule.matches, game
-        assert entry.match_env == quick.games[game].schedule.match_env, game
-        assert entry.practice_env == quick.games[game].schedule.practice_env, game
+        assert entry.matches == matches[game], game
+        for side in ("match_env", "practice_env"):
+            env, papers = getattr(entry, side), getattr(paper.games[game].schedule, side)
+            assert env.game == papers.game, game
+            if game != "corridor":
+                assert env.kwargs == {**papers.kwargs, "obs_type": "features"}, game
     assert repro.games["pong"].schedule.practice_after.to_dict() == {
         "amount": 3000,
         "unit": "steps",
@@ -105,13 +111,15 @@ def test_the_repro_suite_is_the_quick_games_with_the_papers_practice_and_the_tun
 def test_the_quick_suites_practice_rewards_are_on_the_match_rewards_scale(
     game: str, method: str
 ) -> None:
-    """Version 5 scales the tanh practice rewards by 0.01; at 1 (version 4) they reach ±1."""
+    """Version 5 scales the tanh practice rewards by 0.01 (version 7: random_reward's scale is
+    tuned, 0.003); at 1 (version 4) they reach ±1."""
     from practice_bench.runner import make_run_config
     from practice_bench.schedule import Budget
     from practice_bench.training import run
 
     entry = get_suite("quick").games[game]
-    assert entry.method_options[method] == {"reward_scale": 0.01}
+    suites_scale = entry.method_options[method]["reward_scale"]
+    assert suites_scale == {"meta_gradient": 0.01, "random_reward": 0.003}[method]
     short = dataclasses.replace(
         entry, schedule=entry.schedule.replace(matches=1, practice_after=Budget(40, "steps"))
     )
@@ -120,7 +128,7 @@ def test_the_quick_suites_practice_rewards_are_on_the_match_rewards_scale(
         options = {} if scale is None else {"reward_scale": scale}
         (row,) = run(make_run_config(short, method, 0, options))
         largest[scale] = max(abs(row.practice_reward_min), abs(row.practice_reward_max))
-    assert 0 < largest[None] <= 0.01 < 0.05 < largest[1.0], largest
+    assert 0 < largest[None] <= suites_scale < 0.05 < largest[1.0], largest
 
 
 @pytest.mark.parametrize("game", ["corridor", "pong", "pacman"])
