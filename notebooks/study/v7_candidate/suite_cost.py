@@ -2,11 +2,13 @@
 suite_cost.json.
 
     python notebooks/study/v7_candidate/suite_cost.py 10    # 10 % of every run's blocks
+    python notebooks/study/v7_candidate/suite_cost.py 100 DIR   # whole runs, DIR's suite
 
 It measures what `practice-bench perf --only suite-cost --seconds PERCENT` measures (one run of
 every game x method of each suite on seed 100, prefixes scaled to the whole suites, the two
 alternating), with the candidate as its sweep ran it (suite.json here) in place of the shipped
-quick suite, and writes the figures with the machine and the prefix.
+quick suite (or the suite of the results directory DIR), and writes the figures with the
+machine and the prefix into that folder.
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ HERE = Path(__file__).parent
 
 def main() -> None:
     percent = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
-    candidate = Suite.from_dict(read_suite_record(HERE)["suite"])
+    folder = Path(sys.argv[2]) if len(sys.argv) > 2 else HERE
+    candidate = Suite.from_dict(read_suite_record(folder)["suite"])
     made_figures = figures(measure(percent, candidate.validate()), percent)
     host = machine()
     made = {
@@ -39,7 +42,7 @@ def main() -> None:
             if figure.value is not None
         },
     }
-    target = HERE / "suite_cost.json"
+    target = folder / "suite_cost.json"
     target.write_text(json.dumps(made, indent=2) + "\n")
     print(json.dumps(made, indent=2))
 
