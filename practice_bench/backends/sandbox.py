@@ -38,8 +38,30 @@ from .protocol import ISOLATE_VARIABLE
 
 NOBODY = 65534
 SLOT_TMP_BYTES = 256 * 1024**2  # the slot's own /tmp (the inspection of a method writes here)
+# The host's choices of numerical kernels (numpy's OpenBLAS, torch's MKL and oneDNN): a machine
+# that sets them runs the bench with those kernels, and a sandboxed run without them would take
+# others and part ways from the bench's runs in the last bits (OPENBLAS_CORETYPE=Haswell on an
+# AVX-512 host: Pong's match_only from its 145th match). They choose kernels, nothing else.
+KERNEL_VARIABLES = (
+    "OPENBLAS_CORETYPE",
+    "OPENBLAS_L2_SIZE",
+    "MKL_DEBUG_CPU_TYPE",
+    "MKL_ENABLE_INSTRUCTIONS",
+    "MKL_CBWR",
+    "ATEN_CPU_CAPABILITY",
+    "DNNL_MAX_CPU_ISA",
+    "ONEDNN_MAX_CPU_ISA",
+)
 # The variables a sandboxed process gets, where the driver has them; the rest are not passed.
-PASSED_VARIABLES = ("LANG", "LC_ALL", "TZ", "PYTHONHASHSEED", "SDL_VIDEODRIVER", "SDL_AUDIODRIVER")
+PASSED_VARIABLES = (
+    "LANG",
+    "LC_ALL",
+    "TZ",
+    "PYTHONHASHSEED",
+    "SDL_VIDEODRIVER",
+    "SDL_AUDIODRIVER",
+    *KERNEL_VARIABLES,
+)
 LIBRARY_LINKS = ("bin", "lib", "lib32", "lib64", "libx32", "sbin")
 ETC_FILES = ("/etc/ld.so.cache", "/etc/ld.so.conf", "/etc/ld.so.conf.d", "/etc/localtime")
 
