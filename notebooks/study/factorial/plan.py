@@ -6,12 +6,16 @@ verdict, each step resumable.
     python notebooks/study/factorial/plan.py run [GAME]       # seeds 200-209, the chosen settings
     python notebooks/study/factorial/plan.py verdict          # the criterion, cell by cell
 
-Every step is `practice-bench run` on the repro suite, one results folder per suite variant
-(a learner option makes one: match_only's learning rates, practice_value_head) under
-tuning/ and runs/ beside this file; method options are labelled variants sharing a folder. The
-harness resumes what a folder misses, so a step stopped half-way goes on where it was. `run`
-refuses until every setting of `tune` is complete on its seeds, and reads the choices from
-the tuning runs themselves (the best mean AUC by matches, ties to the lower step size).
+`--workers N` (tune, run) sets the runs at once, by default one per core.
+
+Every step is `practice-bench run` on the repro suite, one results folder per labelled setting,
+`tuning/GAME/LEARNER/LABEL` and `runs/GAME/LEARNER/LABEL` beside this file (LEARNER names the
+suite variant its learner options make: match_only's learning rates, practice_value_head). A
+folder is packed (`practice-bench results pack`) as soon as its seeds are complete, so it can be
+committed at once, and a packed folder is skipped on the next call; the harness resumes what an
+unpacked one misses, so a step stopped half-way goes on where it was. `run` refuses until every
+setting of `tune` is complete on its seeds, and reads the choices from the tuning runs themselves
+(the best mean AUC by matches, ties to the lower step size).
 """
 
 from __future__ import annotations
@@ -105,10 +109,14 @@ CONTROLS = {
 }
 
 
-def folder(root: str, game: str, learner: Mapping[str, Any]) -> Path:
-    """The results folder of one suite variant: its learner options name it."""
-    name = "_".join(f"{key}={value}" for key, value in sorted(learner.items())) or "plain"
-    return HERE / root / game / name
+def learner_name(learner: Mapping[str, Any]) -> str:
+    """The name of the suite variant that ``learner``'s options make."""
+    return "_".join(f"{key}={value}" for key, value in sorted(learner.items())) or "plain"
+
+
+def folder(root: str, game: str, learner: Mapping[str, Any], label: str) -> Path:
+    """The results folder of one labelled setting on one suite variant."""
+    return HERE / root / game / learner_name(learner) / label
 
 
 def command(
@@ -119,10 +127,14 @@ def command(
     label: str,
     options: Mapping[str, Any],
     learner: Mapping[str, Any],
+    workers: str = "",
 ) -> list[str]:
-    """The `practice-bench run` of one labelled variant on one suite variant."""
+    """The `practice-bench run` of one labelled variant on one suite variant (``workers``: its
+    runs at once, else the command's default, one per core)."""
     made = [str(Path(sys.executable).parent / "practice-bench"), "run", "--suite", "repro"]
     made += ["--games", game, "--methods", method, "--seeds", seeds, "--out", str(out)]
+    if workers:
+        made += ["--workers", workers]
     for key, value in sorted(learner.items()):
         made += ["--learner-option", f"{key}={json.dumps(value)}"]
     if options:
@@ -148,22 +160,30 @@ def tuning_steps(game: str) -> list[tuple[Cell, str, Mapping[str, Any], Mapping[
 
 
 def run_all(commands: Sequence[list[str]]) -> None:
+    """Each command, unless its results folder is packed already; then pack that folder."""
+    from practice_bench.results import is_packed
+
     for made in commands:
+        out = Path(made[made.index("--out") + 1])
+        if out.is_dir() and is_packed(out):
+            print(f"packed already: {out.relative_to(HERE)}", flush=True)
+            continue
         print("$", " ".join(made[1:]), flush=True)
         subprocess.run(made, check=True)
+        subprocess.run([made[0], "results", "pack", str(out)], check=True)
 
 
 def auc_means(root: str, game: str) -> dict[tuple[str, str], tuple[float, int]]:
-    """(suite variant folder, label) -> (mean AUC by matches over its seeds, seeds)."""
+    """(suite variant, label) -> (mean AUC by matches over its complete seeds, those seeds)."""
     from practice_bench.report import run_scores
     from practice_bench.results import load_results
 
     means = {}
     base = HERE / root / game
-    for variant in sorted(base.glob("*")) if base.exists() else []:
-        scores = run_scores(load_results(variant))
+    for setting in sorted(base.glob("*/*")) if base.exists() else []:
+        scores = run_scores(load_results(setting))
         for label, rows in scores.groupby("method"):
-            means[variant.name, str(label)] = (float(rows["auc"].mean()), len(rows))
+            means[setting.parent.name, str(label)] = (float(rows["auc"].mean()), len(rows))
     return means
 
 
@@ -174,7 +194,7 @@ def choices(game: str) -> dict[str, tuple[Mapping[str, Any], Mapping[str, Any]]]
     means = auc_means("tuning", game)
 
     def score(learner: Mapping[str, Any], label: str) -> float:
-        found = means.get((folder("tuning", game, learner).name, label))
+        found = means.get((learner_name(learner), label))
         if found is None or found[1] < 3:
             raise SystemExit(
                 f"{game}: tuning of {label} is not complete; run `plan.py tune {game}`"
@@ -200,6 +220,11 @@ def choices(game: str) -> dict[str, tuple[Mapping[str, Any], Mapping[str, Any]]]
 
 
 def main(argv: list[str]) -> int:
+    workers = ""
+    if "--workers" in argv:
+        at = argv.index("--workers")
+        workers = str(int(argv[at + 1]))
+        argv = argv[:at] + argv[at + 2 :]
     step = argv[0] if argv else ""
     games = argv[1:] or list(GAMES)
     if step == "tune":
@@ -208,11 +233,12 @@ def main(argv: list[str]) -> int:
                 command(
                     game,
                     TUNING_SEEDS,
-                    folder("tuning", game, learner),
+                    folder("tuning", game, learner, label),
                     "match_only" if cell.label == "match_only" else cell.method,
                     label,
                     options,
                     learner,
+                    workers,
                 )
                 for game in games
                 for cell, label, options, learner in tuning_steps(game)
@@ -235,11 +261,12 @@ def main(argv: list[str]) -> int:
                 command(
                     game,
                     SEEDS,
-                    folder("runs", game, learner),
+                    folder("runs", game, learner, cell.label),
                     cell.method,
                     cell.label,
                     options,
                     learner,
+                    workers,
                 )
                 for game in games
                 for cell in CELLS
@@ -268,7 +295,7 @@ def verdict() -> str:
     ]
     for game in GAMES:
         base = HERE / "runs" / game
-        frames = [run_scores(load_results(variant)) for variant in sorted(base.glob("*"))]
+        frames = [run_scores(load_results(setting)) for setting in sorted(base.glob("*/*"))]
         if not frames:
             continue
         scores = pd.concat(frames)
