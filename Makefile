@@ -19,8 +19,9 @@ export SDL_AUDIODRIVER ?= dummy
 
 .PHONY: bench docs notebooks test test-integration test-slow test-examples lint format install install-dev clean
 
-# The quick suite (CPU, about 4 h 40 min on 2 cores); rerunning resumes. The report and figures are
-# made even when some runs failed, and then make fails with the run's exit code.
+# The quick suite (CPU, about 25 min on 2 cores with AVX-512 kernels); rerunning resumes. The
+# report and figures are made even when some runs failed, and then make fails with the run's exit
+# code.
 bench: $(VENV)/.installed-bench
 	$(BIN)/practice-bench run --suite $(BENCH_SUITE) --workers $(BENCH_WORKERS) \
 		--out $(BENCH_OUT)/$(BENCH_SUITE); status=$$?; \

@@ -55,6 +55,7 @@ REPORTS: Mapping[str, str] = {
     ),
     "repro-screen": f"{STUDY}/repro_screen --improvement-on auc",
     "quick-v6-random": f"{STUDY}/quick_v6 --baseline random_reward --scores final",
+    "quick-v7-auc": f"{STUDY}/quick_v7 --improvement-on auc --scores auc",
     "corridor-tuned": f"{STUDY}/corridor_tuned",
     "corridor-literal": f"{STUDY}/corridor_literal",
     "pong-tune": f"{STUDY}/pong_tune --improvement-on auc",
@@ -324,20 +325,24 @@ def bench_cost() -> str:
     )
     folder = f"{STUDY}/quick_v{suite.version}"
     side_by_side = ROOT / folder / "suite_cost.json"
-    if not side_by_side.is_file():
-        return text
-    measured = json.loads(side_by_side.read_text())
+    if side_by_side.is_file():
+        text += _side_by_side(json.loads(side_by_side.read_text()), suite.version, folder)
+    return text
+
+
+def _side_by_side(measured: Mapping[str, Any], version: int, folder: str) -> str:
+    """The sentence on a quick suite's side-by-side cost against version 6 (its suite_cost.json)."""
     sample = (
         "whole runs"
         if measured["seconds"] >= 100
         else f"the first {measured['seconds']:g} % of every run's blocks"
     )
-    return text + (
+    return (
         f"Side by side with version 6 on one machine ({measured['machine']}, "
         f"{measured['measured']}; {sample} of one seed of every game × method of both suites, "
         f"scaled to the whole suites: `python notebooks/study/v7_candidate/suite_cost.py "
         f"{measured['seconds']:g} {folder}`): version 6 {measured['suite_cost_v6_cpu_s']:,.0f} s "
-        f"of CPU, version {suite.version} {measured['suite_cost_current_cpu_s']:,.0f} s, "
+        f"of CPU, version {version} {measured['suite_cost_current_cpu_s']:,.0f} s, "
         f"{measured['suite_cost_ratio']:.3f} of version 6's.\n"
     )
 
