@@ -1,11 +1,13 @@
 """The factorial's driver (notebooks/study/factorial/plan.py): `--workers` reaches every run it
-starts, and a setting whose folder is packed is skipped, the others run and then packed."""
+starts, `--jobs` runs that many settings at once, and a setting whose folder is packed is
+skipped, the others run and then packed."""
 
 from __future__ import annotations
 
 import importlib.util
 import subprocess
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +30,7 @@ def load_plan(monkeypatch: pytest.MonkeyPatch) -> Any:
 def test_workers_reach_every_run_of_a_step(monkeypatch: pytest.MonkeyPatch) -> None:
     plan = load_plan(monkeypatch)
     started: list[list[list[str]]] = []
-    monkeypatch.setattr(plan, "run_all", started.append)
+    monkeypatch.setattr(plan, "run_all", lambda commands, jobs: started.append(commands))
     assert plan.main(["tune", "pong", "--workers", "3"]) == 0
     assert plan.main(["tune", "pong"]) == 0
     with_workers, without = started
@@ -50,3 +52,34 @@ def test_a_packed_setting_is_skipped_and_a_finished_one_packed(
     monkeypatch.setattr(subprocess, "run", lambda made, check: called.append(made))
     plan.run_all([["pb", "run", "--out", str(packed)], ["pb", "run", "--out", str(fresh)]])
     assert called == [["pb", "run", "--out", str(fresh)], ["pb", "results", "pack", str(fresh)]]
+
+
+def test_jobs_run_settings_at_once(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    plan = load_plan(monkeypatch)
+    monkeypatch.setattr(plan, "HERE", tmp_path)
+    monkeypatch.setattr(practice_bench.results, "is_packed", lambda folder: False)
+    # Every run waits until a second one has started: with one job at a time this times out.
+    both = threading.Barrier(2, timeout=5)
+    called: list[list[str]] = []
+
+    def fake_run(made: list[str], check: bool) -> None:
+        if made[1] == "run":
+            both.wait()
+        called.append(made)
+
+    monkeypatch.setattr(subprocess, "run", fake_run)
+    commands = [["pb", "run", "--out", str(tmp_path / name)] for name in ("a", "b")]
+    plan.run_all(commands, jobs=2)
+    assert sorted(made[-1] for made in called if made[1:3] == ["results", "pack"]) == [
+        str(tmp_path / "a"),
+        str(tmp_path / "b"),
+    ]
+    seen: list[int] = []
+    monkeypatch.setattr(plan, "run_all", lambda commands, jobs: seen.append(jobs))
+    assert plan.main(["tune", "pong", "--jobs", "2"]) == 0
+    assert plan.main(["tune", "pong"]) == 0
+    assert seen == [2, 1]
+    with pytest.raises(SystemExit, match="--jobs must be at least 1, not 0"):
+        load_plan(monkeypatch).run_all(commands, jobs=0)
+    with pytest.raises(SystemExit, match="--jobs takes a whole number"):
+        plan.main(["tune", "pong", "--jobs", "two"])

@@ -6,7 +6,9 @@ verdict, each step resumable.
     python notebooks/study/factorial/plan.py run [GAME]       # seeds 200-209, the chosen settings
     python notebooks/study/factorial/plan.py verdict          # the criterion, cell by cell
 
-`--workers N` (tune, run) sets the runs at once, by default one per core.
+`--workers N` (tune, run) sets each setting's runs at once, by default one per core; `--jobs N`
+runs N labelled settings at once (by default one), so that a setting's last seed does not leave
+a core idle: `--jobs 2 --workers 1` keeps both cores of a 2-core machine busy.
 
 Every step is `practice-bench run` on the repro suite, one results folder per labelled setting,
 `tuning/GAME/LEARNER/LABEL` and `runs/GAME/LEARNER/LABEL` beside this file (LEARNER names the
@@ -24,6 +26,7 @@ import json
 import subprocess
 import sys
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -146,7 +149,7 @@ def command(
 
 def tuning_steps(game: str) -> list[tuple[Cell, str, Mapping[str, Any], Mapping[str, Any]]]:
     """(cell, label, method options, learner options) of every tuning run set on ``game``."""
-    steps = []
+    steps: list[tuple[Cell, str, Mapping[str, Any], Mapping[str, Any]]] = []
     for rate in LEARNING_RATES[game]:
         steps.append((CELLS[5], f"match_only_lr{rate:g}", {}, {"learning_rate": rate}))
     for cell in CELLS:
@@ -159,18 +162,31 @@ def tuning_steps(game: str) -> list[tuple[Cell, str, Mapping[str, Any], Mapping[
     return steps
 
 
-def run_all(commands: Sequence[list[str]]) -> None:
-    """Each command, unless its results folder is packed already; then pack that folder."""
+def run_one(made: list[str]) -> None:
+    """One command, unless its results folder is packed already; then pack that folder."""
     from practice_bench.results import is_packed
 
-    for made in commands:
-        out = Path(made[made.index("--out") + 1])
-        if out.is_dir() and is_packed(out):
-            print(f"packed already: {out.relative_to(HERE)}", flush=True)
-            continue
-        print("$", " ".join(made[1:]), flush=True)
-        subprocess.run(made, check=True)
-        subprocess.run([made[0], "results", "pack", str(out)], check=True)
+    out = Path(made[made.index("--out") + 1])
+    if out.is_dir() and is_packed(out):
+        print(f"packed already: {out.relative_to(HERE)}", flush=True)
+        return
+    print("$", " ".join(made[1:]), flush=True)
+    subprocess.run(made, check=True)
+    subprocess.run([made[0], "results", "pack", str(out)], check=True)
+
+
+def run_all(commands: Sequence[list[str]], jobs: int = 1) -> None:
+    """Every command through run_one, ``jobs`` of them at once (each its own process tree, so
+    threads are enough to wait on them), in order; the first failure stops the rest."""
+    if jobs < 1:
+        raise SystemExit(f"--jobs must be at least 1, not {jobs}")
+    if jobs == 1:
+        for made in commands:
+            run_one(made)
+        return
+    with ThreadPoolExecutor(jobs) as pool:
+        for _ in pool.map(run_one, commands):
+            pass  # pool.map raises the first failure here
 
 
 def auc_means(root: str, game: str) -> dict[tuple[str, str], tuple[float, int]]:
@@ -219,12 +235,23 @@ def choices(game: str) -> dict[str, tuple[Mapping[str, Any], Mapping[str, Any]]]
     return chosen
 
 
+def take_option(argv: list[str], name: str) -> tuple[list[str], int | None]:
+    """``argv`` without ``name`` and its integer value, and that value (None: not given)."""
+    if name not in argv:
+        return argv, None
+    at = argv.index(name)
+    try:
+        value = int(argv[at + 1])
+    except (IndexError, ValueError):
+        raise SystemExit(f"{name} takes a whole number, not {argv[at + 1 : at + 2]}") from None
+    return argv[:at] + argv[at + 2 :], value
+
+
 def main(argv: list[str]) -> int:
-    workers = ""
-    if "--workers" in argv:
-        at = argv.index("--workers")
-        workers = str(int(argv[at + 1]))
-        argv = argv[:at] + argv[at + 2 :]
+    argv, given_workers = take_option(argv, "--workers")
+    workers = "" if given_workers is None else str(given_workers)
+    argv, given_jobs = take_option(argv, "--jobs")
+    jobs = 1 if given_jobs is None else given_jobs
     step = argv[0] if argv else ""
     games = argv[1:] or list(GAMES)
     if step == "tune":
@@ -242,7 +269,8 @@ def main(argv: list[str]) -> int:
                 )
                 for game in games
                 for cell, label, options, learner in tuning_steps(game)
-            ]
+            ],
+            jobs,
         )
     elif step == "tuned":
         for game in games:
@@ -271,7 +299,8 @@ def main(argv: list[str]) -> int:
                 for game in games
                 for cell in CELLS
                 for options, learner in [choices(game)[cell.label]]
-            ]
+            ],
+            jobs,
         )
     elif step == "verdict":
         print(verdict())
