@@ -162,15 +162,21 @@ def tuning_steps(game: str) -> list[tuple[Cell, str, Mapping[str, Any], Mapping[
     return steps
 
 
+def say(line: str) -> None:
+    """One whole line at once: settings running side by side must not interleave theirs."""
+    sys.stdout.write(line + "\n")
+    sys.stdout.flush()
+
+
 def run_one(made: list[str]) -> None:
     """One command, unless its results folder is packed already; then pack that folder."""
     from practice_bench.results import is_packed
 
     out = Path(made[made.index("--out") + 1])
     if out.is_dir() and is_packed(out):
-        print(f"packed already: {out.relative_to(HERE)}", flush=True)
+        say(f"packed already: {out.relative_to(HERE)}")
         return
-    print("$", " ".join(made[1:]), flush=True)
+    say("$ " + " ".join(made[1:]))
     subprocess.run(made, check=True)
     subprocess.run([made[0], "results", "pack", str(out)], check=True)
 
