@@ -115,12 +115,13 @@ class Backend(Protocol):
 
 @functools.cache
 def machine_facts() -> dict[str, Any]:
-    """What bit-identical re-runs depend on (CPU model and flags, torch build and vector width),
-    read once a process: on another CPU or torch build long runs part ways."""
-    from practice_bench.leaderboard.machine import IDENTITY, machine
+    """What bit-identical re-runs depend on (CPU model and flags, torch build and vector width,
+    numpy's BLAS kernels), read once a process: on another CPU or torch build long runs part
+    ways."""
+    from practice_bench.leaderboard.machine import IDENTITY, NUMPY_BLAS, machine
 
     facts = machine()
-    return {key: facts[key] for key in (*IDENTITY, "torch_capability")}
+    return {key: facts[key] for key in (*IDENTITY, "torch_capability", NUMPY_BLAS)}
 
 
 def execute_job(

@@ -16,6 +16,10 @@ from typing import Any
 # The facts bit-identical re-runs depend on, besides torch's thread count (each run's complete.json
 # records them with torch's vector width).
 IDENTITY = ("cpu_model", "cpu_flags_sha256", "architecture", "torch", "torch_build_sha256")
+# numpy's BLAS and the kernels it runs: OpenBLAS chooses them per CPU when it loads, or as
+# OPENBLAS_CORETYPE says, so two hosts of one CPU model can differ here. Records made before it
+# was recorded lack it, so it is compared only where both records have it.
+NUMPY_BLAS = "numpy_blas"
 
 
 def _cpu() -> tuple[str, list[str]]:
@@ -31,8 +35,21 @@ def _cpu() -> tuple[str, list[str]]:
     return model, flags
 
 
+def numpy_blas() -> str:
+    """numpy's BLAS library, its version and the kernels it chose (``openblas 0.3.31 Haswell``),
+    as threadpoolctl reads them from the loaded library."""
+    import numpy  # noqa: F401  (loaded first: threadpoolctl reports loaded libraries only)
+    from threadpoolctl import threadpool_info
+
+    for info in threadpool_info():
+        if info.get("user_api") == "blas" and f"{os.sep}numpy" in str(info.get("filepath")):
+            parts = (info.get("internal_api"), info.get("version"), info.get("architecture"))
+            return " ".join(str(part) for part in parts if part)
+    return "not found"
+
+
 def machine() -> dict[str, Any]:
-    """CPU model, its flags, cores, torch's version and build, torch threads."""
+    """CPU model, its flags, cores, torch's version and build, torch threads, numpy's BLAS."""
     import torch
 
     from practice_bench.threads import torch_threads
@@ -49,9 +66,12 @@ def machine() -> dict[str, Any]:
         "torch_build_sha256": hashlib.sha256(build.encode()).hexdigest(),
         "torch_capability": torch.backends.cpu.get_cpu_capability(),
         "torch_threads": torch_threads(),
+        NUMPY_BLAS: numpy_blas(),
     }
 
 
 def same_machine(one: dict[str, Any], other: dict[str, Any]) -> bool:
     """Whether bit-identical re-runs are promised between two machines."""
+    if NUMPY_BLAS in one and NUMPY_BLAS in other and one[NUMPY_BLAS] != other[NUMPY_BLAS]:
+        return False
     return all(one.get(key) == other.get(key) for key in (*IDENTITY, "torch_threads"))

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from practice_bench.backends import BackendError, LocalBackend, RayBackend, make_backend
-from practice_bench.leaderboard.machine import IDENTITY, machine
+from practice_bench.leaderboard.machine import IDENTITY, NUMPY_BLAS, machine
 from practice_bench.provenance import source_digest
 from practice_bench.results import (
     COMPLETE_FILE,
@@ -106,7 +106,7 @@ def test_each_run_records_its_backend_and_worker(sweeps: dict) -> None:
         # The machine the run's bit-identity holds on, as the leaderboard compares machines.
         here = machine()
         assert marker["worker"]["machine"] == {
-            key: here[key] for key in (*IDENTITY, "torch_capability")
+            key: here[key] for key in (*IDENTITY, "torch_capability", NUMPY_BLAS)
         }
 
 
