@@ -83,3 +83,27 @@ def test_jobs_run_settings_at_once(monkeypatch: pytest.MonkeyPatch, tmp_path: Pa
         load_plan(monkeypatch).run_all(commands, jobs=0)
     with pytest.raises(SystemExit, match="--jobs takes a whole number"):
         plan.main(["tune", "pong", "--jobs", "two"])
+
+
+def test_the_tuning_table_shows_every_setting_and_marks_the_choices(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    plan = load_plan(monkeypatch)
+    steps = plan.tuning_steps("pong")
+    # Stored as the harness stores them: a setting without method options under its method.
+    means = {}
+    for number, (cell, label, options, learner) in enumerate(steps):
+        stored = label if options else cell.method
+        means[plan.learner_name(learner), stored] = (float(number % 3), 3)
+    monkeypatch.setattr(plan, "auc_means", lambda root, game: means)
+    table = plan.tuning_table("pong").splitlines()[2:]
+    assert len(table) == len(steps)
+    assert all(row.split(" | ")[3] == "3" for row in table)
+    chosen = [row for row in table if row.endswith("| yes |")]
+    # One choice a swept cell and match_only's rate: each the third of its three (mean 2.0).
+    assert len(chosen) == len({cell.label for cell, *_ in steps})
+    assert all(row.split(" | ")[4] == "2.000" for row in chosen)
+    del means[next(iter(means))]  # a setting not run yet: nothing is chosen
+    table = plan.tuning_table("pong").splitlines()[2:]
+    assert table[0].split(" | ")[3:5] == ["0", "—"]
+    assert not [row for row in table if row.endswith("| yes |")]

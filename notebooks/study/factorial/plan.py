@@ -5,6 +5,7 @@ verdict, each step resumable.
     python notebooks/study/factorial/plan.py tuned            # the tuning table and choices
     python notebooks/study/factorial/plan.py run [GAME]       # seeds 200-209, the chosen settings
     python notebooks/study/factorial/plan.py verdict          # the criterion, cell by cell
+    python notebooks/study/factorial/plan.py report           # all of it, as report.md here
 
 `--workers N` (tune, run) sets each setting's runs at once, by default one per core; `--jobs N`
 runs N labelled settings at once (by default one), so that a setting's last seed does not leave
@@ -310,6 +311,10 @@ def main(argv: list[str]) -> int:
         )
     elif step == "verdict":
         print(verdict())
+    elif step == "report":
+        made = report()
+        (HERE / "report.md").write_text(made)
+        print(made, end="")
     else:
         print(__doc__, file=sys.stderr)
         return 2
@@ -359,3 +364,81 @@ def verdict() -> str:
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))
+
+
+def tuning_table(game: str) -> str:
+    """Markdown: every tuning setting on ``game``, its seeds run and mean AUC, the chosen marked
+    (once the whole tuning is complete)."""
+    means = auc_means("tuning", game)
+    try:
+        picked = choices(game)
+    except SystemExit:  # not complete yet: nothing is chosen
+        picked = {}
+    lines = [
+        "| cell | setting | learner | seeds | mean AUC by matches | chosen |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for cell, label, options, learner in tuning_steps(game):
+        # A setting without method options is stored under its method's name (no --label).
+        mean, seeds = means.get((learner_name(learner), label if options else cell.method), (0, 0))
+        if cell.swept is None:
+            shown = f"learning_rate={learner['learning_rate']:g}"
+            chosen = (
+                bool(picked) and picked[cell.label][1]["learning_rate"] == learner["learning_rate"]
+            )
+        else:
+            name = cell.swept[0]
+            shown = f"{name}={options[name]:g}"
+            chosen = bool(picked) and picked[cell.label][0][name] == options[name]
+        lines.append(
+            f"| {cell.label} | `{shown}` | {learner_name(learner)} | {seeds} | "
+            f"{f'{mean:.3f}' if seeds else '—'} | {'yes' if chosen else ''} |"
+        )
+    return "\n".join(lines)
+
+
+def factorial_table(game: str) -> str:
+    """Markdown: each cell's runs on seeds 200-209 so far, its mean AUC by matches with a 95 %
+    bootstrap interval, and its mean final."""
+    import numpy as np
+
+    from practice_bench.bootstrap import batched_mean, stratified_bootstrap
+    from practice_bench.report import run_scores
+    from practice_bench.results import load_results
+
+    lines = [
+        "| cell | method | seeds | mean AUC by matches [95 % CI] | mean final |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    base = HERE / "runs" / game
+    found = {}
+    for setting in sorted(base.glob("*/*")) if base.exists() else []:
+        for label, rows in run_scores(load_results(setting)).groupby("method"):
+            found[str(label)] = rows
+    for cell in CELLS:
+        rows = found.get(cell.label)
+        if rows is None:
+            lines.append(f"| {cell.label} | {cell.method} | 0 | not run yet | |")
+            continue
+        auc = rows["auc"].to_numpy(dtype=float)
+        estimate = stratified_bootstrap([auc], batched_mean)
+        lines.append(
+            f"| {cell.label} | {cell.method} | {len(auc)} | {estimate.value:.3f} "
+            f"[{estimate.low:.3f}, {estimate.high:.3f}] | {np.mean(rows['final']):.3f} |"
+        )
+    return "\n".join(lines)
+
+
+def report() -> str:
+    """The factorial so far, as Markdown: tuning, choices, the cells' scores and the verdict."""
+    parts = [
+        "# The factorial's results so far",
+        "",
+        "Made by `python notebooks/study/factorial/plan.py report` from the runs beside it; the",
+        "pre-registration is docs/study/factorial.md.",
+    ]
+    for game in GAMES:
+        parts += ["", f"## {game}: tuning on seeds {TUNING_SEEDS}", "", tuning_table(game)]
+        parts += ["", f"## {game}: the factorial on seeds {SEEDS}", "", factorial_table(game)]
+    parts += ["", "## The verdict", "", verdict()]
+    return "\n".join(parts) + "\n"
