@@ -107,3 +107,13 @@ def test_the_tuning_table_shows_every_setting_and_marks_the_choices(
     table = plan.tuning_table("pong").splitlines()[2:]
     assert table[0].split(" | ")[3:5] == ["0", "—"]
     assert not [row for row in table if row.endswith("| yes |")]
+
+
+def test_the_committed_summary_is_the_report_of_the_committed_runs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    plan = load_plan(monkeypatch)
+    committed = PLAN.parent / plan.SUMMARY
+    if not committed.exists():
+        pytest.skip("no factorial run is committed yet")
+    assert committed.read_text() == plan.report()

@@ -5,7 +5,7 @@ verdict, each step resumable.
     python notebooks/study/factorial/plan.py tuned            # the tuning table and choices
     python notebooks/study/factorial/plan.py run [GAME]       # seeds 200-209, the chosen settings
     python notebooks/study/factorial/plan.py verdict          # the criterion, cell by cell
-    python notebooks/study/factorial/plan.py report           # all of it, as report.md here
+    python notebooks/study/factorial/plan.py report           # all of it, as summary.md here
 
 `--workers N` (tune, run) sets each setting's runs at once, by default one per core; `--jobs N`
 runs N labelled settings at once (by default one), so that a setting's last seed does not leave
@@ -36,6 +36,8 @@ HERE = Path(__file__).parent
 GAMES = ("pong", "pacman")
 TUNING_SEEDS = "100-102"
 SEEDS = "200-209"
+# What `report` writes: not report.md, which names a results directory's `practice-bench report`.
+SUMMARY = "summary.md"
 THRESHOLD = 0.75  # P(improvement) the criterion asks for, beside the interval above 0.5
 # The repro suite's learning rates (REPRO_LEARNER_OPTIONS) and match_only's sweep around them.
 LEARNING_RATES: Mapping[str, tuple[float, ...]] = {
@@ -313,7 +315,7 @@ def main(argv: list[str]) -> int:
         print(verdict())
     elif step == "report":
         made = report()
-        (HERE / "report.md").write_text(made)
+        (HERE / SUMMARY).write_text(made)
         print(made, end="")
     else:
         print(__doc__, file=sys.stderr)
@@ -360,10 +362,6 @@ def verdict() -> str:
                 f"| {game} | {cell} | **all three** | | **{'met' if all(met) else 'not met'}** |"
             )
     return "\n".join(lines)
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
 
 
 def tuning_table(game: str) -> str:
@@ -432,13 +430,15 @@ def factorial_table(game: str) -> str:
 def report() -> str:
     """The factorial so far, as Markdown: tuning, choices, the cells' scores and the verdict."""
     parts = [
-        "# The factorial's results so far",
-        "",
-        "Made by `python notebooks/study/factorial/plan.py report` from the runs beside it; the",
-        "pre-registration is docs/study/factorial.md.",
+        "The factorial's results so far, made by `python notebooks/study/factorial/plan.py report`",
+        "from the runs beside it (the pre-registration: docs/study/factorial.md).",
     ]
     for game in GAMES:
         parts += ["", f"## {game}: tuning on seeds {TUNING_SEEDS}", "", tuning_table(game)]
         parts += ["", f"## {game}: the factorial on seeds {SEEDS}", "", factorial_table(game)]
     parts += ["", "## The verdict", "", verdict()]
     return "\n".join(parts) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
