@@ -361,24 +361,39 @@ def staging_folder(board: Path, submission: Submission, suite: Suite, held: str 
     return cache_folder("scoring", board.name, f"{submission.name}-{key}")
 
 
+def _made_by(versions: Mapping[str, Any]) -> dict[str, Any]:
+    """What made a run's numbers: the source digest and library versions, not the commit (which
+    moves with every change to docs or tests)."""
+    return {key: value for key, value in versions.items() if key not in ("git_commit", "git_dirty")}
+
+
 def _resumable(out: Path, jobs: list[Job]) -> tuple[list[Job], list[str]]:
     """The jobs still to run, and the run ids complete in ``out`` with the config they would
-    run with now (any other run there is run again)."""
-    from practice_bench.results import run_status
+    run with now, made by the same code and libraries on a machine that computes as this one
+    does (numpy's BLAS kernels included); any other run there is run again, so that an entry
+    never holds a run that its own code would not have made."""
+    from practice_bench.backends.jobs import machine_facts
+    from practice_bench.results import COMPLETE_FILE, run_status
 
     def identity(config: Mapping[str, Any]) -> dict[str, Any]:
         return {key: value for key, value in config.items() if key not in NOT_IDENTITY}
 
+    here = json.loads(json.dumps(machine_facts()))
     todo, done = [], []
     for job in jobs:
         folder = out / job.run_id
         if run_status(folder) == "complete":
             try:
                 read_metrics(folder)  # raises where a file was damaged since
-                same = identity(read_config(folder)) == identity(
-                    json.loads(json.dumps(job.recorded))
+                staged = read_config(folder)
+                wanted = json.loads(json.dumps(job.recorded))
+                worker = json.loads((folder / COMPLETE_FILE).read_text()).get("worker", {})
+                same = (
+                    identity(staged) == identity(wanted)
+                    and _made_by(staged.get("versions", {})) == _made_by(wanted["versions"])
+                    and worker.get("machine") == here
                 )
-            except ValueError:
+            except (ValueError, KeyError, AttributeError):
                 same = False
             if same:
                 done.append(job.run_id)
