@@ -64,6 +64,36 @@ def player(game: str, kind: str, env: Any) -> ScriptedPolicy:
     raise ValueError(f"player {kind!r} is not allowed; choose one of {list(PLAYERS)}")
 
 
+def episodes_played(
+    game: str,
+    env_kwargs: Mapping[str, Any],
+    make_player: Callable[[Any], ScriptedPolicy],
+    seed: int,
+    episodes: int,
+) -> list[tuple[float, int]]:
+    """The return and the learner's steps of ``episodes`` episodes of one seed, played as the
+    module docstring says."""
+    env = learner_env(game, **env_kwargs)
+    try:
+        policy = make_player(env)
+        rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
+        agent = env.agent
+        played = []
+        for episode in range(episodes):
+            env.reset(seed=seed if episode == 0 else None)
+            policy.reset(rng)
+            total, steps, done = 0.0, 0, False
+            while not done:
+                _, reward, terminated, truncated, _ = env.step(policy(env.aec.game_state, agent))
+                total += reward
+                steps += 1
+                done = terminated or truncated
+            played.append((total, steps))
+        return played
+    finally:
+        env.close()
+
+
 def episode_returns(
     game: str,
     env_kwargs: Mapping[str, Any],
@@ -72,24 +102,7 @@ def episode_returns(
     episodes: int,
 ) -> list[float]:
     """The returns of ``episodes`` episodes of one seed, played as the module docstring says."""
-    env = learner_env(game, **env_kwargs)
-    try:
-        policy = make_player(env)
-        rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
-        agent = env.agent
-        returns = []
-        for episode in range(episodes):
-            env.reset(seed=seed if episode == 0 else None)
-            policy.reset(rng)
-            total, done = 0.0, False
-            while not done:
-                _, reward, terminated, truncated, _ = env.step(policy(env.aec.game_state, agent))
-                total += reward
-                done = terminated or truncated
-            returns.append(total)
-        return returns
-    finally:
-        env.close()
+    return [total for total, _ in episodes_played(game, env_kwargs, make_player, seed, episodes)]
 
 
 def measure_entry(entry: GameEntry, seeds: Sequence[int], episodes: int | None = None) -> Anchors:

@@ -20,6 +20,7 @@ BENCHMARK_MODULES: tuple[str, ...] = (
     "practice_bench.perf.harness",
     "practice_bench.perf.replay",
     "practice_bench.perf.suite_cost",
+    "practice_bench.perf.paper_cost",
 )
 
 

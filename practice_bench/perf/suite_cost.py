@@ -40,7 +40,8 @@ from . import Figure, at_most, benchmark
 SEED = 100
 WORKERS = 2
 
-# One run's prefix in a fresh process: the suite as JSON on stdin, CPU seconds on stdout.
+# One run's prefix in a fresh process: the suite as JSON on stdin; on stdout the CPU seconds of
+# its first block and of the rest, and the rest's match steps and other (practice) steps.
 _RUN = """
 import json, sys, time
 from practice_bench.backends.allocator import keep_freed_memory
@@ -57,10 +58,16 @@ started = time.process_time()
 session = Session(config)
 session.play_block(0)
 first = time.process_time() - started
+match_steps = other_steps = 0
 for block in range(1, request["blocks"]):
-    session.play_block(block)
+    for record in session.play_block(block):
+        match_steps += record.match_env_steps
+        other_steps += record.practice_env_steps
 rest = time.process_time() - started - first
-print(json.dumps({"first": first, "rest": rest, "blocks": session.blocks}))
+print(json.dumps({
+    "first": first, "rest": rest, "blocks": session.blocks,
+    "rest_match_steps": match_steps, "rest_other_steps": other_steps,
+}))
 """
 
 
@@ -89,7 +96,7 @@ def run_prefix(suite: Any, game: str, method: str, percent: float) -> dict[str, 
 def play_blocks(suite: str, game: str, method: str, blocks: int) -> dict[str, float]:
     """The first ``blocks`` blocks of ``method``'s run on ``game`` of ``suite`` (as JSON), on
     seed SEED, in a fresh process set up as a run's: the CPU seconds of the first block and of
-    the rest, and the run's blocks."""
+    the rest, the run's blocks, and the match and other env steps of the rest."""
     request = {"suite": suite, "game": game, "method": method, "seed": SEED, "blocks": blocks}
     done = subprocess.run(
         [sys.executable, "-c", _RUN],
