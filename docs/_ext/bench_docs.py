@@ -347,6 +347,77 @@ def _side_by_side(measured: Mapping[str, Any], version: int, folder: str) -> str
     )
 
 
+PAPER_COST = ROOT / STUDY / "paper_cost" / "paper_cost.json"
+
+
+def _paper_hours(measured: Mapping[str, Any], game: str, method: str) -> str:
+    """A paper run's estimated CPU time, as a range (or the corridor's measured time)."""
+    from practice_bench.costs import duration
+
+    key = f"paper_cost_{game}_{method}_hours"
+    if key in measured:
+        return duration(measured[key] * 3600)
+    return f"{duration(measured[key + '_low'] * 3600)} – {duration(measured[key + '_high'] * 3600)}"
+
+
+def paper_cost() -> str:
+    """The paper suite's estimated cost a run on the machine of paper_cost.json, as a table."""
+    from practice_bench.suites import get_suite
+
+    if not PAPER_COST.is_file():
+        return "The paper suite's cost on a CPU is not measured yet.\n"
+    measured = json.loads(PAPER_COST.read_text())
+    suite = get_suite("paper")
+    games = list(suite.games)
+    lines = [
+        "| method | " + " | ".join(games) + " |",
+        "|" + " --- |" * (len(games) + 1),
+    ]
+    for method in suite.methods:
+        cells = [_paper_hours(measured, game, method) for game in games]
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    return (
+        f"CPU time of one run of the paper suite v{suite.version} on {measured['machine']} "
+        f"({measured['measured']}; `python notebooks/study/paper_cost/measure.py`, which runs "
+        "`practice-bench perf --only paper-cost`): Pong's and PacMan's estimated from a few "
+        "blocks of each method on pixels, with matches as long as the random player's (the low "
+        "figure) or the reference player's (the high one); the corridor's played whole.\n\n"
+        + "\n".join(lines)
+        + "\n"
+    )
+
+
+def paper_cost_sentence() -> str:
+    """The README's sentence on what a paper-suite run costs on a CPU."""
+    from practice_bench.costs import duration
+
+    if not PAPER_COST.is_file():
+        return ""
+    measured = json.loads(PAPER_COST.read_text())
+    ranges = []
+    for game in ("pong", "pacman"):
+        low = min(
+            v
+            for k, v in measured.items()
+            if k.startswith(f"paper_cost_{game}_") and k.endswith("_hours_low")
+        )
+        high = max(
+            v
+            for k, v in measured.items()
+            if k.startswith(f"paper_cost_{game}_") and k.endswith("_hours_high")
+        )
+        ranges.append(f"{duration(low * 3600)} to {duration(high * 3600)}")
+    return (
+        f"The paper suite (pixels, the paper's budgets) is for a GPU; on {measured['machine']} a "
+        f"Pong run of it would take an estimated {ranges[0]} of CPU and a PacMan run {ranges[1]}, "
+        "by method and by how long the learner's matches last ([per game and method]"
+        "(docs/harness/suites.md#what-a-suite-costs)).\n"
+    )
+
+
+_TITLES = {"pong": "Pong", "pacman": "PacMan"}
+
+
 def anchors() -> str:
     """Every shipped suite's anchors: the random and the reference player's mean match return."""
     from practice_bench.suites import get_suite, known_suites
@@ -486,6 +557,7 @@ def cli_reference() -> str:
 
 GENERATORS: Mapping[str, Callable[[], str]] = {
     "costs.md": costs,
+    "paper-cost.md": paper_cost,
     "bench-cost.md": bench_cost,
     "anchors.md": anchors,
     "headline.md": headline,
@@ -522,7 +594,8 @@ def readme_with_headline(text: str) -> str:
     _, end, after = rest.partition(HEADLINE_END)
     if not start or not end:
         raise ValueError(f"README.md lacks the markers {HEADLINE_START!r} ... {HEADLINE_END!r}")
-    return f"{before}{HEADLINE_START}\n{bench_cost()}\n{headline()}{HEADLINE_END}{after}"
+    cost = bench_cost() + paper_cost_sentence()
+    return f"{before}{HEADLINE_START}\n{cost}\n{headline()}{HEADLINE_END}{after}"
 
 
 def _on_builder_inited(app: Any) -> None:
