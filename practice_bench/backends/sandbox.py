@@ -179,10 +179,19 @@ class Sandbox:
         return command
 
 
-def _probe(sandbox: Sandbox) -> str | None:
-    """None where the sandbox runs this Python as nobody without capabilities and can give a
-    run namespaces of its own; else what went wrong."""
-    command = [*sandbox.command(), sys.executable, "-m", "practice_bench.backends.sandbox"]
+def _probe(sandbox: Sandbox, environment: Mapping[str, str] | None = None) -> str | None:
+    """None where the sandbox runs this Python as nobody without capabilities, can give a run
+    namespaces of its own and computes as the driver does (the same CPU facts, torch build and
+    numpy BLAS kernels, so that its runs equal the bench's bit for bit); else what went wrong.
+    ``environment``: variables the probe's sandbox sets over the driver's."""
+    from .jobs import machine_facts
+
+    command = [
+        *sandbox.command(environment),
+        sys.executable,
+        "-m",
+        "practice_bench.backends.sandbox",
+    ]
     try:
         done = subprocess.run(command, capture_output=True, timeout=60)
     except (OSError, subprocess.TimeoutExpired) as error:
@@ -198,6 +207,12 @@ def _probe(sandbox: Sandbox) -> str | None:
         return f"it cannot drop privileges here (inside: {facts})"
     if facts.get("run_namespaces") is not True:
         return f"it cannot give each run namespaces of its own ({facts.get('run_namespaces')})"
+    outside = json.loads(json.dumps(machine_facts()))
+    if facts.get("machine") != outside:
+        return (
+            f"it computes on other kernels than the driver (inside: {facts.get('machine')}; "
+            f"outside: {outside}), so its runs would part from the bench's"
+        )
     return None
 
 
@@ -245,6 +260,9 @@ def _facts_inside() -> dict[str, object]:
             os._exit(code)
     _, status_code = os.waitpid(child, 0)
     facts["run_namespaces"] = os.waitstatus_to_exitcode(status_code) == 0
+    from .jobs import machine_facts
+
+    facts["machine"] = machine_facts()
     return facts
 
 

@@ -36,16 +36,24 @@ def _cpu() -> tuple[str, list[str]]:
 
 
 def numpy_blas() -> str:
-    """numpy's BLAS library, its version and the kernels it chose (``openblas 0.3.31 Haswell``),
-    as threadpoolctl reads them from the loaded library."""
-    import numpy  # noqa: F401  (loaded first: threadpoolctl reports loaded libraries only)
+    """numpy's BLAS library, its version and the kernels it chose (``openblas 0.3.31.188.0
+    Haswell``), as threadpoolctl reads them from the library numpy loaded; where threadpoolctl
+    cannot tell numpy's apart, the name numpy was built with and ``kernels unknown``."""
+    import numpy
     from threadpoolctl import threadpool_info
 
+    package = Path(numpy.__file__).resolve().parent
+    # numpy's own folder, or the wheel's numpy.libs beside it, holds the library it loaded.
+    homes = (package, package.with_name(package.name + ".libs"))
     for info in threadpool_info():
-        if info.get("user_api") == "blas" and f"{os.sep}numpy" in str(info.get("filepath")):
+        where = Path(str(info.get("filepath"))).resolve()
+        if info.get("user_api") == "blas" and any(where.is_relative_to(home) for home in homes):
             parts = (info.get("internal_api"), info.get("version"), info.get("architecture"))
             return " ".join(str(part) for part in parts if part)
-    return "not found"
+    built = numpy.show_config(mode="dicts").get("Build Dependencies", {}).get("blas", {})
+    return f"{built.get('name', 'an unnamed BLAS')} {built.get('version', '')}".strip() + (
+        ", kernels unknown"
+    )
 
 
 def machine() -> dict[str, Any]:

@@ -4,11 +4,13 @@ The paper suite (pixels, the paper's schedules and buffers) is meant for a GPU; 
 takes many hours, so its cost is estimated from a few blocks rather than played. For each method
 on Pong and PacMan, BLOCKS blocks of the paper's schedule play in a fresh process set up as a
 run's (suite_cost.play_blocks), Pong's matches cut at MATCH_CYCLES cycles and its practice at
-PRACTICE_STEPS steps a copy so that a block takes seconds; the first block, which builds the run,
-pays torch's first calls and fills the meta-gradient's buffer, is not counted. match_only's
+PRACTICE_STEPS steps a copy so that a block takes seconds; the first block, which builds the run
+and pays torch's first calls, is not counted, nor are the blocks after it that a meta-gradient
+plays until its replay buffer holds a whole batch (the η step's cost grows with the batch until
+then). match_only's
 blocks give the CPU cost of a match step; each method's give the cost of its other steps
 (practice, or extra matches): what remains of its CPU seconds once its match steps are paid at
-match_only's rate. A whole run is then
+match_only's rate (none, where noise leaves less). A whole run is then
 
     matches x (match length x a match step's cost + practice steps a match x an other step's)
 
@@ -34,7 +36,7 @@ import numpy as np
 from . import Figure, benchmark
 from .suite_cost import play_blocks
 
-BLOCKS = 3  # the first untimed
+BLOCKS = 3  # timed: all but the first
 MATCH_CYCLES = 64  # Pong's measured matches end here (the paper's play to 21 points)
 PRACTICE_STEPS = 125  # Pong's measured practice a copy after each match (the paper's: 3,000)
 LENGTH_SEEDS = (100, 101, 102)
@@ -105,13 +107,12 @@ def corridor_hours(methods: tuple[str, ...]) -> dict[str, float]:
 
 
 def estimate(
-    game: str,
     measured: dict[str, dict[str, float]],
     lengths: dict[str, float],
     matches: int,
     practice: int,
 ) -> dict[str, dict[str, float]]:
-    """Each method's cost figures on ``game`` from its measured blocks (CPU seconds, match
+    """Each method's cost figures from its measured blocks (CPU seconds, match
     steps and other steps of the timed blocks), the two match lengths, the schedule's matches
     and practice steps a match: the step costs in seconds and the run's CPU hours at each
     bound."""
@@ -119,7 +120,7 @@ def estimate(
     match_step = base["rest"] / base["rest_match_steps"]
     made = {}
     for method, blocks in measured.items():
-        other = blocks["rest"] - match_step * blocks["rest_match_steps"]
+        other = max(0.0, blocks["rest"] - match_step * blocks["rest_match_steps"])
         other_step = other / blocks["rest_other_steps"] if blocks["rest_other_steps"] else 0.0
         practice_s = matches * practice * other_step if blocks["rest_other_steps"] else 0.0
         made[method] = {
@@ -143,10 +144,11 @@ def paper_cost(seconds: float) -> list[Figure]:
     for game in GAMES:
         schedule = paper.games[game].schedule
         measured = {
-            method: play_blocks(suite.to_json(), game, method, BLOCKS) for method in paper.methods
+            method: play_blocks(suite.to_json(), game, method, BLOCKS, warm_until_batch=True)
+            for method in paper.methods
         }
         lengths = match_lengths(game)
-        made = estimate(game, measured, lengths, schedule.matches, practice_steps_a_match(schedule))
+        made = estimate(measured, lengths, schedule.matches, practice_steps_a_match(schedule))
         note = (
             f"{schedule.matches:,} matches of {lengths['random']:,.0f} (random player) to "
             f"{lengths['reference']:,.0f} (reference) steps, "

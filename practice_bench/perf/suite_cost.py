@@ -41,7 +41,8 @@ SEED = 100
 WORKERS = 2
 
 # One run's prefix in a fresh process: the suite as JSON on stdin; on stdout the CPU seconds of
-# its first block and of the rest, and the rest's match steps and other (practice) steps.
+# its first block (and of the blocks warming a replay buffer, where asked) and of the rest, and
+# the rest's match steps and other (practice) steps.
 _RUN = """
 import json, sys, time
 from practice_bench.backends.allocator import keep_freed_memory
@@ -57,15 +58,26 @@ config = make_run_config(suite.entry(request["game"]), request["method"], reques
 started = time.process_time()
 session = Session(config)
 session.play_block(0)
+warm = 1
+method = session.method
+buffer, batch = getattr(method, "buffer", None), getattr(method, "options", None)
+batch = getattr(batch, "batch_size", None)
+# A meta-gradient's η step replays a batch from its buffer: time it only once the batch is whole.
+left = session.blocks - request["blocks"]  # the timed blocks must still fit the run
+while request["warm_until_batch"] and buffer is not None and batch and len(buffer) < batch:
+    if warm >= left:
+        break
+    session.play_block(warm)
+    warm += 1
 first = time.process_time() - started
 match_steps = other_steps = 0
-for block in range(1, request["blocks"]):
+for block in range(warm, warm + request["blocks"] - 1):
     for record in session.play_block(block):
         match_steps += record.match_env_steps
         other_steps += record.practice_env_steps
 rest = time.process_time() - started - first
 print(json.dumps({
-    "first": first, "rest": rest, "blocks": session.blocks,
+    "first": first, "rest": rest, "blocks": session.blocks, "warm_blocks": warm,
     "rest_match_steps": match_steps, "rest_other_steps": other_steps,
 }))
 """
@@ -93,11 +105,22 @@ def run_prefix(suite: Any, game: str, method: str, percent: float) -> dict[str, 
     return {**play_blocks(suite.to_json(), game, method, blocks), "played": blocks}
 
 
-def play_blocks(suite: str, game: str, method: str, blocks: int) -> dict[str, float]:
+def play_blocks(
+    suite: str, game: str, method: str, blocks: int, warm_until_batch: bool = False
+) -> dict[str, float]:
     """The first ``blocks`` blocks of ``method``'s run on ``game`` of ``suite`` (as JSON), on
     seed SEED, in a fresh process set up as a run's: the CPU seconds of the first block and of
-    the rest, the run's blocks, and the match and other env steps of the rest."""
-    request = {"suite": suite, "game": game, "method": method, "seed": SEED, "blocks": blocks}
+    the rest, the run's blocks, and the match and other env steps of the rest. With
+    ``warm_until_batch``, blocks after the first join it (untimed: ``warm_blocks``) until a
+    method's replay buffer holds its batch, so that the rest replays whole batches."""
+    request = {
+        "suite": suite,
+        "game": game,
+        "method": method,
+        "seed": SEED,
+        "blocks": blocks,
+        "warm_until_batch": warm_until_batch,
+    }
     done = subprocess.run(
         [sys.executable, "-c", _RUN],
         input=json.dumps(request),

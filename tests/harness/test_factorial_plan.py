@@ -8,6 +8,7 @@ import importlib.util
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -81,8 +82,41 @@ def test_jobs_run_settings_at_once(monkeypatch: pytest.MonkeyPatch, tmp_path: Pa
     assert seen == [2, 1]
     with pytest.raises(SystemExit, match="--jobs must be at least 1, not 0"):
         load_plan(monkeypatch).run_all(commands, jobs=0)
-    with pytest.raises(SystemExit, match="--jobs takes a whole number"):
+    with pytest.raises(SystemExit, match="--jobs takes a whole number of at least 1; got 'two'"):
         plan.main(["tune", "pong", "--jobs", "two"])
+    with pytest.raises(SystemExit, match="--workers takes a whole number of at least 1; got 0"):
+        plan.main(["tune", "pong", "--workers", "0"])
+    with pytest.raises(SystemExit, match="--jobs takes a whole number of at least 1; no value"):
+        plan.main(["tune", "pong", "--jobs"])
+
+
+def test_with_jobs_the_first_failure_stops_the_rest(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    plan = load_plan(monkeypatch)
+    monkeypatch.setattr(plan, "HERE", tmp_path)
+    monkeypatch.setattr(practice_bench.results, "is_packed", lambda folder: False)
+    started: list[str] = []
+    first_running = threading.Event()
+
+    def fake_run(made: list[str], check: bool) -> None:
+        if made[1] != "run":
+            return
+        started.append(Path(made[-1]).name)
+        if made[-1].endswith("slow"):
+            first_running.set()
+            time.sleep(0.5)  # still running when the other fails
+        else:
+            first_running.wait(5)
+            raise subprocess.CalledProcessError(1, made)
+
+    monkeypatch.setattr(subprocess, "run", fake_run)
+    names = ["slow", "fails", *(f"later{n}" for n in range(6))]
+    commands = [["pb", "run", "--out", str(tmp_path / name)] for name in names]
+    with pytest.raises(subprocess.CalledProcessError):
+        plan.run_all(commands, jobs=2)
+    assert started == ["slow", "fails"] or started[:2] == ["fails", "slow"], started
+    assert not [name for name in started if name.startswith("later")]
 
 
 def test_the_tuning_table_shows_every_setting_and_marks_the_choices(

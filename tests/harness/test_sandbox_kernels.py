@@ -1,6 +1,7 @@
 """A sandboxed run computes what an unsandboxed one does on the same machine: the host's choices
 of numerical kernels reach it (practice_bench/backends/sandbox.py, KERNEL_VARIABLES), and no
-other variable of the driver's does. Skipped, with the reason, where the sandbox is missing."""
+other variable of the driver's does, and a sandbox that computes otherwise is refused. Skipped,
+with the reason, where the sandbox is missing."""
 
 from __future__ import annotations
 
@@ -56,3 +57,20 @@ def test_a_sandboxed_process_takes_the_drivers_kernels(
     outside, inside = probe(sandboxed=False), probe(sandboxed=True)
     assert inside["seen"] == {"OPENBLAS_CORETYPE": core, "PRACTICE_BENCH_NOT_PASSED": None}
     assert inside["digest"] == outside["digest"]
+
+
+def test_a_sandbox_that_computes_otherwise_is_refused() -> None:
+    from practice_bench.backends.jobs import machine_facts
+    from practice_bench.backends.sandbox import _probe
+    from practice_bench.leaderboard.machine import NUMPY_BLAS
+
+    assert SANDBOX is not None
+    assert _probe(SANDBOX) is None
+    here = machine_facts()[NUMPY_BLAS]
+    if not here.startswith("openblas"):
+        pytest.skip(f"numpy's BLAS here is {here!r}: no OpenBLAS kernels to set otherwise")
+    other = "Sandybridge" if not here.endswith(" Sandybridge") else "Haswell"
+    # A sandbox that took other kernels than the driver's would part from the bench's runs.
+    problem = _probe(SANDBOX, {"OPENBLAS_CORETYPE": other})
+    assert problem is not None and "computes on other kernels than the driver" in problem
+    assert other in problem

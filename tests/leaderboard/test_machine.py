@@ -27,10 +27,21 @@ def blas_under(coretype: str) -> str:
     return str(json.loads(made.stdout))
 
 
+def numpy_loaded_openblas() -> bool:
+    """Whether threadpoolctl sees an OpenBLAS that numpy's wheel brought (the kernels set)."""
+    import numpy  # noqa: F401  (loaded: threadpoolctl reports loaded libraries)
+    from threadpoolctl import threadpool_info
+
+    return any(
+        info.get("internal_api") == "openblas" and "numpy" in str(info.get("filepath"))
+        for info in threadpool_info()
+    )
+
+
 def test_the_record_names_the_kernels_numpy_loaded() -> None:
-    here = machine()[NUMPY_BLAS]
-    if not here.startswith("openblas"):
-        pytest.skip(f"numpy's BLAS here is {here!r}, not OpenBLAS, whose kernels this test sets")
+    if not numpy_loaded_openblas():
+        pytest.skip("numpy here did not load an OpenBLAS of its own, whose kernels this sets")
+    assert machine()[NUMPY_BLAS].startswith("openblas ")
     # OpenBLAS takes its kernels from OPENBLAS_CORETYPE when set: the record must follow it.
     assert blas_under("Haswell").endswith(" Haswell")
     assert blas_under("Sandybridge").endswith(" Sandybridge")

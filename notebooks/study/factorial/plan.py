@@ -26,8 +26,9 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import threading
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -186,16 +187,34 @@ def run_one(made: list[str]) -> None:
 
 def run_all(commands: Sequence[list[str]], jobs: int = 1) -> None:
     """Every command through run_one, ``jobs`` of them at once (each its own process tree, so
-    threads are enough to wait on them), in order; the first failure stops the rest."""
+    threads are enough to wait on them), in order; the first failure stops the rest: no
+    command starts after it, and it is raised once those running have ended."""
     if jobs < 1:
         raise SystemExit(f"--jobs must be at least 1, not {jobs}")
     if jobs == 1:
         for made in commands:
             run_one(made)
         return
+    stopped = threading.Event()
+
+    def run_unless_stopped(made: list[str]) -> None:
+        # A thread freed by a failure would otherwise take the next command before the
+        # failure is seen.
+        if stopped.is_set():
+            return
+        try:
+            run_one(made)
+        except BaseException:
+            stopped.set()
+            raise
+
     with ThreadPoolExecutor(jobs) as pool:
-        for _ in pool.map(run_one, commands):
-            pass  # pool.map raises the first failure here
+        running = [pool.submit(run_unless_stopped, made) for made in commands]
+        done, _ = wait(running, return_when=FIRST_EXCEPTION)
+        failed = [future for future in running if future in done and future.exception()]
+        if failed:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise failed[0].exception()  # type: ignore[misc]
 
 
 def auc_means(root: str, game: str) -> dict[tuple[str, str], tuple[float, int]]:
@@ -249,10 +268,14 @@ def take_option(argv: list[str], name: str) -> tuple[list[str], int | None]:
     if name not in argv:
         return argv, None
     at = argv.index(name)
+    given = argv[at + 1] if at + 1 < len(argv) else None
     try:
-        value = int(argv[at + 1])
-    except (IndexError, ValueError):
-        raise SystemExit(f"{name} takes a whole number, not {argv[at + 1 : at + 2]}") from None
+        value = int(given or "")
+    except ValueError:
+        said = "no value" if given is None else f"got {given!r}"
+        raise SystemExit(f"{name} takes a whole number of at least 1; {said}") from None
+    if value < 1:
+        raise SystemExit(f"{name} takes a whole number of at least 1; got {value}")
     return argv[:at] + argv[at + 2 :], value
 
 
@@ -412,6 +435,8 @@ def factorial_table(game: str) -> str:
     found = {}
     for setting in sorted(base.glob("*/*")) if base.exists() else []:
         for label, rows in run_scores(load_results(setting)).groupby("method"):
+            if str(label) in found:  # a cell run on two learner variants: which one counts?
+                raise SystemExit(f"{game}: {label} has runs in two folders; {setting} is one")
             found[str(label)] = rows
     for cell in CELLS:
         rows = found.get(cell.label)

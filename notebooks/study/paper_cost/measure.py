@@ -26,7 +26,7 @@ def main() -> None:
         "machine": f"{host['cpu_model']}, {host['torch_capability']}",
         "measured": date.today().isoformat(),
         **{
-            figure.key: round(figure.value, 4)
+            figure.key: float(f"{figure.value:.6g}")  # six figures: the corridor has 1e-4 h
             for figure in paper_cost(0)
             if figure.value is not None
         },
