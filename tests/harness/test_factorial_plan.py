@@ -63,14 +63,16 @@ def test_jobs_run_settings_at_once(monkeypatch: pytest.MonkeyPatch, tmp_path: Pa
     both = threading.Barrier(2, timeout=5)
     called: list[list[str]] = []
 
-    def fake_run(made: list[str], check: bool) -> None:
+    def fake_run(made: list[str], check: bool, **output: object) -> None:
         if made[1] == "run":
+            assert output["stdout"] is not None  # side by side, each writes to its own log
             both.wait()
         called.append(made)
 
     monkeypatch.setattr(subprocess, "run", fake_run)
     commands = [["pb", "run", "--out", str(tmp_path / name)] for name in ("a", "b")]
     plan.run_all(commands, jobs=2)
+    assert sorted(path.name for path in (tmp_path / plan.LOGS).iterdir()) == ["a.log", "b.log"]
     assert sorted(made[-1] for made in called if made[1:3] == ["results", "pack"]) == [
         str(tmp_path / "a"),
         str(tmp_path / "b"),
@@ -99,7 +101,7 @@ def test_with_jobs_the_first_failure_stops_the_rest(
     started: list[str] = []
     first_running = threading.Event()
 
-    def fake_run(made: list[str], check: bool) -> None:
+    def fake_run(made: list[str], check: bool, **output: object) -> None:
         if made[1] != "run":
             return
         started.append(Path(made[-1]).name)

@@ -37,6 +37,8 @@ HERE = Path(__file__).parent
 GAMES = ("pong", "pacman")
 TUNING_SEEDS = "100-102"
 SEEDS = "200-209"
+# Where each setting's output goes when settings run side by side (ignored by git).
+LOGS = "logs"
 # What `report` writes: not report.md, which names a results directory's `practice-bench report`.
 SUMMARY = "summary.md"
 THRESHOLD = 0.75  # P(improvement) the criterion asks for, beside the interval above 0.5
@@ -172,16 +174,25 @@ def say(line: str) -> None:
     sys.stdout.flush()
 
 
-def run_one(made: list[str]) -> None:
-    """One command, unless its results folder is packed already; then pack that folder."""
+def run_one(made: list[str], to_log: bool = False) -> None:
+    """One command, unless its results folder is packed already; then pack that folder.
+    ``to_log``: its output goes to a file of its own under LOGS (settings side by side would
+    mix their progress lines on one terminal), named on the terminal."""
     from practice_bench.results import is_packed
 
     out = Path(made[made.index("--out") + 1])
     if out.is_dir() and is_packed(out):
         say(f"packed already: {out.relative_to(HERE)}")
         return
-    say("$ " + " ".join(made[1:]))
-    subprocess.run(made, check=True)
+    if not to_log:
+        say("$ " + " ".join(made[1:]))
+        subprocess.run(made, check=True)
+    else:
+        log = HERE / LOGS / ("-".join(out.relative_to(HERE).parts) + ".log")
+        log.parent.mkdir(parents=True, exist_ok=True)
+        say(f"$ {' '.join(made[1:])}  (its output: {log.relative_to(HERE)})")
+        with log.open("a") as written:
+            subprocess.run(made, check=True, stdout=written, stderr=subprocess.STDOUT)
     subprocess.run([made[0], "results", "pack", str(out)], check=True)
 
 
@@ -203,7 +214,7 @@ def run_all(commands: Sequence[list[str]], jobs: int = 1) -> None:
         if stopped.is_set():
             return
         try:
-            run_one(made)
+            run_one(made, to_log=True)
         except BaseException:
             stopped.set()
             raise
