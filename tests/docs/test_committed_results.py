@@ -27,6 +27,12 @@ STUDIES = sorted(path.parent for path in STUDY.rglob(SUITE_FILE))
 # that no page or test reads.
 MOST_BYTES = 15_000_000
 MOST_FILES = 200
+# The pre-registered factorial (issue 38) commits its 62 run sets as they complete, and its
+# verdict is computed from their per-match returns: about 190 files and 19 MB once complete
+# (PacMan's 5,000-match runs), a budget of its own beside the rest's.
+FACTORIAL = "notebooks/study/factorial/"
+FACTORIAL_MOST_BYTES = 25_000_000
+FACTORIAL_MOST_FILES = 200
 
 runner = CliRunner()
 
@@ -67,8 +73,15 @@ def test_notebooks_stay_within_their_budget() -> None:
     )
     if listed.returncode != 0:
         pytest.skip(f"not a git checkout: {listed.stderr.strip()}")
-    files = [ROOT / name for name in listed.stdout.split("\0") if name]
-    files = [path for path in files if path.is_file()]  # a file deleted but not yet committed
-    size = sum(path.stat().st_size for path in files)
-    assert len(files) <= MOST_FILES, f"notebooks/ holds {len(files)} files, at most {MOST_FILES}"
-    assert size <= MOST_BYTES, f"notebooks/ holds {size:,} bytes, at most {MOST_BYTES:,}"
+    names = [name for name in listed.stdout.split("\0") if name]
+    for where, chosen, most_files, most_bytes in (
+        ("notebooks/ but the factorial", [n for n in names if not n.startswith(FACTORIAL)],
+         MOST_FILES, MOST_BYTES),
+        (FACTORIAL, [n for n in names if n.startswith(FACTORIAL)],
+         FACTORIAL_MOST_FILES, FACTORIAL_MOST_BYTES),
+    ):  # fmt: skip
+        files = [ROOT / name for name in chosen]
+        files = [path for path in files if path.is_file()]  # deleted but not yet committed
+        size = sum(path.stat().st_size for path in files)
+        assert len(files) <= most_files, f"{where} holds {len(files)} files, at most {most_files}"
+        assert size <= most_bytes, f"{where} holds {size:,} bytes, at most {most_bytes:,}"
