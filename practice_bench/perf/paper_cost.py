@@ -75,8 +75,7 @@ def match_lengths(game: str) -> dict[str, float]:
     from practice_bench.anchors import EPISODES, PLAYERS, episodes_played, player
     from practice_bench.suites import get_suite
 
-    kwargs = {**dict(get_suite("paper").games[game].schedule.match_env.kwargs)}
-    kwargs["obs_type"] = "features"
+    kwargs = {**get_suite("paper").games[game].schedule.match_env.kwargs, "obs_type": "features"}
     lengths = {}
     for kind in PLAYERS:
         played = [

@@ -60,8 +60,8 @@ session = Session(config)
 session.play_block(0)
 warm = 1
 method = session.method
-buffer, batch = getattr(method, "buffer", None), getattr(method, "options", None)
-batch = getattr(batch, "batch_size", None)
+buffer = getattr(method, "buffer", None)
+batch = getattr(getattr(method, "options", None), "batch_size", None)
 # A meta-gradient's η step replays a batch from its buffer: time it only once the batch is whole.
 left = session.blocks - request["blocks"]  # the timed blocks must still fit the run
 while request["warm_until_batch"] and buffer is not None and batch and len(buffer) < batch:
