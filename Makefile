@@ -9,6 +9,8 @@ BENCH_OUT ?= bench_out
 BENCH_SUITE ?= quick
 BENCH_WORKERS ?= 2
 DOCS_OUT ?= docs/_build/html
+# The packages mypy checks (make test and make lint): the benchmark, its games, agents and boards.
+TYPED := practice_bench agents games leaderboards
 # Every warning an error, every cross-reference resolved, a fresh environment so that no warning
 # hides in a page left unbuilt.
 SPHINX := $(BIN)/sphinx-build -W --keep-going -n -E -q -b html docs $(DOCS_OUT)
@@ -34,6 +36,7 @@ bench: $(VENV)/.installed-bench
 test: $(VENV)/.installed-dev
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy $(TYPED)
 	$(BIN)/python -m pytest -m "not slow and not integration" -n 2 --durations=20
 	$(SPHINX)
 
@@ -62,6 +65,7 @@ notebooks: $(VENV)/.installed-notebooks
 lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy $(TYPED)
 
 format: $(VENV)/.installed-dev
 	$(BIN)/ruff check --fix .

@@ -220,9 +220,9 @@ class A2C(LearnerBase):
     def evaluate(self, obs: np.ndarray, practice: bool) -> tuple[np.ndarray, np.ndarray]:
         """(log π(·|obs, flag) [C, A], V(obs, flag) [C]) at the current θ, without gradients."""
         if self._numpy is not None:
-            logits, values = self._numpy(obs, practice)
-            shifted = logits - logits.max(1, keepdims=True)
-            return shifted - np.log(np.exp(shifted).sum(1, keepdims=True)), values
+            logit_array, value_array = self._numpy(obs, practice)
+            shifted = logit_array - logit_array.max(1, keepdims=True)
+            return shifted - np.log(np.exp(shifted).sum(1, keepdims=True)), value_array
         if self._grid is not None:
             logits, values = self._grid(obs, practice)
             return torch.log_softmax(logits, 1).numpy(), values.numpy()
@@ -388,6 +388,7 @@ class A2C(LearnerBase):
                 _, values = self.network.functional(self.params, rollout.obs, False)
             advantages = returns - values
         if self.config.normalize_advantages:
+            assert advantages is not None  # normalize_advantages entered the branch that sets it
             advantages = standardised(advantages)
             grads, _ = self._loss_gradient("match", rollout, returns, advantages)
         else:  # the first pass computes R_t - V(s_t) itself, bit for bit as before the option

@@ -69,7 +69,7 @@ class EnvCopies:
             )
         self.grid_stack = grid_stack
         if self.stacks:
-            self.observation_space = gymnasium.spaces.Box(
+            self.observation_space: gymnasium.spaces.Box[Any] = gymnasium.spaces.Box(
                 0, 255, (frame_stack, *space.shape[:2]), np.uint8
             )
         elif self.channels_first:

@@ -100,7 +100,8 @@ def check_value(name: str, value: Any, annotation: Any) -> Any:
 
 def check_fields(instance: Any) -> None:
     """Validate every field of the dataclass ``instance`` against its annotation, in place."""
-    for name, annotation in _field_types(type(instance)).items():
+    cls: type = type(instance)  # mypy does not count type[Any] as the Hashable the cache asks for
+    for name, annotation in _field_types(cls).items():
         value = getattr(instance, name)
         checked = check_value(name, value, annotation)
         if checked is not value:

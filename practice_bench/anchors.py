@@ -27,6 +27,7 @@ GreedyPacman). A learner's final score as a fraction of the gap between them is
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -117,7 +118,7 @@ def measure_entry(entry: GameEntry, seeds: Sequence[int], episodes: int | None =
             value
             for seed in seeds
             for value in episode_returns(
-                game, kwargs, lambda env, kind=kind: player(game, kind, env), seed, count
+                game, kwargs, functools.partial(player, game, kind), seed, count
             )
         ]
         scores.append(round(float(np.mean(returns)), DECIMALS))

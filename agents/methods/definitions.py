@@ -27,7 +27,7 @@ def definition(cls: type) -> Any:
     try:
         return inspect.getsource(cls)
     except (OSError, TypeError):
-        parts = []
+        parts: list[tuple[str, Any]] = []
         for name, value in sorted(vars(cls).items()):
             function = getattr(value, "__func__", value)
             if isinstance(getattr(function, "__code__", None), types.CodeType):

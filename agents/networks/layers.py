@@ -17,6 +17,7 @@ from typing import TypeVar
 import numpy as np
 import torch
 import torch.nn.functional as F
+import torch.nn.grad  # torch.nn loads it only through torch.nn.functional's own import
 from torch import nn
 
 Params = Mapping[str, torch.Tensor]

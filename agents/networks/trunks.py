@@ -350,7 +350,9 @@ class GridTrunk(nn.Module):
         # shapes are the same (then a centred grid could not be told from one to centre); with
         # an overview, the window's cells and the blocks' averages as one flat vector.
         centred = (depth, height, width)
-        self.prepared_shape = self.obs_shape if centred == self.obs_shape else centred
+        self.prepared_shape: tuple[int, ...] = (
+            self.obs_shape if centred == self.obs_shape else centred
+        )
         if overview is not None:
             self.prepared_shape = (depth * (height * width + overview[0] * overview[1]),)
         self.convs = nn.ModuleList()

@@ -86,7 +86,11 @@ class PacmanEnv(CycleAECEnv):
             render_mode=render_mode,
         )
         self.possible_agents = [PACMAN, *ghost_names(self.num_ghosts)]
-        drawers = {"pixels": PixelDrawer, "features": FeatureDrawer, "directions": DirectionDrawer}
+        drawers: dict[str, type[PixelDrawer | FeatureDrawer | DirectionDrawer]] = {
+            "pixels": PixelDrawer,
+            "features": FeatureDrawer,
+            "directions": DirectionDrawer,
+        }
         self._drawer: PixelDrawer | FeatureDrawer | DirectionDrawer = drawers[obs_type](self.layout)
         # One space object per agent, so that seeding one agent's space leaves the others alone.
         self.observation_spaces = {

@@ -108,7 +108,7 @@ def mounts_below(folder: str) -> list[str]:
             point = point.replace(escape, chr(int(escape[1:], 8)))
         if point.startswith(folder.rstrip("/") + "/"):
             points.append(point)
-    outermost = []
+    outermost: list[str] = []
     for point in sorted(set(points)):
         if not any(point.startswith(kept + "/") for kept in outermost):
             outermost.append(point)

@@ -14,7 +14,7 @@ import json
 import os
 import struct
 from collections.abc import Mapping
-from typing import Any, BinaryIO
+from typing import IO, Any, BinaryIO
 
 HEADER = struct.Struct("!Q")  # a message's length
 CONTROL_LIMIT = 1 << 16  # bytes: a "ready", "progress" or "stop" message, and the default
@@ -47,7 +47,7 @@ def decode(data: bytes) -> dict[str, Any]:
     return message
 
 
-def send(stream: BinaryIO, message: Mapping[str, Any]) -> None:
+def send(stream: IO[bytes], message: Mapping[str, Any]) -> None:
     stream.write(encode(message))
     stream.flush()
 

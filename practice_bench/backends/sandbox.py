@@ -24,6 +24,7 @@ says in one line why there is no sandbox where there is none.
 from __future__ import annotations
 
 import functools
+import importlib
 import json
 import os
 import shutil
@@ -69,16 +70,13 @@ ETC_FILES = ("/etc/ld.so.cache", "/etc/ld.so.conf", "/etc/ld.so.conf.d", "/etc/l
 def readable_paths() -> list[str]:
     """The folders a sandboxed run reads, beside /usr: this Python, its environment and site
     folders, and the project's packages (resolved; an editable install's sources)."""
-    import practice_bench
-    import practice_bench.agents
-    import practice_bench.games
-
     found = [sys.base_prefix, sys.prefix, sys.exec_prefix, *site.getsitepackages()]
     user_site = site.getusersitepackages()
     if site.ENABLE_USER_SITE and user_site in sys.path:
         found.append(user_site)
-    for package in (practice_bench, practice_bench.agents, practice_bench.games):
-        found += list(package.__path__)
+    # By name: mypy cannot follow practice_bench.agents and .games to the folders they install from.
+    for package in ("practice_bench", "practice_bench.agents", "practice_bench.games"):
+        found += list(importlib.import_module(package).__path__)
     paths: list[str] = []
     for path in sorted({str(Path(p).resolve()) for p in found if Path(p).is_dir()}):
         if path == "/" or path.startswith("/usr/") or path == "/usr":
@@ -112,11 +110,11 @@ class Sandbox:
         variables, and those of PASSED_VARIABLES the driver has, are set)."""
         binds: list[str] = ["--ro-bind", "/usr", "/usr"]
         for name in LIBRARY_LINKS:
-            path = Path("/") / name
-            if path.is_symlink():
-                binds += ["--symlink", os.readlink(path), str(path)]
-            elif path.is_dir():
-                binds += ["--ro-bind", str(path), str(path)]
+            link = Path("/") / name
+            if link.is_symlink():
+                binds += ["--symlink", os.readlink(link), str(link)]
+            elif link.is_dir():
+                binds += ["--ro-bind", str(link), str(link)]
         binds += ["--perms", "0755", "--dir", "/etc"]  # bwrap would make it 0700, closed to nobody
         for file in ETC_FILES:
             if os.path.exists(file):

@@ -31,7 +31,7 @@ from . import sweeps, results, tools, experiments, leaderboard  # noqa: F401
 __all__ = ["app", "main"]
 
 
-def _click_error(name: str) -> type[Exception]:
+def _click_error(name: str) -> type[typer.TyperException]:
     """Click's exception class ``name`` (typer vendors click; its own names are private)."""
     return next(c for c in typer.BadParameter.__mro__ if c.__name__ == name)
 
@@ -46,8 +46,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         if type(error).__name__ == "NoArgsIsHelpError":
             app(args=args)  # the help, as typer shows it
         context = getattr(error, "ctx", None)
-        where = f" (see practice-bench {context.command_path.split(' ', 1)[-1]} --help)"
-        where = where if context is not None and " " in context.command_path else ""
+        where = ""
+        if context is not None and " " in context.command_path:
+            where = f" (see practice-bench {context.command_path.split(' ', 1)[-1]} --help)"
         console.print(f"[bold red]error:[/] {error.format_message()}{where}", highlight=False)
         sys.exit(2)
     except other as error:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections import Counter
 from collections.abc import Sequence
 from typing import Any
 
@@ -47,8 +48,7 @@ def parse_seeds(text: str) -> list[int]:
     if len(seeds) > MAX_SEEDS:
         raise ValueError(f"seeds {shown(text)}: at most {MAX_SEEDS:,} seeds in one sweep")
     if len(set(seeds)) != len(seeds):
-        seen: set[int] = set()
-        repeated = sorted({seed for seed in seeds if seed in seen or seen.add(seed)})
+        repeated = sorted(seed for seed, times in Counter(seeds).items() if times > 1)
         raise ValueError(f"seeds {shown(text)} repeat {shown(repeated)}")
     return seeds
 

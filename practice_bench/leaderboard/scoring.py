@@ -522,7 +522,8 @@ def _score(
         f"scoring {submission.name} on {suite.describe()}: {len(jobs)} runs{extra}{resumed} on "
         f"{backend.describe(per_run=True)}; {_limits_said(jobs + hidden_jobs)}"
     )
-    expected = estimate(suite, todo, workers)
+    # workers=None means one worker, as in score's LocalBackend and in _time_reference.
+    expected = estimate(suite, todo, workers or 1)
     if expected is not None and todo:
         expected = calibration.scale(expected)
         say(expected.describe())

@@ -124,7 +124,6 @@ def check_imports(path: Path) -> None:
         raise SubmissionError(f"{path}: syntax error at line {error.lineno}: {error.msg}") from None
     allowed = allowed_imports()
     for node in ast.walk(tree):
-        names: list[str] = []
         if isinstance(node, ast.Import):
             names = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
@@ -133,6 +132,8 @@ def check_imports(path: Path) -> None:
             raise SubmissionError(
                 f"{path} line {node.lineno}: a relative import; method.py stands alone"
             )
+        else:
+            continue
         for name in names:
             if name.split(".")[0] not in allowed:
                 raise SubmissionError(

@@ -334,7 +334,9 @@ def replay_entry(
             "replayed); score it again"
         )
     held = published(Path(folder).parent.parent)
-    groups = [(False, record_["runs"], None)]
+    groups: list[tuple[bool, list[dict[str, Any]], tuple[int, ...] | None]] = [
+        (False, record_["runs"], None)
+    ]
     if "held_out" in record_ and held is not None:
         groups.append((True, record_["held_out"]["runs"], held.seeds))
     steps = seconds = 0.0

@@ -245,7 +245,9 @@ def meta_gradient_maths(seconds: float) -> list[Figure]:
         reward_pass = _reward_pass(problem)
         for fn in (_fast, _floor):
             fn(problem)  # warm up
-        eta_times, fast_times, floor_times = [], [], []
+        eta_times: list[float] = []
+        fast_times: list[float] = []
+        floor_times: list[float] = []
         deadline = time.perf_counter() + seconds
         while len(eta_times) < 3 or time.perf_counter() < deadline:
             eta_times.append(_timed(_eta_gradient, problem, reward_pass))

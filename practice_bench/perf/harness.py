@@ -170,7 +170,8 @@ def measure_sandbox(
     suite = get_suite(suite_name).with_overrides(matches=matches)
     methods = [method for method in suite.methods if method in METHODS]
     plan_args = {"suite": suite, "games": list(games), "methods": methods, "seeds": list(seeds)}
-    plain, sandboxed = [], []
+    plain: list[float] = []
+    sandboxed: list[float] = []
     for turn in range(rounds):  # alternating which goes first, so that neither is always warmer
         order = (False, True) if turn % 2 == 0 else (True, False)
         for inside in order:

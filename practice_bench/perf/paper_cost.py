@@ -28,6 +28,7 @@ From a shell: ``practice-bench perf --only paper-cost``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from typing import Any
 
@@ -82,7 +83,7 @@ def match_lengths(game: str) -> dict[str, float]:
             steps
             for seed in LENGTH_SEEDS
             for _, steps in episodes_played(
-                game, kwargs, lambda env, kind=kind: player(game, kind, env), seed, EPISODES[game]
+                game, kwargs, functools.partial(player, game, kind), seed, EPISODES[game]
             )
         ]
         lengths[kind] = float(np.mean(played))

@@ -83,3 +83,18 @@ def test_an_unwritable_out_is_refused_before_anything_is_printed(tmp_path: Path,
     assert f"--out '{out}': cannot write" in said
     assert len(done.stdout.strip().splitlines()) <= 2, "only the error: no sweep header"
     assert "runs" not in said and "Traceback" not in said
+
+
+def test_a_usage_error_without_a_context_is_still_one_line(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import practice_bench.cli as cli
+
+    def refuse(**_: object) -> None:
+        raise cli._click_error("UsageError")("no context here")
+
+    monkeypatch.setattr(cli, "app", refuse)
+    with pytest.raises(SystemExit) as ended:
+        cli.main(["run"])
+    assert ended.value.code == 2
+    assert capsys.readouterr().out.strip() == "error: no context here"

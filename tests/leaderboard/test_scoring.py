@@ -355,3 +355,23 @@ def test_scoring_refuses_more_than_one_torch_thread(
     with pytest.raises(SubmissionError, match="PRACTICE_BENCH_TORCH_THREADS=2: scoring runs"):
         score(root / "submissions" / "match_only", str(tiny_suite), 1, root=root)
     assert not (root / "tiny-v1").exists()
+
+
+@needs_sandbox
+def test_scoring_from_python_without_a_worker_count_runs_on_one(
+    root: Path, tiny_suite: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The cost estimate takes a worker count; None made it raise on every measured suite.
+    from practice_bench.leaderboard import scoring
+
+    asked: list[object] = []
+
+    def estimate(suite: object, jobs: object, workers: object) -> None:
+        asked.append(workers)
+        return None
+
+    monkeypatch.setattr(scoring, "estimate", estimate)
+    score(root / "submissions" / "match_only", str(tiny_suite), root=root, say=lambda _: None)
+    record, _ = read_entry(root / "tiny-v1" / "entries" / "match_only")
+    assert asked == [1]
+    assert [run["outcome"] for run in record["runs"]] == ["complete"]
