@@ -27,5 +27,9 @@ class Budget:
     def __post_init__(self) -> None:
         check_fields(self)
 
+    def steps(self, episode_steps: int) -> int:
+        """The env steps this budget plays when an episode lasts ``episode_steps``."""
+        return self.amount if self.unit == "steps" else self.amount * episode_steps
+
     def to_dict(self) -> dict[str, Any]:
         return {"amount": self.amount, "unit": self.unit}

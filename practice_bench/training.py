@@ -267,7 +267,7 @@ class Session:
         length limit (max_cycles; PacMan's practice episodes last 100 steps, Pong's 3,000)."""
         if budget.unit == "steps":
             return budget
-        return Budget(budget.amount * self.schedule.practice_env.episode_steps, "steps")
+        return Budget(budget.steps(self.schedule.practice_env.episode_steps), "steps")
 
     def play_block(self, block: int) -> list[MatchRecord]:
         """Practice before, the match, practice after, in every copy; the block's records."""

@@ -64,11 +64,8 @@ def measured_suite() -> Any:
 def practice_steps_a_match(schedule: Any) -> int:
     """The env steps of a copy's practice around one match of the paper's ``schedule`` (its
     budgets in steps, an episode as the practice env's episode length limit)."""
-    steps = 0
-    for budget in (schedule.practice_before, schedule.practice_after):
-        each = 1 if budget.unit == "steps" else schedule.practice_env.episode_steps
-        steps += budget.amount * each
-    return steps
+    each = schedule.practice_env.episode_steps
+    return schedule.practice_before.steps(each) + schedule.practice_after.steps(each)
 
 
 def match_lengths(game: str) -> dict[str, float]:

@@ -74,6 +74,12 @@ def test_budget_units_are_named() -> None:
         Budget(3, "minutes")  # type: ignore[arg-type]
 
 
+def test_a_budget_in_steps_or_episodes_counts_its_env_steps() -> None:
+    assert Budget(250, "steps").steps(100) == 250
+    assert Budget(3, "episodes").steps(100) == 300
+    assert Budget(0, "episodes").steps(100) == 0
+
+
 def test_unknown_env_lists_the_known_ones() -> None:
     with pytest.raises(ScheduleError, match=r"unknown game 'chess'; known games: .*corridor"):
         EnvConfig("chess")
