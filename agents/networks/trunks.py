@@ -12,7 +12,6 @@ gain sqrt(2).
 from __future__ import annotations
 
 import functools
-import itertools
 import math
 from collections.abc import Sequence
 from typing import Protocol
@@ -158,6 +157,45 @@ class ConvTrunk(nn.Module):
                 dx = d_input
 
 
+def dense_tangent(
+    params: Params,
+    tangents: Params,
+    prefix: str,
+    inputs: Sequence[torch.Tensor],
+    outputs: Sequence[torch.Tensor],
+    dx: torch.Tensor | None,
+) -> torch.Tensor:
+    """The derivative of the last of a trunk's ReLU layers (``prefix`` layers.0, 1, ...) along
+    the parameters' ``tangents``, from each layer's saved input and output and the tangent
+    ``dx`` of the first layer's input (None: the observation, which has none)."""
+    for i, (x, y) in enumerate(zip(inputs, outputs, strict=True)):
+        dx = relu_backward(linear_tangent(params, tangents, f"{prefix}layers.{i}", x, dx), y)
+    assert dx is not None
+    return dx
+
+
+def dense_vjp(
+    params: Params,
+    prefix: str,
+    inputs: Sequence[torch.Tensor],
+    outputs: Sequence[torch.Tensor],
+    d_features: torch.Tensor,
+    grads: dict[str, torch.Tensor],
+    input_gradient: bool,
+) -> torch.Tensor | None:
+    """Adds ∂L/∂θ of a trunk's ReLU layers to ``grads``, from ∂L/∂(the last one's output);
+    returns ∂L/∂(the first one's input), or None without ``input_gradient``."""
+    dx = d_features
+    for i in reversed(range(1, len(inputs))):
+        dy = relu_backward(dx, outputs[i])
+        dx = linear_vjp(params, f"{prefix}layers.{i}", inputs[i], dy, grads)
+    dy = relu_backward(dx, outputs[0])
+    if not input_gradient:
+        linear_parameter_vjp(f"{prefix}layers.0", inputs[0], dy, grads)
+        return None
+    return linear_vjp(params, f"{prefix}layers.0", inputs[0], dy, grads)
+
+
 class MLPTrunk(nn.Module):
     """Hidden ReLU layers on a flattened observation rescaled to [-1, 1] from its bounds
     (layers.observation_scaling: entries without finite bounds pass unscaled)."""
@@ -204,11 +242,7 @@ class MLPTrunk(nn.Module):
         self, params: Params, tangents: Params, prefix: str, saved: tuple[torch.Tensor, ...]
     ) -> torch.Tensor:
         """The features' derivative along the parameters' ``tangents``."""
-        dx: torch.Tensor | None = None
-        for i, (x, y) in enumerate(itertools.pairwise(saved)):
-            dx = relu_backward(linear_tangent(params, tangents, f"{prefix}layers.{i}", x, dx), y)
-        assert dx is not None
-        return dx
+        return dense_tangent(params, tangents, prefix, saved[:-1], saved[1:], None)
 
     def vjp(
         self,
@@ -219,12 +253,8 @@ class MLPTrunk(nn.Module):
         grads: dict[str, torch.Tensor],
     ) -> None:
         """Adds ∂L/∂θ of every trunk parameter to ``grads``, from ∂L/∂features."""
-        dx = d_features
-        for i in reversed(range(1, len(self.layers))):
-            dy = relu_backward(dx, saved[i + 1])
-            dx = linear_vjp(params, f"{prefix}layers.{i}", saved[i], dy, grads)
         # The observation needs no gradient.
-        linear_parameter_vjp(f"{prefix}layers.0", saved[0], relu_backward(dx, saved[1]), grads)
+        dense_vjp(params, prefix, saved[:-1], saved[1:], d_features, grads, False)
 
 
 @functools.cache
@@ -425,10 +455,7 @@ class GridTrunk(nn.Module):
         if dx is not None:
             dx = dx.flatten(1)
         inputs = (saved[convs].flatten(1), *saved[convs + 1 : -1])
-        for i, (x, y) in enumerate(zip(inputs, saved[convs + 1 :], strict=True)):
-            dx = relu_backward(linear_tangent(params, tangents, f"{prefix}layers.{i}", x, dx), y)
-        assert dx is not None
-        return dx
+        return dense_tangent(params, tangents, prefix, inputs, saved[convs + 1 :], dx)
 
     def vjp(
         self,
@@ -442,15 +469,13 @@ class GridTrunk(nn.Module):
         convs = len(self.convs)
         last_conv = saved[convs]
         inputs = (last_conv.flatten(1), *saved[convs + 1 : -1])
-        dx = d_features
-        for i in reversed(range(1, len(self.layers))):
-            dy = relu_backward(dx, saved[convs + 1 + i])
-            dx = linear_vjp(params, f"{prefix}layers.{i}", inputs[i], dy, grads)
-        dy = relu_backward(dx, saved[convs + 1])
-        if not convs:  # the observation needs no gradient
-            linear_parameter_vjp(f"{prefix}layers.0", inputs[0], dy, grads)
+        # Without convs the layers' input is the observation, which needs no gradient.
+        d_input = dense_vjp(
+            params, prefix, inputs, saved[convs + 1 :], d_features, grads, convs > 0
+        )
+        if d_input is None:
             return
-        dx = linear_vjp(params, f"{prefix}layers.0", inputs[0], dy, grads).view_as(last_conv)
+        dx = d_input.view_as(last_conv)
         for i in reversed(range(convs)):
             dy = relu_backward(dx, saved[i + 1])
             d_input = conv_vjp(
