@@ -21,9 +21,9 @@ export SDL_AUDIODRIVER ?= dummy
 
 .PHONY: bench docs notebooks test test-integration test-slow test-examples lint format install install-dev clean
 
-# The quick suite (CPU, about 25 min on 2 cores with AVX-512 kernels); rerunning resumes. The
-# report and figures are made even when some runs failed, and then make fails with the run's exit
-# code.
+# The quick suite (CPU, two runs at a time; what it takes on 2 cores is README.md's headline,
+# made from its measured runs); rerunning resumes. The report and figures are made even when some
+# runs failed, and then make fails with the run's exit code.
 bench: $(VENV)/.installed-bench
 	$(BIN)/practice-bench run --suite $(BENCH_SUITE) --workers $(BENCH_WORKERS) \
 		--out $(BENCH_OUT)/$(BENCH_SUITE); status=$$?; \
@@ -71,6 +71,8 @@ format: $(VENV)/.installed-dev
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
 
+# .venv with practice-bench (and the [compare] extra; install-dev: [dev] too). Its command lands
+# in .venv/bin/, not on PATH: `source .venv/bin/activate` puts it there.
 install: $(VENV)/.installed-bench
 install-dev: $(VENV)/.installed-dev
 

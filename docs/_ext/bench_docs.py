@@ -7,7 +7,10 @@ When a build starts, this Sphinx extension writes into ``docs/_generated/``:
 * ``tables/<name>.md``: per-method means of chosen metrics over a study folder's runs, for each
   entry of :data:`TABLES` (diagnostics and windows of matches that the report does not show);
 * ``costs.md``: each shipped suite's measured CPU seconds a run (``practice_bench/released/
-  costs.json``) and what a whole sweep of it takes;
+  costs.json``) and what a whole sweep of it takes; ``bench-cost.md`` what ``make bench`` takes,
+  ``tuning-cost.md`` what trying a method on the quick suite takes;
+* ``scoring-cost.md``, ``scoring-time.md``: what scoring each entry of the current quick board
+  took (its entry.json files), as a table and as a sentence;
 * ``anchors.md``: every shipped suite's random and reference scores;
 * ``headline.md``: the current quick suite's final scores, the README's table;
 * ``board.md``: the quick suite's newest leaderboard, as its README.md shows it;
@@ -307,6 +310,24 @@ def costs() -> str:
     return "\n".join(lines)
 
 
+def _sweep_span(folder: Path) -> float | None:
+    """Seconds from the first complete run's start to the last one's end in ``folder``, from
+    each run's record (when it finished, how long it took); None without complete runs."""
+    from datetime import datetime, timedelta
+
+    from practice_bench.results import load_runs
+
+    spans = [
+        (finished - timedelta(seconds=run.record["seconds"]), finished)
+        for run in load_runs(folder)
+        if run.status == "complete"
+        for finished in [datetime.fromisoformat(run.record["finished"])]
+    ]
+    if not spans:
+        return None
+    return (max(end for _, end in spans) - min(start for start, _ in spans)).total_seconds()
+
+
 def bench_cost() -> str:
     """What ``make bench`` (the quick suite, two workers) costs, from its measured runs."""
     from practice_bench.costs import duration, makespan, stored
@@ -318,32 +339,161 @@ def bench_cost() -> str:
         return f"The quick suite v{suite.version} has no measured costs yet.\n"
     runs = [cost for costs in known["runs"].values() for cost in costs.values()]
     every = [cost for cost in runs for _ in suite.seeds]
-    text = (
-        f"The quick suite v{suite.version}'s {len(every)} runs took {sum(every):,.0f} s of CPU, "
-        f"about {duration(makespan(every, 2))} of wall time with two runs at a time (measured on "
-        f"{known['machine']}, {known['measured']}).\n"
-    )
     folder = f"{STUDY}/quick_v{suite.version}"
+    span = _sweep_span(ROOT / folder) if (ROOT / folder).is_dir() else None
+    text = (
+        f"The quick suite v{suite.version}'s {len(every)} runs took {sum(every):,.0f} s of CPU "
+        f"(measured on {known['machine']}, {known['measured']}): two at a time, about "
+        f"{duration(makespan(every, 2))} of wall time"
+        + (
+            ""
+            if span is None
+            else f"; the sweep that made them ran {duration(span)} from its first run's start "
+            "to its last one's end"
+        )
+        + ".\n"
+    )
     side_by_side = ROOT / folder / "suite_cost.json"
     if side_by_side.is_file():
-        text += _side_by_side(json.loads(side_by_side.read_text()), suite.version, folder)
+        measured = json.loads(side_by_side.read_text())
+        text += _side_by_side(measured, suite.version, folder, every)
     return text
 
 
-def _side_by_side(measured: Mapping[str, Any], version: int, folder: str) -> str:
-    """The sentence on a quick suite's side-by-side cost against version 6 (its suite_cost.json)."""
+# What a side-by-side measure shared its machine with, where its log says so (suite_cost.json
+# does not record it): why its seconds are above the suite's measured runs'.
+SIDE_BY_SIDE_SHARED: Mapping[int, str] = {
+    7: "it ran beside the board's scoring (one scored run at a time) on the same two cores",
+}
+
+
+def _side_by_side(
+    measured: Mapping[str, Any], version: int, folder: str, runs: Sequence[float] = ()
+) -> str:
+    """The sentence on a quick suite's side-by-side cost against version 6 (its suite_cost.json),
+    and why it differs from the CPU seconds of the suite's measured ``runs``."""
     sample = (
         "whole runs"
         if measured["seconds"] >= 100
         else f"the first {measured['seconds']:g} % of every run's blocks"
     )
+    why = ""
+    if runs and version in SIDE_BY_SIDE_SHARED:
+        why = (
+            f"; version {version}'s figure is above its {len(runs)} runs' {sum(runs):,.0f} s "
+            f"because {SIDE_BY_SIDE_SHARED[version]}"
+        )
     return (
         f"Side by side with version 6 on one machine ({measured['machine']}, "
         f"{measured['measured']}; {sample} of one seed of every game × method of both suites, "
         f"scaled to the whole suites: `python notebooks/study/v7_candidate/suite_cost.py "
         f"{measured['seconds']:g} {folder}`): version 6 {measured['suite_cost_v6_cpu_s']:,.0f} s "
         f"of CPU, version {version} {measured['suite_cost_current_cpu_s']:,.0f} s, "
-        f"{measured['suite_cost_ratio']:.3f} of version 6's.\n"
+        f"{measured['suite_cost_ratio']:.3f} of version 6's{why}.\n"
+    )
+
+
+def tuning_cost() -> str:
+    """What trying a method on the quick suite costs (submitting's step 2), from costs.json: each
+    method's runs, and `--methods <method>,match_only` on two workers."""
+    from practice_bench.costs import duration, makespan, stored
+    from practice_bench.suites import get_suite
+
+    suite = get_suite("quick")
+    known = stored()["quick"]
+    if known["version"] != suite.version:
+        return f"The quick suite v{suite.version} has no measured costs yet.\n"
+    seeds = len(suite.seeds)
+    methods = sorted({method for runs in known["runs"].values() for method in runs})
+    runs = {
+        method: [known["runs"][game][method] for game in known["runs"] for _ in suite.seeds]
+        for method in methods
+    }
+    order = sorted(methods, key=lambda method: sum(runs[method]))
+    cpu = ", ".join(f"{method} {duration(sum(runs[method]))}" for method in order)
+    walls = {
+        method: makespan(runs[method] + runs["match_only"], 2)
+        for method in methods
+        if method != "match_only"
+    }
+    cheapest, costliest = min(walls, key=walls.__getitem__), max(walls, key=walls.__getitem__)
+    return (
+        f"From quick v{suite.version}'s measured runs (`practice_bench/released/costs.json`: "
+        f"{known['machine']}, {known['measured']}, seeds {min(suite.seeds)}–{max(suite.seeds)}, "
+        f"one torch thread a run), a method's {len(suite.games) * seeds} runs take {cpu} of "
+        f"CPU; with match_only beside it, two runs at a time, about "
+        f"{duration(walls[cheapest])} of wall time ({cheapest}) to {duration(walls[costliest])} "
+        f"({costliest}).\n"
+    )
+
+
+def _board() -> tuple[Any, str, list[dict[str, Any]]]:
+    """The current quick suite, its board's folder and the entries scored there."""
+    from practice_bench.suites import get_suite
+
+    suite = get_suite("quick")
+    folder = f"leaderboards/quick-v{suite.version}/entries"
+    paths = sorted((ROOT / folder).glob("*/entry.json"))
+    return suite, folder, [json.loads(path.read_text()) for path in paths]
+
+
+def _scored_where(entries: Sequence[Mapping[str, Any]]) -> str:
+    """The machines and dates entries were scored on, in words."""
+    machines = sorted(
+        {
+            f"a {e['machine']['cores']}-core {e['machine']['cpu_model']} with "
+            f"{e['machine']['torch_capability']} kernels"
+            for e in entries
+        }
+    )
+    dates = sorted({e["scored"][:10] for e in entries})
+    return f"{' and '.join(machines)}, {' to '.join(dict.fromkeys([dates[0], dates[-1]]))}"
+
+
+def _replayed(entry: Mapping[str, Any]) -> float:
+    return sum(run.get("replay_seconds") or 0.0 for run in entry["runs"])
+
+
+def scoring_cost() -> str:
+    """What scoring each entry of the current quick board took, from its entry.json."""
+    suite, folder, entries = _board()
+    if not entries:
+        return f"No entry of the quick suite v{suite.version} has been scored yet.\n"
+    lines = [
+        f"The quick suite v{suite.version}'s board (`{folder}/`, scored on "
+        f"{_scored_where(entries)}), from each entry.json: `seconds`, the wall time of the whole "
+        "scoring; its runs' `seconds`, each sandboxed run's wall time; their `replay_seconds`, "
+        "the replay of every match:",
+        "",
+        "| entry | scoring, wall | its runs | the replay | the replay's share |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for entry in sorted(entries, key=lambda e: e["seconds"]):
+        runs = sum(run["seconds"] or 0.0 for run in entry["runs"])
+        replayed = _replayed(entry)
+        lines.append(
+            f"| {entry['entry']} | {entry['seconds']:,.0f} s | {runs:,.0f} s | "
+            f"{replayed:,.1f} s | {replayed / entry['seconds']:.0%} |".replace("%", " %")
+        )
+    return "\n".join(lines) + "\n"
+
+
+def scoring_time() -> str:
+    """The sentence on what scoring an entry of the current quick board took (submitting's step
+    3), from its entries."""
+    from practice_bench.costs import duration
+
+    suite, _, entries = _board()
+    if not entries:
+        return f"No entry of the quick suite v{suite.version} has been scored yet.\n"
+    fastest = min(entries, key=lambda e: e["seconds"])
+    slowest = max(entries, key=lambda e: e["seconds"])
+    replays = sorted(_replayed(entry) for entry in entries)
+    return (
+        f"On {_scored_where(entries)}, scoring the entries of quick-v{suite.version} took "
+        f"{duration(fastest['seconds'])} of wall time ({fastest['entry']}) to "
+        f"{duration(slowest['seconds'])} ({slowest['entry']}), every run's replay included "
+        f"({replays[0]:.0f}–{replays[-1]:.0f} s of it).\n"
     )
 
 
@@ -559,6 +709,9 @@ GENERATORS: Mapping[str, Callable[[], str]] = {
     "costs.md": costs,
     "paper-cost.md": paper_cost,
     "bench-cost.md": bench_cost,
+    "tuning-cost.md": tuning_cost,
+    "scoring-cost.md": scoring_cost,
+    "scoring-time.md": scoring_time,
     "anchors.md": anchors,
     "headline.md": headline,
     "board.md": board,

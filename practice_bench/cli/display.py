@@ -7,6 +7,10 @@ import os
 import time
 from typing import Any
 
+# Run ids and errors are printed as rich markup, in which a variant's label
+# (meta_gradient[learning_rate=0.001]) would be read as a style tag and vanish: they are escaped.
+from rich.markup import escape
+
 from .app import console
 
 LOG_EVERY_S = 60.0  # in a log, a run's progress lines come at most this often
@@ -71,7 +75,7 @@ class SweepDisplay:
             return
         if run_id not in self.running:
             self.running[run_id] = self.progress.add_task(
-                f"  {run_id}", total=matches, count=f"0/{matches} matches"
+                f"  {escape(run_id)}", total=matches, count=f"0/{matches} matches"
             )
         self.progress.update(
             self.running[run_id], completed=done, count=f"{done}/{matches} matches"
@@ -90,7 +94,8 @@ class SweepDisplay:
         if done < matches and tenths > shown and now - when >= LOG_EVERY_S:
             self.logged[run_id] = (tenths, now)
             console.print(
-                f"  {run_id}: {done:,}/{matches:,} matches after {(now - start) / 60:.1f} min",
+                f"  {escape(run_id)}: {done:,}/{matches:,} matches after "
+                f"{(now - start) / 60:.1f} min",
                 highlight=False,
             )
 
@@ -104,13 +109,14 @@ class SweepDisplay:
         if outcome.failed:
             self.failed += 1
             console.print(
-                f"[red]failed[/] {outcome.run_id} after {outcome.matches_done} matches: "
-                f"{outcome.error}",
+                f"[red]failed[/] {escape(outcome.run_id)} after {outcome.matches_done} matches: "
+                f"{escape(str(outcome.error))}",
                 highlight=False,
             )
         else:
             console.print(
-                f"done {outcome.run_id}: {outcome.matches_done} matches in {outcome.seconds:.1f} s",
+                f"done {escape(outcome.run_id)}: {outcome.matches_done} matches in "
+                f"{outcome.seconds:.1f} s",
                 highlight=False,
             )
         self._update_overall()

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import re
 import signal
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from practice_bench.backends.limits import DEFAULT_MEMORY_GIB, DEFAULT_TIMEOUT_S
@@ -21,6 +23,15 @@ from .parsing import (
     parse_names,
     parse_seeds,
 )
+
+
+def first_sentence(docstring: str) -> str:
+    """The first sentence of ``docstring``'s first paragraph, its wrapped lines joined (the whole
+    paragraph where no sentence ends in it)."""
+    paragraph = " ".join(docstring.strip().split("\n\n")[0].split())
+    # A full stop, ! or ? ends a sentence before a space or the end, but not in "e.g." or "i.e.".
+    end = re.search(r"(?<!\be\.g)(?<!\bi\.e)[.!?](?=\s|$)", paragraph)
+    return paragraph if end is None else paragraph[: end.end()]
 
 
 @app.command("list")
@@ -67,7 +78,7 @@ def list_command(
     for column in ("name", "practises", "origin", "summary"):
         methods.add_column(column)
     for name, method in METHODS.items():
-        summary = (method.__doc__ or "").strip().splitlines()[0]
+        summary = escape(first_sentence(method.__doc__ or ""))
         try:
             source = method_source(name)
             origin = source.entry_point or (
@@ -133,8 +144,9 @@ def run_command(
     label: Annotated[
         str | None,
         typer.Option(
+            # The help is rich markup: unescaped, the brackets would be read as a style tag.
             help="The variant's name in the results (one method with --method-option; default: "
-            "derived from the options, e.g. meta_gradient[learning_rate=0.001])."
+            "derived from the options, e.g. meta_gradient\\[learning_rate=0.001])."
         ),
     ] = None,
     learner_option: Annotated[
@@ -236,14 +248,15 @@ def run_command(
             run_id, what = plan.drifted[0]
             console.print(
                 f"[yellow]note:[/] {len(plan.drifted)} complete runs were made with other code or "
-                f"libraries than this sweep's (e.g. {run_id}: {what}); they are kept, so {out} "
-                "mixes them",
+                f"libraries than this sweep's (e.g. {escape(run_id)}: {escape(what)}); they are "
+                f"kept, so {escape(str(out))} mixes them",
                 highlight=False,
             )
         if plan.rerun:
             console.print(
                 f"[yellow]note:[/] running again {len(plan.rerun)} complete runs whose method "
-                f"code or env data changed: {', '.join(run_id for run_id, _ in plan.rerun[:5])}"
+                f"code or env data changed: "
+                f"{escape(', '.join(run_id for run_id, _ in plan.rerun[:5]))}"
                 + (" ..." if len(plan.rerun) > 5 else ""),
                 highlight=False,
             )
@@ -269,7 +282,8 @@ def run_command(
         done = (
             "before any run started"
             if display is None
-            else f"{display.finished} of {display.jobs} runs finished and stored under {out}"
+            else f"{display.finished} of {display.jobs} runs finished and stored under "
+            f"{escape(str(out))}"
         )
         console.print(
             f"[bold red]interrupted:[/] {done}; the same command runs the rest", highlight=False
@@ -285,7 +299,7 @@ def run_command(
         )
     console.print(
         f"{len(summary.completed)} runs written, {summary.skipped} already complete, "
-        f"{len(summary.failed)} failed, under {out} ({took})",
+        f"{len(summary.failed)} failed, under {escape(str(out))} ({took})",
         highlight=False,
     )
     if summary.failed:

@@ -76,7 +76,16 @@ def perf(
         str | None, typer.Option(help="Comma-separated benchmark names (default: all).")
     ] = None,
     seconds: Annotated[
-        float, typer.Option(min=0.05, help="Measuring time per item, in seconds.")
+        float,
+        typer.Option(
+            min=0.05,
+            help="How long to measure, which each benchmark reads its own way: pong, pacman, "
+            "corridor and meta_gradient_maths time each item for about this many seconds; "
+            "a2c_speed's rounds, meta_gradient_cost's PacMan rounds and the matches of corridor's, "
+            "harness's, sandbox's and replay's runs grow with it; suite-cost plays this percent "
+            "of every run's blocks (100: whole runs); lock, meta_gradient_memory, fresh_process "
+            "and paper-cost ignore it.",
+        ),
     ] = 2.0,
 ) -> None:
     """Measure speed: env decisions per second and learner costs, against anchors run alongside."""
@@ -91,7 +100,7 @@ def perf(
     if as_json:
         typer.echo(json.dumps({figure.key: figure.value for figure in figures}, indent=2))
         return
-    table = Table(title=f"practice-bench perf ({seconds:g} s per item)")
+    table = Table(title=f"practice-bench perf (--seconds {seconds:g})")
     for column in ("figure", "value", "unit", "target", "met", "note"):
         table.add_column(column)
     for figure in figures:

@@ -15,7 +15,7 @@ paper      the paper's setting: pixels, its schedules and replay buffers, 10 see
            cluster)
 repro      the reproduction study's frozen settings (docs/study/index.md): features, the
            paper's practice budgets, the settings tuned on seeds 100-109, 7 methods (the five and
-           the zero_reward and oracle_reward controls), evaluation seeds 0-9; days on 2 cores,
+           the zero_reward and oracle_reward controls), evaluation seeds 0-9; hours on 2 cores,
            resumable
 =========  =====================================================================================
 

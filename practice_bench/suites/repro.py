@@ -51,7 +51,7 @@ def suite() -> Suite:
         version=1,
         description=(
             "the reproduction study, frozen: features, the paper's practice budgets, settings "
-            "tuned on seeds 100-109, evaluation seeds 0-9 (days on 2 cores; resumable)"
+            "tuned on seeds 100-109, evaluation seeds 0-9 (hours on 2 cores; resumable)"
         ),
         games=_anchored(
             "repro",

@@ -98,6 +98,17 @@ def test_perf_rejects_unknown_benchmarks(fake_benchmarks: list[float]) -> None:
     assert fake_benchmarks == []
 
 
+def test_perf_help_says_what_seconds_means_for_every_benchmark() -> None:
+    import typer.main
+
+    command = typer.main.get_command(app).get_command(None, "perf")  # type: ignore[attr-defined]
+    (option,) = [param for param in command.params if param.name == "seconds"]
+    help_text = " ".join(option.help.split())
+    missing = [name for name in perf.available() if name not in help_text]
+    assert not missing, f"--seconds' help does not say what it means for {missing}"
+    assert "suite-cost plays this percent of every run's blocks (100: whole runs)" in help_text
+
+
 def test_every_shipped_benchmark_module_registers_one() -> None:
     assert {"pong", "pacman", "corridor", "harness"} <= set(perf.available())
 

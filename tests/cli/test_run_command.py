@@ -158,6 +158,8 @@ def test_the_default_suite_is_quick_its_cost_is_said_and_overrides_reach_the_run
     # ... scaled to this machine by its calibration (tests/harness/test_calibration.py).
     assert "to this machine, whose calibration took" in said_
     assert config["label"] == label and config["method"] == "meta_gradient"
+    # The progress lines name the variant by its label (rich markup would eat the brackets).
+    assert f"done corridor/{label}/seed_3: 2 matches in" in said_
     assert config["schedule"]["matches"] == 2
     assert config["method_options"]["match_samples"] == "previous"
     assert config["method_options"]["learning_rate"] == 0.05
@@ -312,6 +314,43 @@ def test_list_shows_games_methods_and_suites() -> None:
     assert json.loads(spec.output)["name"] == "quick"
     unknown = invoke("list", "--suite", "huge")
     assert unknown.exit_code == 2 and "unknown suite 'huge'" in said(unknown)
+
+
+def test_list_shows_each_method_s_first_sentence(monkeypatch: pytest.MonkeyPatch) -> None:
+    from rich.console import Console
+
+    from practice_bench.cli import sweeps
+
+    # A docstring's first line stops mid-sentence where the docstring wraps it.
+    doc = (
+        "Practise where practice has rarely\n    been, e.g. a new cell. Then more.\n\n    Details."
+    )
+    assert sweeps.first_sentence(doc) == "Practise where practice has rarely been, e.g. a new cell."
+    assert sweeps.first_sentence("No full stop\n  at all") == "No full stop at all"
+    monkeypatch.setattr(sweeps, "console", Console(width=1000))  # one line a row
+    result = invoke("list")
+    assert result.exit_code == 0, result.output
+    assert (
+        "A reward network, initialised as random_reward's, whose parameters η learn, by "
+        "meta-gradient, what practice helps." in result.output
+    )
+    assert "of a network initialised as meta_gradient's, never updated." in result.output
+
+
+def test_run_help_shows_the_label_s_default_whole(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("COLUMNS", "300")  # the help's options table, one line an option
+    result = invoke("run", "--help")
+    assert result.exit_code == 0, result.output
+    assert "derived from the options, e.g. meta_gradient[learning_rate=0.001])" in result.output
+
+
+def test_an_error_naming_a_variant_prints_its_label_whole(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from practice_bench.cli.app import fail
+
+    fail("results/corridor/meta_gradient[learning_rate=0.001]/seed_0 holds another config")
+    assert "meta_gradient[learning_rate=0.001]/seed_0" in capsys.readouterr().out
 
 
 def test_ray_auto_without_a_cluster_is_a_clear_error(tmp_path: Path) -> None:

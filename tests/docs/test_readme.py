@@ -355,6 +355,27 @@ def test_a_study_table_s_cells_are_the_runs_figures() -> None:
     assert cell(runs, bench_docs.Column("t", "x", last=0)) == "-1.5"
 
 
+def test_the_cost_sentences_are_the_committed_figures() -> None:
+    import json
+
+    from practice_bench import costs
+    from practice_bench.suites import get_suite
+
+    # Submitting's step 2: each method's 15 runs, from costs.json.
+    quick = get_suite("quick")
+    known = costs.stored()["quick"]
+    match_only = sum(runs["match_only"] for runs in known["runs"].values()) * len(quick.seeds)
+    assert f"match_only {costs.duration(match_only)}" in bench_docs.tuning_cost()
+    # Rules' table and step 3: each entry's seconds, its runs' and its replay's, as scored.
+    board = ROOT / "leaderboards" / f"quick-v{quick.version}" / "entries"
+    entry = json.loads((board / "match_only" / "entry.json").read_text())
+    runs = sum(run["seconds"] for run in entry["runs"])
+    replay = sum(run["replay_seconds"] for run in entry["runs"])
+    row = f"| match_only | {entry['seconds']:,.0f} s | {runs:,.0f} s | {replay:,.1f} s |"
+    assert row in bench_docs.scoring_cost()
+    assert entry["scored"][:10] in bench_docs.scoring_time()
+
+
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 
 
@@ -397,3 +418,19 @@ def test_the_worked_example_method_registers_and_runs_on_both_learners(
     printed = capsys.readouterr().out.strip()
     assert re.fullmatch(r"\[(-?\d+, ){4}-?\d+\]", printed), printed
     assert namespace["config"].learner == "a2c"
+
+
+@pytest.mark.parametrize("method", ["meta_gradient"])
+def test_a_methods_options_table_names_every_option(method: str) -> None:
+    """The built-in page's table of a method's options lists each field of its Options, and
+    none that it does not have (the table is written by hand; this keeps it whole)."""
+    import dataclasses
+
+    from practice_bench.agents.methods.registry import METHODS
+
+    page = (DOCS / "methods" / "built-in.md").read_text()
+    table = page.split(f"### Options of {method}", 1)[1].split("\n\n| option |", 1)[1]
+    rows = table.split("\n\n", 1)[0].splitlines()[2:]
+    listed = [row.split("|")[1].strip().strip("`") for row in rows]
+    fields = [field.name for field in dataclasses.fields(METHODS[method].Options)]
+    assert sorted(listed) == sorted(fields)

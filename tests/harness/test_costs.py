@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 
 import pytest
@@ -19,6 +20,19 @@ def test_the_stored_costs_are_what_the_committed_runs_give() -> None:
     assert (quick["version"], quick["digest"]) == (suite.version, suite.digest)
     assert quick["machine"] == "AMD EPYC, AVX512"
     assert set(quick["runs"]["pacman"]) == set(get_suite("quick").methods)
+
+
+def test_a_suite_s_description_names_the_time_its_measured_sweep_takes() -> None:
+    # `practice-bench list` shows the descriptions: "days on 2 cores" for a sweep of hours misled.
+    units = {"s": "seconds", "min": "minutes", "h": "hours"}
+    for name, known in costs.stored().items():
+        suite = get_suite(name)
+        said = re.findall(r"\b(seconds|minutes|hours|days)\b", suite.description)
+        if not said or known["version"] != suite.version:
+            continue
+        every = [cost for runs in known["runs"].values() for cost in runs.values()]
+        wall = costs.duration(costs.makespan(every * len(suite.seeds), 2))
+        assert units[wall.split()[-1]] in said, f"{name}: {suite.description!r}, but {wall}"
 
 
 def test_runs_go_longest_first_to_the_first_free_worker() -> None:

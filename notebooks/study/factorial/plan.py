@@ -49,6 +49,8 @@ LEARNING_RATES: Mapping[str, tuple[float, ...]] = {
 }
 ETA_STEPS = (0.00023, 0.0007, 0.0021)  # meta_gradient's learning_rate: η's step size
 PREDICTOR_STEPS = (0.0003, 0.001, 0.003)  # reward_prediction's learning_rate
+# What each method's swept learning_rate is, as the tuning table names it.
+SWEPT_NAMES = {"meta_gradient": "η step", "reward_prediction": "predictor step"}
 
 
 @dataclass(frozen=True)
@@ -407,23 +409,23 @@ def tuning_table(game: str) -> str:
     except SystemExit:  # not complete yet: nothing is chosen
         picked = {}
     lines = [
-        "| cell | setting | learner | seeds | mean AUC by matches | chosen |",
+        "| cell | swept value | learner | seeds | mean AUC by matches | chosen |",
         "| --- | --- | --- | --- | --- | --- |",
     ]
     for cell, label, options, learner in tuning_steps(game):
         # A setting without method options is stored under its method's name (no --label).
         mean, seeds = means.get((learner_name(learner), label if options else cell.method), (0, 0))
         if cell.swept is None:
-            shown = f"learning_rate={learner['learning_rate']:g}"
+            shown = f"learner's rate {learner['learning_rate']:g}"
             chosen = (
                 bool(picked) and picked[cell.label][1]["learning_rate"] == learner["learning_rate"]
             )
         else:
             name = cell.swept[0]
-            shown = f"{name}={options[name]:g}"
+            shown = f"{SWEPT_NAMES[cell.method]} {options[name]:g}"
             chosen = bool(picked) and picked[cell.label][0][name] == options[name]
         lines.append(
-            f"| {cell.label} | `{shown}` | {learner_name(learner)} | {seeds} | "
+            f"| {cell.label} | {shown} | {learner_name(learner)} | {seeds} | "
             f"{f'{mean:.3f}' if seeds else '—'} | {'yes' if chosen else ''} |"
         )
     return "\n".join(lines)
@@ -463,6 +465,14 @@ def factorial_table(game: str) -> str:
     return "\n".join(lines)
 
 
+CHOSEN_SAID = (
+    "match_only sweeps the learner's learning rate; each meta_gradient cell sweeps η's step size "
+    "and rp_std its predictor's, at the repro learner's rate. *Chosen* is filled in once every "
+    "setting of the game is complete on its three seeds, and every cell then learns at the rate "
+    "match_only chose."
+)
+
+
 def report() -> str:
     """The factorial so far, as Markdown: tuning, choices, the cells' scores and the verdict."""
     parts = [
@@ -470,7 +480,8 @@ def report() -> str:
         "from the runs beside it (the pre-registration: docs/study/factorial.md).",
     ]
     for game in GAMES:
-        parts += ["", f"## {game}: tuning on seeds {TUNING_SEEDS}", "", tuning_table(game)]
+        parts += ["", f"## {game}: tuning on seeds {TUNING_SEEDS}", "", CHOSEN_SAID]
+        parts += ["", tuning_table(game)]
         parts += ["", f"## {game}: the factorial on seeds {SEEDS}", "", factorial_table(game)]
     parts += ["", "## The verdict", "", verdict()]
     return "\n".join(parts) + "\n"
