@@ -153,3 +153,33 @@ def test_the_committed_summary_is_the_report_of_the_committed_runs(
     if not committed.exists():
         pytest.skip("no factorial run is committed yet")
     assert committed.read_text() == plan.report()
+
+
+def verdicts(rows: list[str]) -> dict[tuple[str, str], str]:
+    """(cell, control) -> the last column of each verdict row."""
+    cells = [[part.strip() for part in row.strip("|").split("|")] for row in rows]
+    return {(cell[1].removesuffix(" (primary)"), cell[2]): cell[-1] for cell in cells}
+
+
+def test_the_verdict_needs_every_seed_and_all_three_controls_beaten(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    plan = load_plan(monkeypatch)
+    low, high = [float(i) for i in range(10)], [float(i) + 20 for i in range(10)]
+    auc = dict.fromkeys(("match_only", "zero_reward", "rr_s1", "rr_s001"), low)
+    auc |= {"mg_s1_full": high, "mg_s1_policy": high, "mg_s001_full": low[:5]}
+    auc |= {"mg_s001_policy": [value + 0.5 for value in low]}  # overlapping: P about 0.55
+    said = verdicts(plan.verdict_rows("pong", auc))
+    assert said["mg_s1_full", "match_only"] == "yes"
+    assert said["mg_s1_full", "**all three**"] == "**met**"
+    assert said["mg_s001_policy", "zero_reward"] == "no"
+    assert said["mg_s001_policy", "**all three**"] == "**not met**"
+    # Five seeds of ten: no verdict yet, whatever the scores say.
+    assert said["mg_s001_full", "match_only"] == "not yet: 10 seeds each needed"
+    assert said["mg_s001_full", "**all three**"] == "**not complete**"
+    assert said["mg_s001_vhead", "**all three**"] == "**not complete**"  # not run at all
+    # One control beaten by too little on all seeds: not met, even with the others beaten.
+    auc["rr_s1"] = [value + 19.5 for value in low]
+    said = verdicts(plan.verdict_rows("pong", auc))
+    assert said["mg_s1_full", "match_only"] == "yes" and said["mg_s1_full", "rr_s1"] == "no"
+    assert said["mg_s1_full", "**all three**"] == "**not met**"

@@ -359,44 +359,69 @@ def main(argv: list[str]) -> int:
     return 0
 
 
-def verdict() -> str:
-    """The pre-registered criterion, per game and meta_gradient cell, as Markdown."""
-    import pandas as pd
-
-    from practice_bench.bootstrap import probability_of_improvement
+def cell_scores(game: str) -> dict[str, Any]:
+    """Each cell's runs on seeds 200-209 of ``game`` so far (label -> its run_scores rows)."""
     from practice_bench.report import run_scores
     from practice_bench.results import load_results
 
+    base = HERE / "runs" / game
+    found: dict[str, Any] = {}
+    for setting in sorted(base.glob("*/*")) if base.exists() else []:
+        for label, rows in run_scores(load_results(setting)).groupby("method"):
+            if str(label) in found:  # a cell run on two learner variants: which one counts?
+                raise SystemExit(f"{game}: {label} has runs in two folders; {setting} is one")
+            found[str(label)] = rows
+    return found
+
+
+def verdict_rows(game: str, auc: Mapping[str, Sequence[float]]) -> list[str]:
+    """The criterion's Markdown rows for ``game`` from each cell's AUCs by matches: a verdict
+    only where the cell and its control both have every seed, else how many they have."""
+    from practice_bench.bootstrap import probability_of_improvement
+
+    first, last = map(int, SEEDS.split("-"))
+    seeds = last - first + 1
+    lines = []
+    for cell, controls in CONTROLS.items():
+        met: list[bool | None] = []
+        for control in controls:
+            got = [len(auc.get(cell, ())), len(auc.get(control, ()))]
+            if not all(got):
+                met.append(None)
+                lines.append(f"| {game} | {cell} | {control} | not run yet | — |")
+                continue
+            estimate = probability_of_improvement([auc[cell]], [auc[control]])
+            whole = got == [seeds, seeds]
+            beats = estimate.value >= THRESHOLD and estimate.low > 0.5
+            met.append(beats if whole else None)
+            said = ("yes" if beats else "no") if whole else f"not yet: {seeds} seeds each needed"
+            lines.append(
+                f"| {game} | {cell}{' (primary)' if cell == PRIMARY else ''} | {control} | "
+                f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}] "
+                f"({got[0]} against {got[1]} seeds) | {said} |"
+            )
+        # Not met as soon as one control is not beaten on all seeds; met only when all three are.
+        if False in met:
+            overall = "not met"
+        elif None in met:
+            overall = "not complete"
+        else:
+            overall = "met"
+        lines.append(f"| {game} | {cell} | **all three** | | **{overall}** |")
+    return lines
+
+
+def verdict() -> str:
+    """The pre-registered criterion, per game and meta_gradient cell, as Markdown."""
     lines = [
         "| game | cell | control | P(cell > control) [95 % CI] | beats it |",
         "| --- | --- | --- | --- | --- |",
     ]
     for game in GAMES:
-        base = HERE / "runs" / game
-        frames = [run_scores(load_results(setting)) for setting in sorted(base.glob("*/*"))]
-        if not frames:
-            continue
-        scores = pd.concat(frames)
-        auc = {label: rows["auc"].to_numpy() for label, rows in scores.groupby("method")}
-        for cell, controls in CONTROLS.items():
-            met = []
-            for control in controls:
-                if cell not in auc or control not in auc:
-                    met.append(False)
-                    lines.append(f"| {game} | {cell} | {control} | not run yet | — |")
-                    continue
-                estimate = probability_of_improvement([auc[cell]], [auc[control]])
-                beats = estimate.value >= THRESHOLD and estimate.low > 0.5
-                met.append(beats)
-                lines.append(
-                    f"| {game} | {cell}{' (primary)' if cell == PRIMARY else ''} | {control} | "
-                    f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}] "
-                    f"({len(auc[cell])} against {len(auc[control])} seeds) | "
-                    f"{'yes' if beats else 'no'} |"
-                )
-            lines.append(
-                f"| {game} | {cell} | **all three** | | **{'met' if all(met) else 'not met'}** |"
-            )
+        found = cell_scores(game)
+        if found:
+            auc = {label: rows["auc"].to_numpy(dtype=float) for label, rows in found.items()}
+            lines += verdict_rows(game, auc)
     return "\n".join(lines)
 
 
@@ -437,20 +462,12 @@ def factorial_table(game: str) -> str:
     import numpy as np
 
     from practice_bench.bootstrap import batched_mean, stratified_bootstrap
-    from practice_bench.report import run_scores
-    from practice_bench.results import load_results
 
     lines = [
         "| cell | method | seeds | mean AUC by matches [95 % CI] | mean final |",
         "| --- | --- | --- | --- | --- |",
     ]
-    base = HERE / "runs" / game
-    found = {}
-    for setting in sorted(base.glob("*/*")) if base.exists() else []:
-        for label, rows in run_scores(load_results(setting)).groupby("method"):
-            if str(label) in found:  # a cell run on two learner variants: which one counts?
-                raise SystemExit(f"{game}: {label} has runs in two folders; {setting} is one")
-            found[str(label)] = rows
+    found = cell_scores(game)
     for cell in CELLS:
         rows = found.get(cell.label)
         if rows is None:
