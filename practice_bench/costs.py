@@ -191,7 +191,7 @@ def estimate(suite: Any, jobs: Iterable[Any], workers: int) -> Estimate | None:
             guessed.add(base)
         matches = job.config["schedule"]["matches"]
         per_run.append(cost * matches / known["matches"][game])
-    timed = known.get("timed", "CPU seconds of each run, one torch thread a run")
+    timed = what_was_timed(known)
     basis = (
         f"{suite.name} v{suite.version}'s runs as measured on {known['machine']}, "
         f"{known['measured']}, {timed}"
@@ -199,6 +199,11 @@ def estimate(suite: Any, jobs: Iterable[Any], workers: int) -> Estimate | None:
     return Estimate(
         sum(per_run), makespan(per_run, workers), basis, tuple(sorted(guessed)), known["machine"]
     )
+
+
+def what_was_timed(known: Mapping[str, Any]) -> str:
+    """What a suite's stored costs time, in words (runs' CPU unless the entry says otherwise)."""
+    return str(known.get("timed", "CPU seconds of each run, one torch thread a run"))
 
 
 def _measured_suite(suite: Any, known: Mapping[str, Any]) -> bool:

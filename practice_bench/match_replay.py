@@ -154,10 +154,7 @@ def _practice_play(
     if budget.amount == 0:
         return None
     if plays_extra_matches:
-        if budget.unit == "steps":
-            return Play("match", budget.amount, "steps", True)
-        steps = budget.amount * schedule.practice_env.episode_steps
-        return Play("match", steps, "steps", True)
+        return Play("match", budget.steps(schedule.practice_env.episode_steps), "steps", True)
     if schedule.practice_as_extra_matches:
         return Play("match", budget.amount, budget.unit, True)
     if not practises:

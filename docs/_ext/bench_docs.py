@@ -360,10 +360,13 @@ def bench_cost() -> str:
     return text
 
 
-# What a side-by-side measure shared its machine with, where its log says so (suite_cost.json
-# does not record it): why its seconds are above the suite's measured runs'.
-SIDE_BY_SIDE_SHARED: Mapping[int, str] = {
-    7: "it ran beside the board's scoring (one scored run at a time) on the same two cores",
+# How a side-by-side measure was made where its research log says so and its suite_cost.json
+# does not, keyed by (suite version, the day measured): said only for that measure.
+SIDE_BY_SIDE_NOTES: Mapping[tuple[int, str], str] = {
+    (7, "2026-12-25"): (
+        "it timed one tuning seed (100), not the evaluation's, and shared the two cores with the "
+        "board's scoring (one scored run at a time)"
+    ),
 }
 
 
@@ -378,10 +381,11 @@ def _side_by_side(
         else f"the first {measured['seconds']:g} % of every run's blocks"
     )
     why = ""
-    if runs and version in SIDE_BY_SIDE_SHARED:
+    note = SIDE_BY_SIDE_NOTES.get((version, measured["measured"]))
+    if runs and note is not None and measured["suite_cost_current_cpu_s"] > sum(runs):
         why = (
-            f"; version {version}'s figure is above its {len(runs)} runs' {sum(runs):,.0f} s "
-            f"because {SIDE_BY_SIDE_SHARED[version]}"
+            f"; version {version}'s figure is above its {len(runs)} runs' {sum(runs):,.0f} s: "
+            f"{note}"
         )
     return (
         f"Side by side with version 6 on one machine ({measured['machine']}, "
@@ -396,7 +400,7 @@ def _side_by_side(
 def tuning_cost() -> str:
     """What trying a method on the quick suite costs (submitting's step 2), from costs.json: each
     method's runs, and `--methods <method>,match_only` on two workers."""
-    from practice_bench.costs import duration, makespan, stored
+    from practice_bench.costs import duration, makespan, stored, what_was_timed
     from practice_bench.suites import get_suite
 
     suite = get_suite("quick")
@@ -420,7 +424,7 @@ def tuning_cost() -> str:
     return (
         f"From quick v{suite.version}'s measured runs (`practice_bench/released/costs.json`: "
         f"{known['machine']}, {known['measured']}, seeds {min(suite.seeds)}–{max(suite.seeds)}, "
-        f"one torch thread a run), a method's {len(suite.games) * seeds} runs take {cpu} of "
+        f"{what_was_timed(known)}), a method's {len(suite.games) * seeds} runs take {cpu} of "
         f"CPU; with match_only beside it, two runs at a time, about "
         f"{duration(walls[cheapest])} of wall time ({cheapest}) to {duration(walls[costliest])} "
         f"({costliest}).\n"

@@ -33,7 +33,14 @@ __all__ = [
     "RunLimits",
     "execute_job",
     "make_backend",
+    "workers_of",
 ]
+
+
+def workers_of(backend: Backend) -> int:
+    """How many runs ``backend`` runs at once (this machine's cores where it does not say: a
+    Ray backend left to size itself)."""
+    return int(getattr(backend, "workers", None) or os.cpu_count() or 1)
 
 
 def make_backend(

@@ -19,6 +19,7 @@ import sys
 from collections.abc import Sequence
 
 import typer
+from rich.markup import escape
 
 from .app import app, console
 
@@ -49,10 +50,12 @@ def main(argv: Sequence[str] | None = None) -> None:
         where = ""
         if context is not None and " " in context.command_path:
             where = f" (see practice-bench {context.command_path.split(' ', 1)[-1]} --help)"
-        console.print(f"[bold red]error:[/] {error.format_message()}{where}", highlight=False)
+        console.print(
+            f"[bold red]error:[/] {escape(error.format_message())}{where}", highlight=False
+        )
         sys.exit(2)
     except other as error:
-        console.print(f"[bold red]error:[/] {error.format_message()}", highlight=False)
+        console.print(f"[bold red]error:[/] {escape(error.format_message())}", highlight=False)
         sys.exit(getattr(error, "exit_code", 1))
     except typer.Abort:
         sys.exit(130)

@@ -3,7 +3,6 @@ a run in a log."""
 
 from __future__ import annotations
 
-import os
 import time
 from typing import Any
 
@@ -120,8 +119,3 @@ class SweepDisplay:
                 highlight=False,
             )
         self._update_overall()
-
-
-def _workers_of(backend: Any) -> int:
-    """How many runs ``backend`` runs at once (a Ray cluster's CPUs where it decides)."""
-    return int(getattr(backend, "workers", None) or os.cpu_count() or 1)

@@ -11,10 +11,11 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from practice_bench.backends import workers_of
 from practice_bench.backends.limits import DEFAULT_MEMORY_GIB, DEFAULT_TIMEOUT_S
 
 from .app import app, console, fail
-from .display import SweepDisplay, _workers_of
+from .display import SweepDisplay
 from .parsing import (
     DEFAULT_SUITE,
     SUITE_NAMES,
@@ -260,7 +261,7 @@ def run_command(
                 + (" ..." if len(plan.rerun) > 5 else ""),
                 highlight=False,
             )
-        expected = estimate(spec, plan.jobs, _workers_of(runner_backend))
+        expected = estimate(spec, plan.jobs, workers_of(runner_backend))
         if expected is not None and plan.jobs:
             expected = calibration.scale(expected)
         console.print(

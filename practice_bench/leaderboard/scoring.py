@@ -56,7 +56,14 @@ from typing import Any
 import pandas as pd
 
 from practice_bench import calibration
-from practice_bench.backends import Job, LocalBackend, Outcome, RunLimits, make_backend
+from practice_bench.backends import (
+    Job,
+    LocalBackend,
+    Outcome,
+    RunLimits,
+    make_backend,
+    workers_of,
+)
 from practice_bench.backends.messages import clean_text
 from practice_bench.backends.sandbox import Sandbox, find_sandbox
 from practice_bench.costs import duration, estimate
@@ -458,13 +465,12 @@ def score(
     if target.exists() and not replace:
         raise SubmissionError(f"{target} exists: an entry is scored once (rescore with --replace)")
     sandbox, sandbox_note = containment(backend_name, unsandboxed, say)
-    count = workers if workers is not None else None
     if backend_name == "local":
         backend: Any = LocalBackend(
-            count or 1, sandbox=sandbox, limits=RunLimits(UNTIMED_S, memory_gib)
+            workers or 1, sandbox=sandbox, limits=RunLimits(UNTIMED_S, memory_gib)
         )
     else:
-        backend = make_backend(backend_name, count, address, RunLimits(UNTIMED_S, memory_gib))
+        backend = make_backend(backend_name, workers, address, RunLimits(UNTIMED_S, memory_gib))
     try:
         backend.prepare()  # the worker slots start while the method is inspected
         return _score(
@@ -522,8 +528,7 @@ def _score(
         f"scoring {submission.name} on {suite.describe()}: {len(jobs)} runs{extra}{resumed} on "
         f"{backend.describe(per_run=True)}; {_limits_said(jobs + hidden_jobs)}"
     )
-    # workers=None means one worker, as in score's LocalBackend and in _time_reference.
-    expected = estimate(suite, todo, workers or 1)
+    expected = estimate(suite, todo, workers_of(backend))
     if expected is not None and todo:
         expected = calibration.scale(expected)
         say(expected.describe())

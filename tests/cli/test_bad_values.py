@@ -91,10 +91,10 @@ def test_a_usage_error_without_a_context_is_still_one_line(
     import practice_bench.cli as cli
 
     def refuse(**_: object) -> None:
-        raise cli._click_error("UsageError")("no context here")
+        raise cli._click_error("UsageError")("no context [here]")
 
     monkeypatch.setattr(cli, "app", refuse)
     with pytest.raises(SystemExit) as ended:
         cli.main(["run"])
     assert ended.value.code == 2
-    assert capsys.readouterr().out.strip() == "error: no context here"
+    assert capsys.readouterr().out.strip() == "error: no context [here]"  # brackets kept whole

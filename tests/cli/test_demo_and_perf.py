@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -104,7 +105,10 @@ def test_perf_help_says_what_seconds_means_for_every_benchmark() -> None:
     command = typer.main.get_command(app).get_command(None, "perf")  # type: ignore[attr-defined]
     (option,) = [param for param in command.params if param.name == "seconds"]
     help_text = " ".join(option.help.split())
-    missing = [name for name in perf.available() if name not in help_text]
+    # Whole names: "lock" is in "blocks" too.
+    missing = [
+        name for name in perf.available() if not re.search(rf"\b{re.escape(name)}\b", help_text)
+    ]
     assert not missing, f"--seconds' help does not say what it means for {missing}"
     assert "suite-cost plays this percent of every run's blocks (100: whole runs)" in help_text
 

@@ -183,3 +183,19 @@ def test_the_verdict_needs_every_seed_and_all_three_controls_beaten(
     said = verdicts(plan.verdict_rows("pong", auc))
     assert said["mg_s1_full", "match_only"] == "yes" and said["mg_s1_full", "rr_s1"] == "no"
     assert said["mg_s1_full", "**all three**"] == "**not met**"
+    # A control failed and another not run yet: not met (no seed can undo the failure).
+    del auc["rr_s1"]
+    said = verdicts(plan.verdict_rows("pong", auc))
+    assert said["mg_s001_policy", "rr_s001"] == "no" and said["mg_s1_full", "rr_s1"] == "—"
+    assert said["mg_s001_policy", "**all three**"] == "**not met**"
+    # Near the threshold: 3 ahead gives P 0.755 with the interval above 0.5, 2.5 ahead 0.72.
+    auc["rr_s1"] = low
+    auc["mg_s1_policy"] = [value + 3 for value in low]
+    auc["mg_s1_full"] = [value + 2.5 for value in low]
+    said = verdicts(plan.verdict_rows("pong", auc))
+    assert said["mg_s1_policy", "**all three**"] == "**met**"
+    assert said["mg_s1_full", "match_only"] == "no"
+    # rp_std is held to match_only by the same rule, outside the criterion.
+    auc["rp_std"] = high
+    said = verdicts(plan.verdict_rows("pong", auc))
+    assert said["rp_std", "match_only"] == "yes" and ("rp_std", "**all three**") not in said

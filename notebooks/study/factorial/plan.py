@@ -23,6 +23,7 @@ setting of `tune` is complete on its seeds, and reads the choices from the tunin
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -118,6 +119,8 @@ CONTROLS = {
     for cell in CELLS
     if cell.method == "meta_gradient"
 }
+# Reported with the same rule but outside the criterion: the paper's Question 3 baseline.
+REPORTED = {"rp_std": ("match_only",)}
 
 
 def learner_name(learner: Mapping[str, Any]) -> str:
@@ -359,6 +362,7 @@ def main(argv: list[str]) -> int:
     return 0
 
 
+@functools.cache  # report() reads it twice a game: for the table and for the verdict
 def cell_scores(game: str) -> dict[str, Any]:
     """Each cell's runs on seeds 200-209 of ``game`` so far (label -> its run_scores rows)."""
     from practice_bench.report import run_scores
@@ -382,7 +386,7 @@ def verdict_rows(game: str, auc: Mapping[str, Sequence[float]]) -> list[str]:
     first, last = map(int, SEEDS.split("-"))
     seeds = last - first + 1
     lines = []
-    for cell, controls in CONTROLS.items():
+    for cell, controls in {**CONTROLS, **REPORTED}.items():
         met: list[bool | None] = []
         for control in controls:
             got = [len(auc.get(cell, ())), len(auc.get(control, ()))]
@@ -400,6 +404,8 @@ def verdict_rows(game: str, auc: Mapping[str, Sequence[float]]) -> list[str]:
                 f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}] "
                 f"({got[0]} against {got[1]} seeds) | {said} |"
             )
+        if cell in REPORTED:
+            continue
         # Not met as soon as one control is not beaten on all seeds; met only when all three are.
         if False in met:
             overall = "not met"
@@ -412,7 +418,8 @@ def verdict_rows(game: str, auc: Mapping[str, Sequence[float]]) -> list[str]:
 
 
 def verdict() -> str:
-    """The pre-registered criterion, per game and meta_gradient cell, as Markdown."""
+    """The pre-registered criterion, per game and meta_gradient cell, and rp_std against
+    match_only by the same rule, as Markdown."""
     lines = [
         "| game | cell | control | P(cell > control) [95 % CI] | beats it |",
         "| --- | --- | --- | --- | --- |",
