@@ -195,6 +195,21 @@ def test_the_verdict_needs_every_seed_and_all_three_controls_beaten(
     said = verdicts(plan.verdict_rows("pong", auc))
     assert said["mg_s1_policy", "**all three**"] == "**met**"
     assert said["mg_s1_full", "match_only"] == "no"
+    # Exactly at the threshold counts (P >= 0.75): 3 ahead but the first seed 2.5 ahead wins 75
+    # of the 100 pairs; the second 0.5 lower too wins 74.5, not enough though its interval is
+    # above 0.5 too (three decimals: ten seeds against ten give P in steps of 0.005).
+    at_threshold = [value + 3 for value in low]
+    at_threshold[0] = 2.5
+    auc["mg_s1_full"] = at_threshold
+    row = next(
+        row for row in plan.verdict_rows("pong", auc) if "mg_s1_full (primary) | match_only" in row
+    )
+    assert "| 0.750 [0.515, 0.930]" in row and row.endswith("| yes |")
+    auc["mg_s1_full"] = [*at_threshold[:1], 3.5, *at_threshold[2:]]
+    row = next(
+        row for row in plan.verdict_rows("pong", auc) if "mg_s1_full (primary) | match_only" in row
+    )
+    assert "| 0.745 [0.515, 0.925]" in row and row.endswith("| no |")
     # rp_std is held to match_only by the same rule, outside the criterion.
     auc["rp_std"] = high
     said = verdicts(plan.verdict_rows("pong", auc))

@@ -401,7 +401,7 @@ def verdict_rows(game: str, auc: Mapping[str, Sequence[float]]) -> list[str]:
             said = ("yes" if beats else "no") if whole else f"not yet: {seeds} seeds each needed"
             lines.append(
                 f"| {game} | {cell}{' (primary)' if cell == PRIMARY else ''} | {control} | "
-                f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}] "
+                f"{estimate.value:.3f} [{estimate.low:.3f}, {estimate.high:.3f}] "
                 f"({got[0]} against {got[1]} seeds) | {said} |"
             )
         if cell in REPORTED:
