@@ -67,6 +67,9 @@ class LocalBackend:
         reuse_process: perf only: each slot runs its runs in its own process, one after another,
             without limits or isolation (backends/zygote.py), to measure what a fresh process
             per run costs.
+        keep_slots: slots that end an ``execute`` idle and whole serve the next one (a Ray
+            worker keeps one for all its runs: backends/ray_cluster.py); :meth:`close` ends them.
+            Each run still has a fresh process of its own.
     """
 
     name = "local"
@@ -79,6 +82,7 @@ class LocalBackend:
         limits: RunLimits | None = None,
         sandbox: Sandbox | None = None,
         reuse_process: bool = False,
+        keep_slots: bool = False,
     ) -> None:
         # More runs at once than a few per core only make each slower (and cost memory).
         self.workers = check_workers(workers, WORKERS_PER_CORE * (os.cpu_count() or 1))
@@ -88,6 +92,7 @@ class LocalBackend:
         self.limits = limits or RunLimits()
         self.sandbox = sandbox
         self.reuse_process = reuse_process
+        self.keep_slots = keep_slots
         self.starts_failed = 0  # slots that died before a run ended in them, in a row
         self._started: list[_Slot] = []  # slots started by prepare(), for the next execute()
 
@@ -207,8 +212,16 @@ class LocalBackend:
                         yield Outcome.failure(job, f"Timeout: {limits.timeout_message()}")
         finally:  # done, or interrupted (Ctrl-C, SIGTERM): no slot outlives the sweep
             for slot in slots:
-                self._stop(slot)
+                if self.keep_slots and self._idle(slot):
+                    self._started.append(slot)
+                else:
+                    self._stop(slot)
             selector.close()
+
+    @staticmethod
+    def _idle(slot: _Slot) -> bool:
+        """Whether a slot can serve another run: alive, ready and running none."""
+        return slot.ready and slot.job is None and not slot.ended and slot.process.poll() is None
 
     def _keep_stderr(self, slot: _Slot) -> None:
         assert slot.process.stderr is not None

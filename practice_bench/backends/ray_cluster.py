@@ -5,6 +5,7 @@ Ray is imported only here, and only when this backend is made.
 
 from __future__ import annotations
 
+import atexit
 import os
 import socket
 import time
@@ -14,8 +15,9 @@ from typing import Any
 from practice_bench.threads import worker_environment
 
 from .errors import POLL_S, WORKERS_PER_CORE, BackendError, check_workers, threads_or_error
-from .jobs import PROGRESS_INTERVAL_S, Job, Outcome, ProgressFn, execute_job
-from .limits import RunLimits, enter_run_process
+from .jobs import PROGRESS_INTERVAL_S, Job, Outcome, ProgressFn
+from .limits import RunLimits
+from .local import LocalBackend
 
 CONNECT_TIMEOUT_S = 5.0  # an unreachable Ray address is reported after this long
 
@@ -50,12 +52,25 @@ def _resolve_auto() -> str:
         ) from None
 
 
-def _ray_task(job: Job, board: Any, threads: int, interval: float, limits: RunLimits) -> Outcome:
-    """One run as a Ray task in a worker process of its own (``max_calls=1``: the process exits
-    after the run); progress goes to the board actor without waiting for it."""
-    os.environ.update(worker_environment(threads))
-    enter_run_process(limits)
+# The worker slot of this Ray worker process (a local backend of one slot, kept between tasks).
+_SLOT: LocalBackend | None = None
 
+
+def _worker_slot(threads: int) -> LocalBackend:
+    """This Ray worker's slot, started by its first task: a zygote that forks a fresh process
+    per run, as the local backend's slots do, so that a run starts in milliseconds instead of a
+    Ray worker process importing torch and the package anew."""
+    global _SLOT
+    if _SLOT is None:
+        os.environ.update(worker_environment(threads))
+        _SLOT = LocalBackend(1, keep_slots=True)
+        atexit.register(_SLOT.close)
+    return _SLOT
+
+
+def _ray_task(job: Job, board: Any, threads: int, interval: float, limits: RunLimits) -> Outcome:
+    """One run as a Ray task: in a fresh process forked by this worker's slot, under the run's
+    limits; progress goes to the board actor without waiting for it."""
     import ray
 
     def report(run_id: str, done: int, matches: int) -> None:
@@ -63,7 +78,10 @@ def _ray_task(job: Job, board: Any, threads: int, interval: float, limits: RunLi
         if done == matches:  # the board has every report of the run before its outcome is ready
             ray.get(sent)
 
-    return limits.name_memory_error(execute_job(job, report, interval))
+    slot = _worker_slot(threads)
+    slot.progress_interval, slot.limits = interval, limits
+    outcomes = list(slot.execute([job], report))
+    return outcomes[0]
 
 
 class _ProgressBoard:
@@ -173,8 +191,9 @@ class RayBackend:
                 .options(name="practice_bench_progress", get_if_exists=True)
                 .remote()
             )
-            # A fresh worker process per run: nothing one run does reaches the next.
-            task = ray.remote(num_cpus=1, max_retries=0, max_calls=1)(_ray_task)
+            # Each worker's slot forks a fresh process per run: nothing one run does reaches the
+            # next, and the worker (which runs nothing of a run's) serves run after run.
+            task = ray.remote(num_cpus=1, max_retries=0)(_ray_task)
             # No more runs in flight than there are CPUs: Ray does not keep submission order, and
             # the plan's longest-first order is what keeps the workers busy until the end.
             limit = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))

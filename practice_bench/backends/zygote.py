@@ -324,9 +324,18 @@ def _wipe_scratch() -> None:
 _running: tuple[int, bool] | None = None  # the run running now, for the SIGTERM handler
 
 
+def _remove_scratch() -> None:
+    """Remove the slot's scratch folder as the slot ends: the driver does too when it stops the
+    slot, but a driver that dies (a Ray worker killed, kill -9) leaves that to the slot."""
+    folder = os.environ.get(SCRATCH_VARIABLE)
+    if folder:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def _stop(signum: int, frame: object) -> None:
     if _running is not None:
         _end(*_running)
+    _remove_scratch()
     os._exit(0)
 
 
@@ -364,8 +373,10 @@ def main() -> None:
         try:
             message = receive(source, 1 << 30)
         except EOFError:  # the driver is gone
+            _remove_scratch()
             return
         if message["kind"] == "stop":
+            _remove_scratch()
             return
         job = Job.from_dict(message["job"])
         limits = RunLimits(**message["limits"])

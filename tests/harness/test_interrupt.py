@@ -26,11 +26,11 @@ def _terminal_signals() -> None:
 
 
 def started_sweep(
-    out: Path, matches: int, own_group: bool = False
+    out: Path, matches: int, own_group: bool = False, env: dict[str, str] | None = None
 ) -> tuple[list[str], subprocess.Popen, set]:
     """A 2-worker smoke sweep of ``matches`` a run into ``out`` (with ``own_group``, in a process
-    group of its own, as a terminal's foreground job), once both runs are under way: its command,
-    process and workers."""
+    group of its own, as a terminal's foreground job; in ``env`` where given), once both runs are
+    under way: its command, process and workers."""
     command = [sys.executable, "-c", "from practice_bench.cli import app; app()", "run"]
     command += ["--suite", "smoke", "--games", "corridor", "--methods", "meta_gradient"]
     command += ["--seeds", "0-1", "--matches", str(matches), "--workers", "2", "--out", str(out)]
@@ -41,6 +41,7 @@ def started_sweep(
         text=True,
         start_new_session=own_group,
         preexec_fn=_terminal_signals,
+        env=env,
     )
     # Generous: the slots' warm-up (torch's first steps) took over a minute with both cores busy.
     deadline = time.monotonic() + 180
@@ -83,3 +84,20 @@ def test_ctrl_c_to_the_process_group_stops_the_sweep(tmp_path: Path) -> None:
     _, sweep, workers = started_sweep(out, matches=20_000, own_group=True)
     os.killpg(sweep.pid, signal.SIGINT)
     assert_stopped(out, sweep, workers)
+
+
+def test_a_killed_driver_leaves_no_worker_and_no_scratch_folder(tmp_path: Path) -> None:
+    """kill -9 of the driver: its worker slots end their runs and themselves, and remove their
+    scratch folders (what the driver does when it stops them, and cannot do dead)."""
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    environment = {**os.environ, "TMPDIR": str(scratch)}
+    _, sweep, workers = started_sweep(tmp_path / "out", matches=20_000, env=environment)
+    assert len(list(scratch.iterdir())) == 2, "each of the two slots has a scratch folder"
+    sweep.send_signal(signal.SIGKILL)
+    sweep.wait()
+    deadline = time.monotonic() + 20
+    while [pid for pid in workers if alive(pid)] and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in workers if alive(pid)], "no worker outlives the driver"
+    assert list(scratch.iterdir()) == [], "no scratch folder left behind"

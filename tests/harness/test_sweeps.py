@@ -210,6 +210,24 @@ def test_a_worker_that_dies_fails_its_run_only(tmp_path: Path) -> None:
     ]
 
 
+def test_a_kept_slot_serves_the_next_sweep_and_ends_with_close(tmp_path: Path) -> None:
+    """keep_slots (a Ray worker's slot, backends/ray_cluster.py): the next sweep's runs fork
+    from the same slot, each still in a fresh process (the same run gives the same metrics);
+    close() ends the slot and its scratch folder. Without it a sweep's slots end with it."""
+    kept = LocalBackend(1, keep_slots=True)
+    run_sweep(corridor_plan(tmp_path / "first", ["meta_gradient"], [0]), kept)
+    (slot,) = kept._started
+    assert slot.process.poll() is None and slot.scratch and Path(slot.scratch).is_dir()
+    summary = run_sweep(corridor_plan(tmp_path / "second", ["meta_gradient"], [0]), kept)
+    assert summary.completed == ["corridor/meta_gradient/seed_0"] and kept._started == [slot]
+    pd.testing.assert_frame_equal(metrics(tmp_path / "first"), metrics(tmp_path / "second"))
+    kept.close()
+    assert slot.process.poll() is not None and not Path(slot.scratch).exists()
+    plain = LocalBackend(1)
+    run_sweep(corridor_plan(tmp_path / "third", ["meta_gradient"], [0]), plain)
+    assert plain._started == []
+
+
 def test_results_of_another_suite_or_config_are_refused(tmp_path: Path) -> None:
     run_sweep(corridor_plan(tmp_path, ["match_only"], [0]), LocalBackend(1))
     smoke_version = get_suite("smoke").version
