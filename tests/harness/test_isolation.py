@@ -17,7 +17,7 @@ import pytest
 from practice_bench.results import load_results, load_status
 from tests.reference.metrics import HERE as REFERENCE
 
-from .processes import alive, descendants
+from ..processes import alive, descendants
 
 # End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
 pytestmark = pytest.mark.integration

@@ -31,6 +31,8 @@ from practice_bench.leaderboard.scoring import score
 from practice_bench.leaderboard.submission import LEADERBOARDS, REPOSITORY, SubmissionError
 from practice_bench.leaderboard.verify import verify
 
+from ..processes import descendants, living, started
+
 HOSTILE = Path(__file__).parent / "hostile"
 SANDBOX, SANDBOX_NOTE = find_sandbox()
 # End to end (fresh processes, sandboxes, kernels, installs): `make test-integration`; CI runs it.
@@ -382,44 +384,6 @@ def test_without_a_sandbox_scoring_refuses_and_a_trial_is_never_published(
     assert record["sandboxed"] is False and any("UNSANDBOXED" in line for line in said)
     with pytest.raises(BuildError, match="entry atexit_answer was scored without the sandbox"):
         build("smoke", root, screenshot=False, say=lambda _: None)
-
-
-def descendants(pid: int) -> set[int]:
-    """Every process below ``pid``, from /proc."""
-    parents: dict[int, int] = {}
-    for name in os.listdir("/proc"):
-        if name.isdigit():
-            try:
-                stat = Path(f"/proc/{name}/stat").read_text()
-            except OSError:
-                continue
-            parents[int(name)] = int(stat[stat.rindex(")") + 2 :].split()[1])
-    found, frontier = set(), {pid}
-    while frontier:
-        frontier = {child for child, parent in parents.items() if parent in frontier} - found
-        found |= frontier
-    return found
-
-
-def started(pid: int) -> tuple[str, int] | None:
-    """A process's state letter and start time (which tells it from a later one with its pid)."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return None
-    fields = stat[stat.rindex(")") + 2 :].split()
-    return fields[0], int(fields[19])
-
-
-def living(snapshot: dict[int, int]) -> dict[int, str]:
-    """The command lines of the processes in ``snapshot`` still running; a zombie has ended."""
-    found = {}
-    for pid, start in snapshot.items():
-        now = started(pid)
-        if now is not None and now[1] == start and now[0] not in "ZX":
-            command = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ")
-            found[pid] = command.decode(errors="replace")[:200]
-    return found
 
 
 def test_a_killed_driver_leaves_nothing_behind_and_the_next_score_resumes(
