@@ -52,6 +52,7 @@ from .networks import (
     NumpyActorCritic,
     SavedPass,
 )
+from .numpy_match_update import NumpyMatchUpdate
 from .rollout import Played, Rollout
 from .settings import check_fields
 
@@ -120,6 +121,10 @@ class A2CConfig:
     # A value head of its own for practice (on the shared trunk): practice updates fit it, not
     # the head match values come from. False: one value head for both, the paper's network.
     practice_value_head: bool = False
+    # Match updates computed in numpy (agents/numpy_match_update.py; MLP trunks on flat
+    # features): the same loss and steps at about a quarter of torch's cost on small networks,
+    # equal to float32 rounding, not bit for bit; practice updates stay in torch.
+    numpy_match_updates: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -173,6 +178,9 @@ class A2C(LearnerBase):
             self._numpy = NumpyActorCritic(self.network)
         elif isinstance(trunk, GridTrunk) and observation_space.dtype == np.float32:
             self._grid = GridActing(self.network)
+        self._numpy_update = (
+            NumpyMatchUpdate(self.network, self.params) if config.numpy_match_updates else None
+        )
 
     def policy_parameters(self) -> list[torch.Tensor]:
         return list(self.params.values())
@@ -379,6 +387,9 @@ class A2C(LearnerBase):
     def _step(self, rollout: Rollout, returns: torch.Tensor) -> None:
         """Clipped RMSProp on the A2C loss of a match window, in place; with match_epochs > 1,
         further steps on the clipped surrogate of the same window."""
+        if self._numpy_update is not None:
+            self._numpy_step(rollout, returns)
+            return
         advantages = None
         if self.config.match_epochs > 1 or self.config.normalize_advantages:
             # Every pass reads the window as the first layer does: centre PacMan's grid once,
@@ -396,6 +407,30 @@ class A2C(LearnerBase):
         self._rmsprop_step_(grads)
         for _ in range(self.config.match_epochs - 1):
             self._rmsprop_step_(self._surrogate_gradient(rollout, returns, advantages))
+
+    def _numpy_step(self, rollout: Rollout, returns: torch.Tensor) -> None:
+        """:meth:`_step` in numpy (``numpy_match_updates``)."""
+        assert self._numpy_update is not None  # _step calls this only where it was made
+        where = f"match update {self.updates['match']} of the a2c learner"
+
+        def check(quantity: str, value: float) -> None:
+            check_finite(value, self.method_name, where, quantity)
+
+        config = self.config
+        self._numpy_update.step(
+            rollout.obs.numpy(),
+            rollout.actions.numpy(),
+            returns.numpy(),
+            rollout.behaviour_log_probs.numpy(),
+            self.rmsprop.square_average,
+            self.learning_rate,
+            self.rmsprop_settings,
+            self.coefficients,
+            config.match_epochs,
+            config.clip_range,
+            config.normalize_advantages,
+            check,
+        )
 
     def _rmsprop_step_(self, grads: Sequence[torch.Tensor]) -> None:
         with torch.no_grad():

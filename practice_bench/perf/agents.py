@@ -26,6 +26,11 @@
   SB3 features extractor, linear policy and value heads), SB3's TensorFlow-like RMSProp with the
   same settings and the same linear learning-rate decay, one torch thread for both; built outside
   the timing, measured in alternating rounds.
+* match_update_ms_{torch,numpy}_quick_{pong,pacman}, match_update_numpy_speedup_quick_{pong,
+  pacman}: one A2C match update (returns and the steps, the method's hook included) on the
+  windows of a quick match_only run's first blocks (seed 100), torch's path against
+  ``numpy_match_updates``' on the same windows, two learners of one seed, alternating rounds,
+  medians; one torch thread, one BLAS thread.
 * meta_gradient_peak_rss_mb: the peak resident memory of a pixel Pong meta_gradient run with the
   paper's buffer full (12,000 stacked frames: 16 copies play 750-step matches) and batch 1,000,
   measured in a subprocess.
@@ -443,6 +448,73 @@ def a2c_speed(seconds: float) -> list[Figure]:
         Figure("sb3_a2c_steps_per_s", anchor, "steps/s", note="same env, network, steps"),
         at_least("a2c_vs_sb3_speed_ratio", rate / anchor, SB3_TARGET, "ratio", "x SB3 A2C"),
     ]
+
+
+# -- the two match-update paths -----------------------------------------------------------------
+
+MATCH_UPDATE_WINDOWS = 200  # windows each path steps on in a round
+
+
+def _match_windows(game: str) -> tuple[Any, list[Any]]:
+    """A quick match_only session of ``game`` (seed 100) and the match windows of its first
+    blocks, as its learner saw them."""
+    from practice_bench.runner import make_run_config
+    from practice_bench.suites.quick import suite
+    from practice_bench.training import Session
+
+    session = Session(make_run_config(suite().entry(game), "match_only", 100))
+    learner, windows = session.learner, []
+    update = learner.match_update
+
+    def keep(rollout: Any, method: Any) -> None:
+        windows.append(rollout)
+        update(rollout, method)
+
+    learner.match_update = keep
+    block = 0
+    while len(windows) < MATCH_UPDATE_WINDOWS:
+        session.play_block(block)
+        block += 1
+    learner.match_update = update
+    return session, windows[:MATCH_UPDATE_WINDOWS]
+
+
+@benchmark("match_update")
+def match_update(seconds: float) -> list[Figure]:
+    import dataclasses
+
+    from threadpoolctl import threadpool_limits
+
+    from practice_bench.agents.a2c import a2c_from_env
+    from practice_bench.threads import set_torch_threads
+
+    set_torch_threads()
+    figures = []
+    with threadpool_limits(1):  # as a run process's BLAS
+        for game in ("pong", "pacman"):
+            session, windows = _match_windows(game)
+            torch_path = session.learner
+            config = dataclasses.replace(torch_path.config, numpy_match_updates=True)
+            numpy_path = a2c_from_env(session.match_env, config)
+            numpy_path.network.load_state_dict(torch_path.network.state_dict())
+            method = session.method
+            times: dict[str, list[float]] = {"torch": [], "numpy": []}
+            for _ in range(max(2, int(seconds))):
+                for name, learner in (("torch", torch_path), ("numpy", numpy_path)):
+                    method.learner = learner
+                    start = time.perf_counter()
+                    for window in windows:
+                        learner.match_update(window, method)
+                    times[name].append(1e3 * (time.perf_counter() - start) / len(windows))
+            session.close()
+            torch_ms, numpy_ms = (statistics.median(times[name]) for name in ("torch", "numpy"))
+            note = f"quick {game}, {windows[0].steps} samples a window"
+            figures += [
+                Figure(f"match_update_ms_torch_quick_{game}", torch_ms, "ms", note=note),
+                Figure(f"match_update_ms_numpy_quick_{game}", numpy_ms, "ms", note=note),
+                Figure(f"match_update_numpy_speedup_quick_{game}", torch_ms / numpy_ms, "ratio"),
+            ]
+    return figures
 
 
 # -- memory ------------------------------------------------------------------------------------

@@ -671,3 +671,46 @@ def test_entropy_final_anneals_the_entropy_bonus_linearly_over_the_run() -> None
     )
     # The schedule's end equal to its start is the constant bonus, to the bit.
     assert parameters_after(entropy_final=0.01).equal(parameters_after())
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {},
+        {"match_epochs": 3, "learning_rate": 0.05},  # ratios leave the clip range: clipped steps
+        {"match_epochs": 2, "normalize_advantages": True},
+        {"practice_value_head": True, "entropy_coefficient": 0.1},
+        {"gae_lambda": 0.9, "max_grad_norm": 0.05},
+    ],
+    ids=lambda change: "-".join(f"{k}={v}" for k, v in change.items()) or "defaults",
+)
+def test_numpy_match_updates_take_torchs_steps_to_float32_rounding(change: dict) -> None:
+    """The numpy path is the same loss and the same clipped RMSProp steps (a match and then a
+    practice period, which stays in torch), not bit for bit: its sums run in another order."""
+    torch_path = parameters_after(**change)
+    numpy_path = parameters_after(numpy_match_updates=True, **change)
+    assert not torch.equal(torch_path, numpy_path)
+    assert torch.allclose(torch_path, numpy_path, rtol=1e-4, atol=1e-6)
+
+
+def test_numpy_match_updates_leave_torch_out_of_match_updates_only() -> None:
+    learner, env = learner_and_env(numpy_match_updates=True)
+    passes = []
+    learner._loss_gradient = lambda kind, *args, **kwargs: passes.append(kind)  # type: ignore[method-assign]
+    learner.play(env, Budget(1, "episodes"), False, Recorder(learner), np.random.default_rng(0))
+    assert learner.updates["match"] > 0 and passes == []
+
+
+def test_numpy_match_updates_refuse_grid_trunks_and_name_a_non_finite_loss() -> None:
+    features = {"variant": "match", "obs_type": "features"}
+    with pytest.raises(ValueError, match="numpy_match_updates=True needs an MLP trunk"):
+        learner_and_env("pacman", features, grid_conv=(4,), numpy_match_updates=True)
+    learner, env = learner_and_env(numpy_match_updates=True)
+    with torch.no_grad():
+        learner.network.value_head.bias.fill_(float("inf"))
+    method = get_method("match_only")(learner, make_options(get_method("match_only"), {}))
+    with pytest.raises(
+        NonFiniteLossError,
+        match=r"match_only: match update 1 of the a2c learner: the policy loss is nan",
+    ):
+        learner.play(env, Budget(1, "episodes"), False, method, np.random.default_rng(0))

@@ -1,11 +1,13 @@
-"""A whole tuning-seed run of quick v6 with some settings changed, on any game.
+"""A whole tuning-seed run of quick v6 (or of the quick suite as it is now) with some settings
+changed, on any game.
 
-    python notebooks/study/v7_screen/trial.py NAME METHOD SEED GAME '{"learner": {...}}'
+    python notebooks/study/v7_screen/trial.py NAME METHOD SEED GAME '{"learner": {...}}' [OUT]
 
 The JSON may hold ``learner`` (learner options), ``method`` (the method's options), ``matches``,
-``practice_after`` ([amount, unit]), ``practice_env`` (practice env kwargs) and ``both_envs``
-(kwargs of the match and practice envs both, e.g. ``{"obs_type": "directions"}``). Appends one JSON
-line to trials.jsonl beside this file: CPU seconds, env steps, the final (the mean of the last
+``practice_after`` ([amount, unit]), ``practice_env`` (practice env kwargs), ``both_envs``
+(kwargs of the match and practice envs both, e.g. ``{"obs_type": "directions"}``) and ``base``
+("v6", the default, or "quick": the quick suite of this checkout). Appends one JSON line to OUT
+(default: trials.jsonl beside this file): CPU seconds, env steps, the final (the mean of the last
 10 % of matches), its normalised value against anchors measured on seeds 100-102 in the same
 match env, and the curve at 10 / 30 / 50 / 75 / 100 % of the run. Tuning seeds only.
 """
@@ -27,6 +29,7 @@ from practice_bench.leaderboard.machine import machine
 from practice_bench.perf.suite_cost import released_v6
 from practice_bench.runner import make_run_config
 from practice_bench.schedule import Budget, EnvConfig
+from practice_bench.suites.quick import suite as quick_suite
 from practice_bench.threads import set_torch_threads
 from practice_bench.training import run
 
@@ -35,8 +38,11 @@ ANCHOR_SEEDS = [100, 101, 102]
 
 
 def changed_entry(game: str, changes: dict[str, Any]) -> Any:
-    """Quick v6's entry for ``game`` with ``changes`` applied."""
-    entry = released_v6().entry(game)
+    """Quick v6's entry for ``game`` (or the current quick suite's) with ``changes`` applied."""
+    base = changes.get("base", "v6")
+    if base not in ("v6", "quick"):
+        raise ValueError(f"base={base!r}: 'v6' (released quick v6) or 'quick' (this checkout's)")
+    entry = (released_v6() if base == "v6" else quick_suite()).entry(game)
     schedule = entry.schedule
     if "matches" in changes:
         schedule = schedule.replace(matches=changes["matches"])
@@ -102,7 +108,7 @@ def main() -> None:
         "curve": curve,
         "cpu": f"{host['cpu_model']} ({host['torch_capability']})",
     }
-    with open(HERE / "trials.jsonl", "a") as out:
+    with open(sys.argv[6] if len(sys.argv) > 6 else HERE / "trials.jsonl", "a") as out:
         out.write(json.dumps(line) + "\n")
     print(json.dumps(line), flush=True)
 
