@@ -6,6 +6,10 @@ the MLP: on Pong's and PacMan's small feature networks torch's per-op and autogr
 most of a match update, and this path takes a quarter of its time. It is not torch's result bit
 for bit (float32 sums in another order), so a suite that turns it on is a version of its own.
 
+Its products are large enough for OpenBLAS to split over threads, and split they sum in another
+order: a PacMan run's seed played other matches on two threads than on one. So the update
+limits numpy's BLAS to one thread in its process, as a sweep's run processes already are.
+
 Parameters and the optimiser's squared-gradient averages are numpy views of the learner's
 tensors, updated in place, so the torch network and the numpy acting view follow every step.
 Nobody differentiates through a match update, so no graph is needed; practice updates, which a
@@ -18,6 +22,7 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 
 from .maths.losses import LossCoefficients
 from .maths.optimizers import RMSPropSettings, clip_scale
@@ -45,6 +50,7 @@ class NumpyMatchUpdate:
             )
         if any(p.dtype != torch.float32 for p in params.values()):
             raise ValueError("numpy_match_updates=True reads float32 parameters")
+        threadpool_limits(1, user_api="blas")  # one result a seed, whatever the process set
         self.names = list(params)
         self.views = {name: p.detach().numpy() for name, p in params.items()}
         self.layers = [f"body.trunk.layers.{i}" for i in range(len(trunk.layers))]

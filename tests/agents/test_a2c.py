@@ -693,8 +693,12 @@ def test_numpy_match_updates_take_torchs_steps_to_float32_rounding(change: dict)
     assert torch.allclose(torch_path, numpy_path, rtol=1e-4, atol=1e-6)
 
 
-def test_numpy_match_updates_leave_torch_out_of_match_updates_only() -> None:
+def test_numpy_match_updates_leave_torch_out_of_match_updates_and_blas_on_one_thread() -> None:
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    threadpool_limits(2, user_api="blas")  # what a process of a user's might have
     learner, env = learner_and_env(numpy_match_updates=True)
+    assert {pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"} == {1}
     passes = []
     learner._loss_gradient = lambda kind, *args, **kwargs: passes.append(kind)  # type: ignore[method-assign]
     learner.play(env, Budget(1, "episodes"), False, Recorder(learner), np.random.default_rng(0))

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from practice_bench.anchors import measure_entry
 from practice_bench.backends.allocator import keep_freed_memory
@@ -78,6 +79,7 @@ def changed_entry(game: str, changes: dict[str, Any]) -> Any:
 def main() -> None:
     keep_freed_memory()
     set_torch_threads()
+    threadpool_limits(1)  # numpy's BLAS on one thread, as in a sweep's run processes
     name, method, seed, game = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
     changes = json.loads(sys.argv[5]) if len(sys.argv) > 5 else {}
     entry = changed_entry(game, changes)
