@@ -2,6 +2,7 @@
 
 python notebooks/study/v7_screen/table.py                     # every run
 python notebooks/study/v7_screen/table.py --grouped --from 36   # a row a name, runs 36 on
+python notebooks/study/v7_screen/table.py --file notebooks/study/v8_screen/trials.jsonl
 """
 
 from __future__ import annotations
@@ -14,14 +15,17 @@ from typing import Any
 HERE = Path(__file__).parent
 
 
-def trials(start: int) -> list[dict[str, Any]]:
-    """The runs from line ``start`` (1 is the first) on."""
-    lines = (HERE / "trials.jsonl").read_text().splitlines()
+def trials(start: int, path: Path = HERE / "trials.jsonl") -> list[dict[str, Any]]:
+    """The runs of ``path`` from line ``start`` (1 is the first) on."""
+    lines = path.read_text().splitlines()
     return [json.loads(text) for text in lines[start - 1 :]]
 
 
 def every_run(lines: list[dict[str, Any]]) -> None:
-    print("| candidate | game | method | seed | changes to v6 | CPU s | env steps | normalised |")
+    print(
+        "| candidate | game | method | seed | changes (to v6 unless `base`) | CPU s | env steps "
+        "| normalised |"
+    )
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for line in lines:
         changes = json.dumps(line["changes"], separators=(",", ":"))
@@ -53,7 +57,8 @@ def grouped(lines: list[dict[str, Any]]) -> None:
 
 def main(argv: list[str]) -> None:
     start = int(argv[argv.index("--from") + 1]) if "--from" in argv else 1
-    (grouped if "--grouped" in argv else every_run)(trials(start))
+    path = Path(argv[argv.index("--file") + 1]) if "--file" in argv else HERE / "trials.jsonl"
+    (grouped if "--grouped" in argv else every_run)(trials(start, path))
 
 
 if __name__ == "__main__":
