@@ -26,7 +26,7 @@ from threadpoolctl import threadpool_limits
 
 from .maths.losses import LossCoefficients
 from .maths.optimizers import RMSPropSettings, clip_scale
-from .networks import ActorCritic, MLPTrunk
+from .networks import ActorCritic, MLPTrunk, NumpyActorCritic
 
 # check(quantity, value) raises where a loss part is not finite (A2C names the update).
 FiniteCheck = Callable[[str, float], None]
@@ -54,8 +54,7 @@ class NumpyMatchUpdate:
         self.names = list(params)
         self.views = {name: p.detach().numpy() for name, p in params.items()}
         self.layers = [f"body.trunk.layers.{i}" for i in range(len(trunk.layers))]
-        self.centre = trunk.obs_centre.numpy()
-        self.half_range = trunk.obs_half_range.numpy()
+        self.network = NumpyActorCritic(network)  # its forward pass, the one acting makes
 
     def step(
         self,
@@ -76,14 +75,12 @@ class NumpyMatchUpdate:
         surrogate against the policy that played (``behaviour_log_probs``), advantages fixed at
         the first pass's values (standardised over the window with ``normalize_advantages``)."""
         squares = {name: square_average[name].numpy() for name in self.names}
-        x = (obs.reshape(len(obs), -1).astype(np.float32, copy=False) - self.centre) / (
-            self.half_range
-        )
+        x = self.network.scaled(obs)
         advantages = None
         # A non-finite loss is named by ``check``; numpy's own warnings would only repeat it.
         with np.errstate(all="ignore"):
             for done in range(passes):
-                outputs = self._forward(x)
+                outputs = self.network.activations(x, practice=False)
                 if advantages is None:
                     advantages = returns - outputs[-1]
                     if normalize_advantages:
@@ -100,19 +97,6 @@ class NumpyMatchUpdate:
                     check,
                 )
                 self._rmsprop_step(grads, squares, learning_rate, settings)
-
-    def _forward(self, x: np.ndarray) -> list[np.ndarray]:
-        """[the scaled input, each layer's output after its ReLU, the flagged features, logits,
-        values] at the current parameters, with the match flag."""
-        views = self.views
-        outputs = [x]
-        for layer in self.layers:
-            x = np.maximum(x @ views[layer + ".weight"].T + views[layer + ".bias"], 0.0)
-            outputs.append(x)
-        features = x + views["body.embedding"][0]
-        logits = features @ views["policy_head.weight"].T + views["policy_head.bias"]
-        values = (features @ views["value_head.weight"].T + views["value_head.bias"])[:, 0]
-        return [*outputs, features, logits, values]
 
     def _gradient(
         self,

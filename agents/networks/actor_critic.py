@@ -247,12 +247,25 @@ class NumpyActorCritic:
 
     def __call__(self, obs: np.ndarray, practice: bool) -> tuple[np.ndarray, np.ndarray]:
         """``obs`` [B, ...] -> (logits [B, A], values [B]), float32."""
-        x = (obs.reshape(len(obs), -1).astype(np.float32) - self.centre) / self.half_range
+        *_, logits, values = self.activations(self.scaled(obs), practice)
+        return logits, values
+
+    def scaled(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` [B, ...] as the first layer reads it: flat, float32, centred and scaled."""
+        flat = obs.reshape(len(obs), -1).astype(np.float32, copy=False)
+        return (flat - self.centre) / self.half_range
+
+    def activations(self, x: np.ndarray, practice: bool) -> list[np.ndarray]:
+        """[``x`` (scaled), each layer's output after its ReLU, the flagged features, logits,
+        values]: the whole forward pass, kept for a backward one (agents/numpy_match_update.py)."""
+        outputs = [x]
         for weight, bias in self.layers:
             x = np.maximum(x @ weight + bias, 0.0)
-        x = x + self.embedding[1 if practice else 0]
+            outputs.append(x)
+        features = x + self.embedding[1 if practice else 0]
         weight, bias = self.practice_value if practice else self.value
-        return x @ self.policy[0] + self.policy[1], (x @ weight + bias)[:, 0]
+        logits = features @ self.policy[0] + self.policy[1]
+        return [*outputs, features, logits, (features @ weight + bias)[:, 0]]
 
 
 class GridActing:
