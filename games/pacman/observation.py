@@ -235,63 +235,95 @@ class FeatureDrawer(_EatenLayer):
 class DirectionDrawer:
     """Encodes a state as the 22 direction features (the module docstring).
 
-    For each cell pacman stands on, the maze distances from the four cells its moves reach are
-    one [4, cells] table (from the layout's breadth-first rows), kept for the latest ROWS_KEPT
-    cells; a draw is then a few lookups in it. The cells still holding pellets are made again
-    only when one has been eaten.
+    A draw is a few lookups in tables kept across draws, each the same numbers as the maze
+    distances it stands for: per cell pacman stands on, where its four moves lead and the
+    distance rows from there; per cell reached, every cell in order of maze distance, so that the
+    nearest pellet is the first in that order still holding one (or, with few pellets left, the
+    least of their distances); and per cell pacman stands on, the open, pellet and power-pellet
+    values, kept until a pellet is eaten or the episode changes. Only the ghosts are read anew.
     """
 
-    ROWS_KEPT = 1024
+    ROWS_KEPT = 1024  # cells pacman stood on, whose moves are kept
+    ORDER_ENTRIES_KEPT = 2_000_000  # cells kept in distance orders, over every cell reached
+    FEW_PELLETS = 16  # at most this many left: the least of their distances beats a scan
 
     def __init__(self, layout: Layout) -> None:
         self.layout = layout
         self.shape = DIRECTIONS_SHAPE
         self._total = max(1, len(layout.pellets) + len(layout.power_pellets))
-        self._tables: dict[int, tuple[list[bool], np.ndarray, list[tuple[int, ...]]]] = {}
-        self._state: PacmanState | None = None  # the state, and its pellets, drawn last
+        self._moves: dict[int, list[tuple[int, ...] | None]] = {}
+        self._orders: dict[int, tuple[int, ...]] = {}
+        self._orders_kept = max(16, self.ORDER_ENTRIES_KEPT // max(1, layout.cells))
+        # The state, and its eaten count, that the kept pellet values were made for.
+        self._state: PacmanState | None = None
         self._eaten = 0
-        self._pellets = np.zeros(0, dtype=np.int64)
+        self._still: dict[int, list[tuple[list[float], tuple[int, ...]] | None]] = {}
 
-    def _table(self, cell: int) -> tuple[list[bool], np.ndarray, list[tuple[int, ...]]]:
-        """Whether each of the four moves leaves ``cell``, and the maze distances from where
-        they lead: [4, cells] (for the pellets) and as the layout's rows (for the few others)."""
-        table = self._tables.get(cell)
-        if table is None:
-            if len(self._tables) >= self.ROWS_KEPT:
-                self._tables.pop(next(iter(self._tables)))
+    def _rows(self, cell: int) -> list[tuple[int, ...] | None]:
+        """Per direction, the maze distances from the cell the move reaches (None: a wall)."""
+        rows = self._moves.get(cell)
+        if rows is None:
+            if len(self._moves) >= self.ROWS_KEPT:
+                self._moves.pop(next(iter(self._moves)))
             reached = [self.layout.step[cell][direction] for direction in DIRECTIONS]
-            rows = [self.layout.distance[to] for to in reached]
-            table = ([to != cell for to in reached], np.array(rows, dtype=np.float64), rows)
-            self._tables[cell] = table
-        return table
+            rows = [None if to == cell else self.layout.distance[to] for to in reached]
+            self._moves[cell] = rows
+        return rows
 
-    def _pellets_left(self, state: PacmanState) -> np.ndarray:
+    def _nearest(self, cell: int, row: tuple[int, ...], pellets: set[int]) -> int:
+        """The maze distance from ``cell`` (its distances ``row``) to the nearest of ``pellets``."""
+        if len(pellets) <= self.FEW_PELLETS:
+            return min(row[other] for other in pellets)
+        order = self._orders.get(cell)
+        if order is None:
+            if len(self._orders) >= self._orders_kept:
+                self._orders.pop(next(iter(self._orders)))
+            order = self._orders[cell] = tuple(sorted(range(len(row)), key=row.__getitem__))
+        for other in order:
+            if other in pellets:
+                return row[other]
+        raise AssertionError("a pellet is left, so the order over every cell holds it")
+
+    def _pellet_values(
+        self, state: PacmanState
+    ) -> list[tuple[list[float], tuple[int, ...]] | None]:
+        """Per direction from pacman's cell: its open, pellet and power-pellet values and its
+        distance row (None: a wall), for the pellets ``state`` holds now."""
         if state is not self._state or len(state.eaten) != self._eaten:
             self._state, self._eaten = state, len(state.eaten)
-            self._pellets = np.fromiter(state.pellets, dtype=np.int64, count=len(state.pellets))
-        return self._pellets
+            self._still.clear()
+        cell = state.pacman
+        still = self._still.get(cell)
+        if still is None:
+            pellets, power = state.pellets, state.power_pellets
+            still = []
+            for direction, row in zip(DIRECTIONS, self._rows(cell), strict=True):
+                if row is None:
+                    still.append(None)
+                    continue
+                to = self.layout.step[cell][direction]
+                pellet = 1.0 / (1.0 + self._nearest(to, row, pellets)) if pellets else 0.0
+                nearest_power = 1.0 / (1.0 + min(row[c] for c in power)) if power else 0.0
+                still.append(([1.0, pellet, nearest_power], row))
+            self._still[cell] = still
+        return still
 
     def draw(self, state: PacmanState, agent: str) -> np.ndarray:
         """A new float32 array of 22; every agent sees pacman's, so ``agent`` is not read."""
-        opens, table, rows = self._table(state.pacman)
-        pellets = self._pellets_left(state)
-        # numpy for the pellets (up to hundreds of cells), Python for the handful of others:
-        # a numpy call costs a microsecond or two whatever its size.
-        nearest_pellet = (1.0 / (1.0 + table[:, pellets].min(1))).tolist() if len(pellets) else None
-        ghosts = [cell for cell, moves in zip(state.ghosts, state.scared, strict=True) if not moves]
-        scared = [cell for cell, moves in zip(state.ghosts, state.scared, strict=True) if moves]
-        power = state.power_pellets
+        ghosts: list[int] = []
+        scared: list[int] = []
+        for cell, moves in zip(state.ghosts, state.scared, strict=True):
+            (scared if moves else ghosts).append(cell)
         values: list[float] = []
-        for direction in DIRECTIONS:
-            if not opens[direction]:
+        for still in self._pellet_values(state):
+            if still is None:
                 values += (0.0,) * DIRECTION_FEATURES  # a wall: nothing lies this way
                 continue
-            row = rows[direction]
-            values.append(1.0)
-            values.append(nearest_pellet[direction] if nearest_pellet else 0.0)
-            for cells in (power, ghosts, scared):
-                values.append(1.0 / (1.0 + min(row[c] for c in cells)) if cells else 0.0)
-        values.append((len(state.pellets) + len(power)) / self._total)
+            fixed, row = still
+            values += fixed
+            values.append(1.0 / (1.0 + min([row[c] for c in ghosts])) if ghosts else 0.0)
+            values.append(1.0 / (1.0 + min([row[c] for c in scared])) if scared else 0.0)
+        values.append((len(state.pellets) + len(state.power_pellets)) / self._total)
         values.append(max(state.scared, default=0) / SCARED_MOVES)
         return np.array(values, dtype=np.float32)
 

@@ -2,11 +2,12 @@
 
 A *decision* is one pacman action with everything the env does until pacman acts again: the two
 DirectionalGhosts' choices and moves (learner_env's default), the collision checks, the rewards,
-infos and the observation, resets included, under uniformly random pacman actions in a match on
-the default "medium" layout. Anchors measured in the same run, in alternating rounds: ALE
-MsPacman-v5 (one step: 4 emulator frames, grayscale; needs the ``[compare]`` extra), and the bare
-rules of one pacman_v1 cycle (pacman's move and both ghosts' DirectionalGhost moves on a
-PacmanState, no AEC env), which shows what the adapter and the observation cost on top.
+infos and the observation (pixels, the feature grid, or the quick suite's direction features),
+resets included, under uniformly random pacman actions in a match on the default "medium" layout.
+Anchors measured in the same run, in alternating rounds: ALE MsPacman-v5 (one step: 4 emulator
+frames, grayscale; needs the ``[compare]`` extra), and the bare rules of one pacman_v1 cycle
+(pacman's move and both ghosts' DirectionalGhost moves on a PacmanState, no AEC env), which shows
+what the adapter and the observation cost on top.
 """
 
 from __future__ import annotations
@@ -77,6 +78,7 @@ def pacman_speed(seconds: float) -> list[Figure]:
     makers: dict[str, Any] = {
         "pacman_pixels": lambda: make_pacman("pixels"),
         "pacman_features": lambda: make_pacman("features"),
+        "pacman_directions": lambda: make_pacman("directions"),  # the quick suite's
     }
     ale_note = ALE_ID
     try:
@@ -88,6 +90,7 @@ def pacman_speed(seconds: float) -> list[Figure]:
     rates = interleaved_rates(makers, seconds)
     pixels = rates["pacman_pixels"]
     features = rates["pacman_features"]
+    directions = rates["pacman_directions"]
     ale = rates.get("ale_mspacman")
     bare = bare_rules_cycles_per_second(seconds / 2)
     unit = "steps/s"
@@ -97,6 +100,13 @@ def pacman_speed(seconds: float) -> list[Figure]:
         ),
         at_least(
             "pacman_features_steps_per_s", features, FEATURES_TARGET, unit, "decisions/s (2 ghosts)"
+        ),
+        at_least(
+            "pacman_directions_steps_per_s",
+            directions,
+            FEATURES_TARGET,
+            unit,
+            "decisions/s (2 ghosts; the quick suite's 22 direction features)",
         ),
         Figure("ale_mspacman_steps_per_s", ale, unit, note=ale_note),
         Figure(
@@ -111,5 +121,11 @@ def pacman_speed(seconds: float) -> list[Figure]:
             bare / features,
             "ratio",
             note="cost of one features decision in bare rule cycles",
+        ),
+        Figure(
+            "pacman_directions_decision_in_bare_cycles",
+            bare / directions,
+            "ratio",
+            note="cost of one directions decision in bare rule cycles",
         ),
     ]

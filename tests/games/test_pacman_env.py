@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pettingzoo
@@ -15,6 +16,7 @@ from practice_bench.games.pacman.observation import (
     PELLET_GRAY,
     POWER_GRAY,
     WALL_GRAY,
+    DirectionDrawer,
     ghost_grays,
     scared_grays,
 )
@@ -128,6 +130,63 @@ def test_directions_say_what_lies_each_way_pacman_can_move(tmp_path: Path) -> No
     practice = scenario(tmp_path, "%%%%%\n%P .%\n%%%%%", variant="practice", obs_type="directions")
     seen = practice.observe("pacman_0")
     assert seen[5 * RIGHT + 3] == 0.0 and seen[5 * RIGHT + 1] == pytest.approx(1 / 2)
+
+
+def directions_by_definition(state: Any) -> np.ndarray:
+    """The 22 direction features read straight from the layout's maze distances."""
+    layout = state.layout
+    unscared = [g for g, moves in zip(state.ghosts, state.scared, strict=True) if not moves]
+    scared = [g for g, moves in zip(state.ghosts, state.scared, strict=True) if moves]
+    values: list[float] = []
+    for direction in (UP, RIGHT, 2, LEFT):
+        to = layout.step[state.pacman][direction]
+        if to == state.pacman:
+            values += [0.0] * 5
+            continue
+        row = layout.distance[to]
+        values.append(1.0)
+        for cells in (state.pellets, state.power_pellets, unscared, scared):
+            values.append(1.0 / (1.0 + min(row[c] for c in cells)) if cells else 0.0)
+    left = len(state.pellets) + len(state.power_pellets)
+    values.append(left / (len(layout.pellets) + len(layout.power_pellets)))
+    values.append(max(state.scared, default=0) / SCARED_MOVES)
+    return np.array(values, dtype=np.float32)
+
+
+class ForgetfulDrawer(DirectionDrawer):
+    """Keeps two cells' moves and orders, and scans for the nearest pellet down to one left."""
+
+    ROWS_KEPT = 2
+    ORDER_ENTRIES_KEPT = 1
+    FEW_PELLETS = 0
+
+
+@pytest.mark.parametrize("variant", ["match", "practice"])
+def test_directions_from_kept_tables_are_the_maze_distances_over_whole_episodes(
+    variant: str,
+) -> None:
+    # The drawer keeps moves, distance orders and pellet values between draws; over episodes of
+    # legal random moves (pellets eaten, power pellets, resets) every draw must still be what
+    # the maze distances say, with its tables kept long or evicted at once.
+    env = pacman_v1.raw_env(variant=variant, obs_type="directions", max_cycles=400)
+    forgetful = ForgetfulDrawer(env.layout)
+    rng = np.random.default_rng(0)
+    eaten = draws = 0
+    for episode in range(5):
+        env.reset(seed=episode)
+        while env.agents:
+            state = env.game.state
+            expected = directions_by_definition(state)
+            np.testing.assert_array_equal(env.observe(env.agent_selection), expected)
+            np.testing.assert_array_equal(forgetful.draw(state, "pacman_0"), expected)
+            draws += 1
+            agent = env.agent_selection
+            if env.terminations[agent] or env.truncations[agent]:
+                env.step(None)  # the episode is over: each agent is told in turn
+                continue
+            env.step(int(rng.choice(np.flatnonzero(env.infos[agent]["action_mask"]))))
+        eaten += state.pellets_eaten
+    assert eaten > 30 and draws > 500  # the episodes ate pellets and changed the kept values
 
 
 def test_infos_give_fresh_action_masks_of_the_legal_moves() -> None:
