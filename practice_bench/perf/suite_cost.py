@@ -83,11 +83,20 @@ print(json.dumps({
 """
 
 
-def released_v6() -> Any:
+def released_quick(version: int) -> Any:
+    """Quick suite ``version`` as it was released (practice_bench/released/quick-v<N>.json)."""
     from practice_bench.suites import Suite
 
-    text = resources.files("practice_bench.released").joinpath("quick-v6.json").read_text()
-    return Suite.from_json(text).validate()
+    name = f"quick-v{version}.json"
+    folder = resources.files("practice_bench.released")
+    if not folder.joinpath(name).is_file():
+        frozen = sorted(item.name for item in folder.iterdir() if item.name.startswith("quick-v"))
+        raise ValueError(f"quick v{version} is not frozen; frozen: {', '.join(frozen)}")
+    return Suite.from_json(folder.joinpath(name).read_text()).validate()
+
+
+def released_v6() -> Any:
+    return released_quick(6)
 
 
 def prefix_blocks(blocks: int, percent: float) -> int:

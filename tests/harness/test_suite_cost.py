@@ -10,9 +10,13 @@ from practice_bench.perf import suite_cost
 from practice_bench.suites import Suite, get_suite
 
 
-def test_version_6_is_kept_as_it_was_released() -> None:
+def test_versions_6_and_7_are_kept_as_they_were_released() -> None:
     released = suite_cost.released_v6()
     assert (released.name, released.version, released.digest) == ("quick", 6, "0ede8a5e0352e708")
+    seventh = suite_cost.released_quick(7)
+    assert (seventh.name, seventh.version, seventh.digest) == ("quick", 7, "0df89ee7d5265f58")
+    with pytest.raises(ValueError, match="quick v5 is not frozen; frozen: quick-v6.json"):
+        suite_cost.released_quick(5)
 
 
 def test_a_prefix_is_a_share_of_the_blocks_at_least_two() -> None:

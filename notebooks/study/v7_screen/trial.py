@@ -6,7 +6,8 @@ changed, on any game.
 The JSON may hold ``learner`` (learner options), ``method`` (the method's options), ``matches``,
 ``practice_after`` ([amount, unit]), ``practice_env`` (practice env kwargs), ``both_envs``
 (kwargs of the match and practice envs both, e.g. ``{"obs_type": "directions"}``) and ``base``
-("v6", the default, or "quick": the quick suite of this checkout). Appends one JSON line to OUT
+("v6", the default; "v7", the released version 7; or "quick": the quick suite of this
+checkout). Appends one JSON line to OUT
 (default: trials.jsonl beside this file): CPU seconds, env steps, the final (the mean of the last
 10 % of matches), its normalised value against anchors measured on seeds 100-102 in the same
 match env, and the curve at 10 / 30 / 50 / 75 / 100 % of the run. Tuning seeds only.
@@ -27,7 +28,7 @@ from threadpoolctl import threadpool_limits
 from practice_bench.anchors import measure_entry
 from practice_bench.backends.allocator import keep_freed_memory
 from practice_bench.leaderboard.machine import machine
-from practice_bench.perf.suite_cost import released_v6
+from practice_bench.perf.suite_cost import released_quick
 from practice_bench.runner import make_run_config
 from practice_bench.schedule import Budget, EnvConfig
 from practice_bench.suites.quick import suite as quick_suite
@@ -41,9 +42,11 @@ ANCHOR_SEEDS = [100, 101, 102]
 def changed_entry(game: str, changes: dict[str, Any]) -> Any:
     """Quick v6's entry for ``game`` (or the current quick suite's) with ``changes`` applied."""
     base = changes.get("base", "v6")
-    if base not in ("v6", "quick"):
-        raise ValueError(f"base={base!r}: 'v6' (released quick v6) or 'quick' (this checkout's)")
-    entry = (released_v6() if base == "v6" else quick_suite()).entry(game)
+    if base not in ("v6", "v7", "quick"):
+        raise ValueError(
+            f"base={base!r}: 'v6' or 'v7' (released quick v6, v7) or 'quick' (this checkout's)"
+        )
+    entry = (quick_suite() if base == "quick" else released_quick(int(base[1:]))).entry(game)
     schedule = entry.schedule
     if "matches" in changes:
         schedule = schedule.replace(matches=changes["matches"])
