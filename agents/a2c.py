@@ -52,7 +52,7 @@ from .networks import (
     NumpyActorCritic,
     SavedPass,
 )
-from .numpy_match_update import NumpyMatchUpdate
+from .numpy_updates import NumpyUpdates
 from .rollout import Played, Rollout
 from .settings import check_fields
 
@@ -121,10 +121,13 @@ class A2CConfig:
     # A value head of its own for practice (on the shared trunk): practice updates fit it, not
     # the head match values come from. False: one value head for both, the paper's network.
     practice_value_head: bool = False
-    # Match updates computed in numpy (agents/numpy_match_update.py; MLP trunks on flat
-    # features): the same loss and steps at about a quarter of torch's cost on small networks,
-    # equal to float32 rounding, not bit for bit; practice updates stay in torch.
+    # Match updates computed in numpy (agents/numpy_updates.py; MLP trunks on flat features):
+    # the same loss and steps at about a quarter of torch's cost on small networks, equal to
+    # float32 rounding, not bit for bit.
     numpy_match_updates: bool = False
+    # Practice updates' gradients and forward passes in numpy, the same way; their steps stay
+    # torch's, which a meta-gradient differentiates through.
+    numpy_practice_updates: bool = False
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -178,9 +181,8 @@ class A2C(LearnerBase):
             self._numpy = NumpyActorCritic(self.network)
         elif isinstance(trunk, GridTrunk) and observation_space.dtype == np.float32:
             self._grid = GridActing(self.network)
-        self._numpy_update = (
-            NumpyMatchUpdate(self.network, self.params) if config.numpy_match_updates else None
-        )
+        numpy_updates = config.numpy_match_updates or config.numpy_practice_updates
+        self._numpy_update = NumpyUpdates(self.network, self.params) if numpy_updates else None
 
     def policy_parameters(self) -> list[torch.Tensor]:
         return list(self.params.values())
@@ -387,7 +389,7 @@ class A2C(LearnerBase):
     def _step(self, rollout: Rollout, returns: torch.Tensor) -> None:
         """Clipped RMSProp on the A2C loss of a match window, in place; with match_epochs > 1,
         further steps on the clipped surrogate of the same window."""
-        if self._numpy_update is not None:
+        if self.config.numpy_match_updates:
             self._numpy_step(rollout, returns)
             return
         advantages = None
@@ -417,7 +419,7 @@ class A2C(LearnerBase):
             check_finite(value, self.method_name, where, quantity)
 
         config = self.config
-        self._numpy_update.step(
+        self._numpy_update.match_step(
             rollout.obs.numpy(),
             rollout.actions.numpy(),
             returns.numpy(),
@@ -474,13 +476,33 @@ class A2C(LearnerBase):
             self.tangent_buffer = FlatBuffer(self.params)
         return self.tangent_buffer
 
+    def _numpy_practice_gradient(
+        self, rollout: Rollout, returns: torch.Tensor
+    ) -> tuple[tuple[torch.Tensor, ...], SavedPass]:
+        """:meth:`_loss_gradient` of a practice update in numpy (``numpy_practice_updates``)."""
+        assert self._numpy_update is not None  # made wherever the option is on
+        where = f"practice update {self.updates['practice']} of the a2c learner"
+
+        def check(quantity: str, value: float) -> None:
+            check_finite(value, self.method_name, where, quantity)
+
+        grads, outputs = self._numpy_update.practice_gradient(
+            rollout.obs.numpy(), rollout.actions.numpy(), returns.numpy(), self.coefficients, check
+        )
+        *trunk, features, logits, values = (torch.from_numpy(array) for array in outputs)
+        saved = SavedPass(True, tuple(trunk), features, (logits, values))
+        return tuple(torch.from_numpy(grads[name]) for name in self.params), saved
+
     def practice_update(self, rollout: Rollout, rewards: torch.Tensor) -> A2CPracticeUpdate:
         """θ' -> θ'' by one A2C step on the practice rewards; what a method needs to
         differentiate through it (``rewards`` may carry a graph to the method's parameters)."""
         self.updates["practice"] += 1
         state_before, learning_rate = self.rmsprop, self.learning_rate
         returns, discount_t, continues_t, bootstrap_t = self._returns(rollout, rewards.detach())
-        grads, saved = self._loss_gradient("practice", rollout, returns)
+        if self.config.numpy_practice_updates:
+            grads, saved = self._numpy_practice_gradient(rollout, returns)
+        else:
+            grads, saved = self._loss_gradient("practice", rollout, returns)
         step, self.rmsprop = optimizers.clipped_rmsprop_step(
             self.params,
             dict(zip(self.params, grads, strict=True)),

@@ -257,7 +257,7 @@ class NumpyActorCritic:
 
     def activations(self, x: np.ndarray, practice: bool) -> list[np.ndarray]:
         """[``x`` (scaled), each layer's output after its ReLU, the flagged features, logits,
-        values]: the whole forward pass, kept for a backward one (agents/numpy_match_update.py)."""
+        values]: the whole forward pass, kept for a backward one (agents/numpy_updates.py)."""
         outputs = [x]
         for weight, bias in self.layers:
             x = np.maximum(x @ weight + bias, 0.0)

@@ -81,7 +81,8 @@ def perf(
             min=0.05,
             help="How long to measure, which each benchmark reads its own way: pong, pacman, "
             "corridor and meta_gradient_maths time each item for about this many seconds; "
-            "a2c_speed's and match_update's rounds, meta_gradient_cost's PacMan rounds and the "
+            "a2c_speed's, match_update's and practice_update's rounds, meta_gradient_cost's PacMan "
+            "rounds and the "
             "matches of corridor's, harness's, sandbox's and replay's runs grow with it; "
             "suite-cost plays this percent of every run's blocks (100: whole runs); lock, "
             "meta_gradient_memory, fresh_process and paper-cost ignore it.",

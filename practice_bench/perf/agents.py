@@ -31,6 +31,10 @@
   windows of a quick match_only run's first blocks (seed 100), torch's path against
   ``numpy_match_updates``' on the same windows, two learners of one seed, alternating rounds,
   medians; one torch thread, one BLAS thread.
+* practice_update_ms_{torch,numpy}_quick_{pong,pacman}, practice_update_numpy_speedup_quick_{pong,
+  pacman}: the same for one practice update (returns, the gradient and the step whose record a
+  meta-gradient differentiates through) on the practice windows and rewards of a quick
+  random_reward run, torch's path against ``numpy_practice_updates``'.
 * meta_gradient_peak_rss_mb: the peak resident memory of a pixel Pong meta_gradient run with the
   paper's buffer full (12,000 stacked frames: 16 copies play 750-step matches) and batch 1,000,
   measured in a subprocess.
@@ -450,37 +454,39 @@ def a2c_speed(seconds: float) -> list[Figure]:
     ]
 
 
-# -- the two match-update paths -----------------------------------------------------------------
+# -- the two update paths: torch's and numpy's -------------------------------------------------
 
-MATCH_UPDATE_WINDOWS = 200  # windows each path steps on in a round
+UPDATE_WINDOWS = 200  # windows each path updates on in a round
 
 
-def _match_windows(game: str) -> tuple[Any, list[Any]]:
-    """A quick match_only session of ``game`` (seed 100) and the match windows of its first
-    blocks, as its learner saw them."""
+def _windows(game: str, method: str, kind: str) -> tuple[Any, list[tuple[Any, ...]]]:
+    """A quick ``method`` session of ``game`` (seed 100) and the arguments of its learner's
+    first UPDATE_WINDOWS ``kind`` updates ("match" or "practice"), as the learner got them."""
     from practice_bench.runner import make_run_config
     from practice_bench.suites.quick import suite
     from practice_bench.training import Session
 
-    session = Session(make_run_config(suite().entry(game), "match_only", 100))
-    learner, windows = session.learner, []
-    update = learner.match_update
+    session = Session(make_run_config(suite().entry(game), method, 100))
+    learner, calls = session.learner, []
+    name = f"{kind}_update"
+    update = getattr(learner, name)
 
-    def keep(rollout: Any, method: Any) -> None:
-        windows.append(rollout)
-        update(rollout, method)
+    def keep(*args: Any) -> Any:
+        calls.append(args)
+        return update(*args)
 
-    learner.match_update = keep
+    setattr(learner, name, keep)
     block = 0
-    while len(windows) < MATCH_UPDATE_WINDOWS:
+    while len(calls) < UPDATE_WINDOWS:
         session.play_block(block)
         block += 1
-    learner.match_update = update
-    return session, windows[:MATCH_UPDATE_WINDOWS]
+    setattr(learner, name, update)
+    return session, calls[:UPDATE_WINDOWS]
 
 
-@benchmark("match_update")
-def match_update(seconds: float) -> list[Figure]:
+def _update_paths(kind: str, method: str, option: str, seconds: float) -> list[Figure]:
+    """Milliseconds a ``kind`` update of each path (torch's; ``option`` on) on the same windows
+    of quick Pong and PacMan, two learners of one seed, alternating rounds, medians."""
     import dataclasses
 
     from threadpoolctl import threadpool_limits
@@ -492,29 +498,39 @@ def match_update(seconds: float) -> list[Figure]:
     figures = []
     with threadpool_limits(1):  # as a run process's BLAS
         for game in ("pong", "pacman"):
-            session, windows = _match_windows(game)
+            session, calls = _windows(game, method, kind)
             torch_path = session.learner
-            config = dataclasses.replace(torch_path.config, numpy_match_updates=True)
+            config = dataclasses.replace(torch_path.config, **{option: True})
             numpy_path = a2c_from_env(session.match_env, config)
             numpy_path.network.load_state_dict(torch_path.network.state_dict())
-            method = session.method
             times: dict[str, list[float]] = {"torch": [], "numpy": []}
             for _ in range(max(2, int(seconds))):
                 for name, learner in (("torch", torch_path), ("numpy", numpy_path)):
-                    method.learner = learner
+                    session.method.learner = learner
+                    update = getattr(learner, f"{kind}_update")
                     start = time.perf_counter()
-                    for window in windows:
-                        learner.match_update(window, method)
-                    times[name].append(1e3 * (time.perf_counter() - start) / len(windows))
+                    for args in calls:
+                        update(*args)
+                    times[name].append(1e3 * (time.perf_counter() - start) / len(calls))
             session.close()
             torch_ms, numpy_ms = (statistics.median(times[name]) for name in ("torch", "numpy"))
-            note = f"quick {game}, {windows[0].steps} samples a window"
+            note = f"quick {game} {method}, {calls[0][0].steps} samples a window"
             figures += [
-                Figure(f"match_update_ms_torch_quick_{game}", torch_ms, "ms", note=note),
-                Figure(f"match_update_ms_numpy_quick_{game}", numpy_ms, "ms", note=note),
-                Figure(f"match_update_numpy_speedup_quick_{game}", torch_ms / numpy_ms, "ratio"),
+                Figure(f"{kind}_update_ms_torch_quick_{game}", torch_ms, "ms", note=note),
+                Figure(f"{kind}_update_ms_numpy_quick_{game}", numpy_ms, "ms", note=note),
+                Figure(f"{kind}_update_numpy_speedup_quick_{game}", torch_ms / numpy_ms, "ratio"),
             ]
     return figures
+
+
+@benchmark("match_update")
+def match_update(seconds: float) -> list[Figure]:
+    return _update_paths("match", "match_only", "numpy_match_updates", seconds)
+
+
+@benchmark("practice_update")
+def practice_update(seconds: float) -> list[Figure]:
+    return _update_paths("practice", "random_reward", "numpy_practice_updates", seconds)
 
 
 # -- memory ------------------------------------------------------------------------------------

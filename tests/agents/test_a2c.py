@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -22,6 +23,7 @@ from practice_bench.agents.rollout import Rollout
 from practice_bench.schedule import Budget
 
 PONG = {"variant": "match", "obs_type": "features", "points_to_win": 1}
+PACMAN_DIRECTIONS = {"variant": "match", "obs_type": "directions"}
 
 
 class Recorder(PracticeMethod):
@@ -583,6 +585,39 @@ def test_the_grid_acting_view_is_the_network_bit_for_bit_and_follows_updates(tru
         GridActing(learner_and_env()[0].network)
 
 
+def rewarded_practice_update(
+    learner: A2C, env: EnvCopies, practice_env: EnvCopies, reward: torch.nn.Module
+) -> tuple[Rollout, Any]:
+    """A match's samples, then the last practice update of a period rewarded by ``reward``."""
+    seen: list = []
+
+    class Keep(Recorder):
+        def learn_from_practice(self, practice, update) -> None:  # type: ignore[no-untyped-def]
+            seen.append(update)
+
+    class Rewarded(Keep):
+        def practice_reward(self, practice: Rollout) -> torch.Tensor:
+            return reward(practice.next_obs, practice=True).squeeze(1)
+
+    method = Keep(learner)
+    rng = np.random.default_rng(0)
+    learner.play(env, Budget(1, "episodes"), False, method, rng, seed=0)
+    match = Rollout.concatenate([w for w, _ in method.matches])
+    learner.play(practice_env, Budget(4, "steps"), True, Rewarded(learner), rng, seed=1)
+    return match, seen[-1]
+
+
+def meta_gradient_error(update: Any, match: Rollout, reward: torch.nn.Module) -> float:
+    """The fast meta-gradient's largest difference from double backward's, over the latter's
+    largest entry."""
+    eta = list(reward.parameters())
+    fast = update.meta_gradient(match, eta)
+    reference = update.reference_meta_gradient(match, eta)
+    scale = max(r.abs().max().item() for r in reference)
+    assert scale > 0
+    return max((f - r).abs().max().item() for f, r in zip(fast, reference, strict=True)) / scale
+
+
 @pytest.mark.parametrize("obs_type", ["features", "pixels"])
 def test_the_learners_practice_update_gives_the_reference_meta_gradient(obs_type: str) -> None:
     """What A2C hands a method: its own step, differentiated fast and by double backward."""
@@ -591,34 +626,12 @@ def test_the_learners_practice_update_gives_the_reference_meta_gradient(obs_type
     learner.network.double()  # float64, so that the two can agree closely
     learner.rmsprop = optimizers.RMSPropState.initial(learner.params)
     learner._numpy = None  # the numpy view reads float32; act through torch
-    rng = np.random.default_rng(0)
-    seen: list = []
-
-    class Keep(Recorder):
-        def learn_from_practice(self, practice, update) -> None:  # type: ignore[no-untyped-def]
-            seen.append((practice, update))
-
-    method = Keep(learner)
-    learner.play(env, Budget(1, "episodes"), False, method, rng, seed=0)
-    match = Rollout.concatenate([w for w, _ in method.matches])
     reward = learner.new_network(1, squash="tanh").double()
     practice_env = EnvCopies("pacman", {"variant": "practice", "obs_type": obs_type}, 2)
-
-    class Rewarded(Keep):
-        def practice_reward(self, practice: Rollout) -> torch.Tensor:
-            return reward(practice.next_obs, practice=True).squeeze(1)
-
-    learner.play(practice_env, Budget(4, "steps"), True, Rewarded(learner), rng, seed=1)
-    _, update = seen[-1]
-    eta = list(reward.parameters())
-    fast = update.meta_gradient(match, eta)
-    reference = update.reference_meta_gradient(match, eta)
-    scale = max(r.abs().max().item() for r in reference)
-    assert scale > 0
-    error = max((f - r).abs().max().item() for f, r in zip(fast, reference, strict=True))
-    assert error < 1e-5 * scale
+    match, update = rewarded_practice_update(learner, env, practice_env, reward)
+    assert meta_gradient_error(update, match, reward) < 1e-5
     with pytest.raises(ValueError, match="needs match samples with their returns"):
-        update.meta_gradient(dataclasses.replace(match, returns=None), eta)
+        update.meta_gradient(dataclasses.replace(match, returns=None), list(reward.parameters()))
 
 
 def test_a_non_finite_loss_names_the_method_the_update_and_the_quantity() -> None:
@@ -707,8 +720,9 @@ def test_numpy_match_updates_leave_torch_out_of_match_updates_and_blas_on_one_th
 
 def test_numpy_match_updates_refuse_grid_trunks_and_name_a_non_finite_loss() -> None:
     features = {"variant": "match", "obs_type": "features"}
-    with pytest.raises(ValueError, match="numpy_match_updates=True needs an MLP trunk"):
-        learner_and_env("pacman", features, grid_conv=(4,), numpy_match_updates=True)
+    for option in ("numpy_match_updates", "numpy_practice_updates"):
+        with pytest.raises(ValueError, match=r"numpy updates \(numpy_match_updates, numpy_pr"):
+            learner_and_env("pacman", features, grid_conv=(4,), **{option: True})
     learner, env = learner_and_env(numpy_match_updates=True)
     with torch.no_grad():
         learner.network.value_head.bias.fill_(float("inf"))
@@ -718,3 +732,55 @@ def test_numpy_match_updates_refuse_grid_trunks_and_name_a_non_finite_loss() -> 
         match=r"match_only: match update 1 of the a2c learner: the policy loss is nan",
     ):
         learner.play(env, Budget(1, "episodes"), False, method, np.random.default_rng(0))
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {},
+        {"practice_value_head": True, "entropy_coefficient": 0.1},
+        {"gae_lambda": 0.9, "max_grad_norm": 0.05},
+        {"numpy_match_updates": True},
+    ],
+    ids=lambda change: "-".join(f"{k}={v}" for k, v in change.items()) or "defaults",
+)
+def test_numpy_practice_updates_take_torchs_steps_to_float32_rounding(change: dict) -> None:
+    """The practice gradient in numpy is the practice loss's (its flag, its value head), so the
+    steps after it are torch's to float32 rounding, not bit for bit."""
+    torch_path = parameters_after(**change)
+    numpy_path = parameters_after(numpy_practice_updates=True, **change)
+    assert not torch.equal(torch_path, numpy_path)
+    assert torch.allclose(torch_path, numpy_path, rtol=1e-4, atol=1e-6)
+
+
+def test_a_numpy_practice_update_gives_the_reference_meta_gradient() -> None:
+    """A meta-gradient through a practice update made in numpy, by its saved forward pass and by
+    double backward through the step rebuilt in torch (float32, so to float32 rounding)."""
+    learner, env = learner_and_env(
+        "pacman", PACMAN_DIRECTIONS, num_envs=2, numpy_practice_updates=True
+    )
+    passes: list = []
+    taken = learner._loss_gradient
+    learner._loss_gradient = lambda kind, *args: passes.append(kind) or taken(kind, *args)  # type: ignore[method-assign]
+    reward = learner.new_network(1, squash="tanh")
+    practice_env = EnvCopies("pacman", {**PACMAN_DIRECTIONS, "variant": "practice"}, 2)
+    match, update = rewarded_practice_update(learner, env, practice_env, reward)
+    assert "practice" not in passes  # no torch practice pass was taken
+    assert update.samples.saved.practice and update.samples.saved.features.shape[0] == 8
+    assert meta_gradient_error(update, match, reward) < 1e-3
+
+
+def test_numpy_practice_updates_name_a_non_finite_loss_as_torch_does() -> None:
+    def failure(**config: bool) -> str:
+        learner, _ = learner_and_env(**config)
+        with torch.no_grad():
+            learner.network.value_head.bias.fill_(float("inf"))
+        practice = EnvCopies("pong", {"variant": "practice", "obs_type": "features"}, 3)
+        method = get_method("random_reward")(learner, make_options(get_method("random_reward"), {}))
+        with pytest.raises(NonFiniteLossError) as raised:
+            learner.play(practice, Budget(5, "steps"), True, method, np.random.default_rng(0))
+        return str(raised.value)
+
+    message = failure(numpy_practice_updates=True)
+    assert message.startswith("random_reward: practice update 1 of the a2c learner: the policy")
+    assert message == failure()

@@ -15,7 +15,7 @@ def test_versions_6_and_7_are_kept_as_they_were_released() -> None:
     assert (released.name, released.version, released.digest) == ("quick", 6, "0ede8a5e0352e708")
     seventh = suite_cost.released_quick(7)
     assert (seventh.name, seventh.version, seventh.digest) == ("quick", 7, "0df89ee7d5265f58")
-    with pytest.raises(ValueError, match="quick v5 is not frozen; frozen: quick-v6.json"):
+    with pytest.raises(ValueError, match=r"quick v5 is not frozen; frozen: quick-v6\.json"):
         suite_cost.released_quick(5)
 
 

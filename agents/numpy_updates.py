@@ -1,19 +1,21 @@
-"""A2C's match update in numpy, for an actor-critic with an MLP trunk (``numpy_match_updates``).
+"""A2C's updates in numpy, for an actor-critic with an MLP trunk (``numpy_match_updates``,
+``numpy_practice_updates``).
 
 The same maths as the torch path (maths/losses.py's A2C loss and clipped surrogate, the global
 norm clip and TensorFlow's RMSProp of maths/optimizers.py), with the gradient written out for
 the MLP: on Pong's and PacMan's small feature networks torch's per-op and autograd costs are
-most of a match update, and this path takes a quarter of its time. It is not torch's result bit
-for bit (float32 sums in another order), so a suite that turns it on is a version of its own.
+most of an update, and this path takes a quarter of its time. It is not torch's result bit for
+bit (float32 sums in another order), so a suite that turns it on is a version of its own.
 
 Its products are large enough for OpenBLAS to split over threads, and split they sum in another
-order: a PacMan run's seed played other matches on two threads than on one. So the update
-limits numpy's BLAS to one thread in its process, as a sweep's run processes already are.
+order: a PacMan run's seed played other matches on two threads than on one. So the updates
+limit numpy's BLAS to one thread in their process, as a sweep's run processes already are.
 
-Parameters and the optimiser's squared-gradient averages are numpy views of the learner's
-tensors, updated in place, so the torch network and the numpy acting view follow every step.
-Nobody differentiates through a match update, so no graph is needed; practice updates, which a
-meta-gradient differentiates through, stay in torch.
+A match update is made here whole: parameters and the optimiser's squared-gradient averages are
+numpy views of the learner's tensors, updated in place, so the torch network and the numpy
+acting view follow every step (nobody differentiates through a match update). A practice update
+takes only its gradient and forward pass from here: the step itself stays torch's, whose record
+(maths/optimizers.InnerStep) a meta-gradient differentiates through.
 """
 
 from __future__ import annotations
@@ -32,9 +34,9 @@ from .networks import ActorCritic, MLPTrunk, NumpyActorCritic
 FiniteCheck = Callable[[str, float], None]
 
 
-class NumpyMatchUpdate:
-    """Gradient steps on match windows for ``network``'s parameters ``params`` (float32, an MLP
-    trunk on flat features), in place.
+class NumpyUpdates:
+    """Gradient steps on match windows, in place, and practice gradients, for ``network``'s
+    parameters ``params`` (float32, an MLP trunk on flat features).
 
     Raises:
         ValueError: the network has a grid or conv trunk, or parameters that are not float32.
@@ -44,19 +46,22 @@ class NumpyMatchUpdate:
         trunk = network.body.trunk
         if not isinstance(trunk, MLPTrunk):
             raise ValueError(
-                f"numpy_match_updates=True needs an MLP trunk on flat features; this network has "
-                f"a {type(trunk).__name__} (grid_conv, grid_centre, grid_window, grid_overview "
-                f"and pixels are torch's only): leave numpy_match_updates False"
+                f"numpy updates (numpy_match_updates, numpy_practice_updates) need an MLP trunk "
+                f"on flat features; this network has a {type(trunk).__name__} (grid_conv, "
+                f"grid_centre, grid_window, grid_overview and pixels are torch's only): leave "
+                f"both False"
             )
         if any(p.dtype != torch.float32 for p in params.values()):
-            raise ValueError("numpy_match_updates=True reads float32 parameters")
+            raise ValueError("numpy updates read float32 parameters")
         threadpool_limits(1, user_api="blas")  # one result a seed, whatever the process set
         self.names = list(params)
         self.views = {name: p.detach().numpy() for name, p in params.items()}
         self.layers = [f"body.trunk.layers.{i}" for i in range(len(trunk.layers))]
         self.network = NumpyActorCritic(network)  # its forward pass, the one acting makes
+        separate = "practice_value_head.weight" in self.views
+        self.practice_value_head = "practice_value_head" if separate else "value_head"
 
-    def step(
+    def match_step(
         self,
         obs: np.ndarray,
         actions: np.ndarray,
@@ -98,6 +103,36 @@ class NumpyMatchUpdate:
                 )
                 self._rmsprop_step(grads, squares, learning_rate, settings)
 
+    def practice_gradient(
+        self,
+        obs: np.ndarray,
+        actions: np.ndarray,
+        returns: np.ndarray,
+        coefficients: LossCoefficients,
+        check: FiniteCheck,
+    ) -> tuple[dict[str, np.ndarray], list[np.ndarray]]:
+        """∂L/∂θ of the A2C loss of a practice rollout (the practice flag, its value head), for
+        every parameter (zeros where the loss does not reach), and the forward pass it was taken
+        on (NumpyActorCritic.activations), which the meta-gradient's JVP reuses."""
+        outputs = self.network.activations(self.network.scaled(obs), practice=True)
+        with np.errstate(all="ignore"):  # a non-finite loss is named by ``check``
+            grads = self._gradient(
+                outputs,
+                actions,
+                returns,
+                returns - outputs[-1],
+                None,
+                0.0,
+                coefficients,
+                check,
+                practice=True,
+            )
+        every = {
+            name: grads[name] if name in grads else np.zeros_like(view)
+            for name, view in self.views.items()
+        }
+        return every, outputs
+
     def _gradient(
         self,
         outputs: list[np.ndarray],
@@ -108,8 +143,10 @@ class NumpyMatchUpdate:
         clip_range: float,
         coefficients: LossCoefficients,
         check: FiniteCheck,
+        practice: bool = False,
     ) -> dict[str, np.ndarray]:
-        """∂L/∂θ of the A2C loss (``behaviour_log_probs`` None) or of the clipped surrogate."""
+        """∂L/∂θ of the A2C loss (``behaviour_log_probs`` None) or of the clipped surrogate, with
+        the match flag and value head (or, ``practice``, the practice flag and its value head)."""
         views = self.views
         *hidden, features, logits, values = outputs
         batch = len(logits)
@@ -142,17 +179,18 @@ class NumpyMatchUpdate:
         d_logits[rows, actions] += d_log_pi
         d_logits += (coefficients.entropy / batch) * probs * (log_probs + entropy[:, None])
         d_values = (2.0 * coefficients.value / batch) * (values - returns)
+        head = self.practice_value_head if practice else "value_head"
         grads = {
             "policy_head.weight": d_logits.T @ features,
             "policy_head.bias": d_logits.sum(0),
-            "value_head.weight": d_values[None, :] @ features,
-            "value_head.bias": d_values.sum(0, keepdims=True),
+            head + ".weight": d_values[None, :] @ features,
+            head + ".bias": d_values.sum(0, keepdims=True),
         }
         d_features = d_logits @ views["policy_head.weight"] + np.outer(
-            d_values, views["value_head.weight"][0]
+            d_values, views[head + ".weight"][0]
         )
         embedding = np.zeros_like(views["body.embedding"])
-        embedding[0] = d_features.sum(0)  # the match flag's row; practice's gets nothing
+        embedding[1 if practice else 0] = d_features.sum(0)  # the flag's row; the other gets 0
         grads["body.embedding"] = embedding
         d_out = d_features
         for i in reversed(range(len(self.layers))):
