@@ -499,6 +499,7 @@ class A2C(LearnerBase):
         self.updates["practice"] += 1
         state_before, learning_rate = self.rmsprop, self.learning_rate
         returns, discount_t, continues_t, bootstrap_t = self._returns(rollout, rewards.detach())
+        saved: SavedPass | None
         if self.config.numpy_practice_updates:
             grads, saved = self._numpy_practice_gradient(rollout, returns)
         else:
